@@ -23,7 +23,7 @@ from rclpy.qos import QoSCompatibility, qos_check_compatible
 from std_msgs.msg import Header
 
 from turtle_kick.config import config_dir
-from turtle_kick.model.handling import potentiometers_from_offset, volts_from_angles
+from turtle_kick.model.robot.handling import potentiometers_from_offset, volts_from_angles
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.processes import start_node
 from turtle_kick.robot_config import load_robot

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from turtle_kick.model.aim import APEX, FALLBACK_DESCENDING, AimLimits, aim
+from turtle_kick.model.ball.aim import APEX, FALLBACK_DESCENDING, AimLimits, aim
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 BALL = Ball()
 START = (0.25, 0.0)

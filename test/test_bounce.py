@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.bounce import bounce_matrix, contact_angular_momentum, grip_bounce
+from turtle_kick.model.ball.bounce import bounce_matrix, contact_angular_momentum, grip_bounce
 
 BALL = Ball()
 finite = st.floats(-30, 30, allow_nan=False)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 STATE = ['0.25', '0', '0.1155', '6', '0.3', '4', '0', '-20', '0']
 

@@ -4,7 +4,7 @@ import yaml
 
 from turtle_kick import config
 from turtle_kick.config import ConfigError, load_section
-from turtle_kick.model.aim import AimLimits
+from turtle_kick.model.ball.aim import AimLimits
 from turtle_kick.model.ball import Ball
 
 

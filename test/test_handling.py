@@ -4,8 +4,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from turtle_kick.model import handling
-from turtle_kick.model.handling import BallHandler, HandlerError
+from turtle_kick.model.robot import handling
+from turtle_kick.model.robot.handling import BallHandler, HandlerError
 from turtle_kick.model.robot import InputBox
 
 HANDLER = BallHandler()

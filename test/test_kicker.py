@@ -8,8 +8,8 @@ import yaml
 from scipy.integrate import solve_ivp
 
 from turtle_kick.config import ConfigError, config_dir
-from turtle_kick.model import contact, kicker, lever as lever_model, solenoid as solenoid_model
-from turtle_kick.model.handling import nominal_ball_position
+from turtle_kick.model.robot import contact, kicker, lever as lever_model, solenoid as solenoid_model
+from turtle_kick.model.robot.handling import nominal_ball_position
 from turtle_kick.model.robot import Robot
 from turtle_kick.robot_config import load_robot
 

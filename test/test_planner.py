@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from turtle_kick.model.handling import potentiometers_from_offset
-from turtle_kick.model.inversion import path_at_range, rotate
-from turtle_kick.model.kicker import kick
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.map.inversion import path_at_range, rotate
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.planner import (INVALID_TARGET, LEVER_NOT_SETTLED, NO_BALL, OK, OUT_OF_REACH,
                                  STALE_SENSORS, Planner, PlannerSettings, predicted_path)
 from turtle_kick.static_map_file import load_checked_map

@@ -8,7 +8,7 @@ import pytest
 
 from turtle_kick import plots
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 STATE = ['0.3', '0', '0.1155', '6', '0', '4', '0', '-20', '0']
 TARGETS = np.array([(x, 0.0, z) for x in (3.5, 6.5) for z in (0.551, 1.51)])

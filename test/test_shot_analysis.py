@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.shot_analysis import (distance_to_path, plate_coordinates, sampled_bounces, table,
                                        target_stats)
 

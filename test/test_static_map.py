@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from turtle_kick.model import static_map as sm
+from turtle_kick.model.map import static_map as sm
 
 LOWER = np.array([0.15, -0.4, 0.0, -0.02, 340.0])
 UPPER = np.array([1.0, 0.5, 0.03, 0.02, 420.0])

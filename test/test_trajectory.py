@@ -5,10 +5,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from turtle_kick.model import automaton, geometry
+from turtle_kick.model.ball import automaton, geometry
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.bounce import grip_bounce
-from turtle_kick.model.trajectory import Trajectory, position_after_bounces
+from turtle_kick.model.ball.bounce import grip_bounce
+from turtle_kick.model.ball.trajectory import Trajectory, position_after_bounces
 
 BALL = Ball()
 

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from turtle_kick import plots
-from turtle_kick.cli.common import to_jsonable
+from turtle_kick.jsonable import to_jsonable
 from turtle_kick.config import config_dir, load_section
 from turtle_kick.model.ball import Ball
 from turtle_kick.nodes.processes import NodeProcess, start_node

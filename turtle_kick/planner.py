@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from turtle_kick.model.aim import AimLimits
-from turtle_kick.model.handling import HandlerError, ball_from_potentiometers, nominal_ball_position
-from turtle_kick.model.inversion import Inverter, Solution
+from turtle_kick.model.ball.aim import AimLimits
+from turtle_kick.model.robot.handling import HandlerError, ball_from_potentiometers, nominal_ball_position
+from turtle_kick.model.map.inversion import Inverter, Solution
 from turtle_kick.model.robot import Robot
-from turtle_kick.model.static_map import StaticMap
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.map.static_map import StaticMap
+from turtle_kick.model.ball.trajectory import Trajectory
 
 OK = 'ok'
 NO_BALL = 'no_ball'

@@ -5,11 +5,11 @@ import os
 
 from turtle_kick.config import load_section
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.contact import BallContact
-from turtle_kick.model.handling import BallHandler
-from turtle_kick.model.lever import ShootingLever
+from turtle_kick.model.robot.contact import BallContact
+from turtle_kick.model.robot.handling import BallHandler
+from turtle_kick.model.robot.lever import ShootingLever
 from turtle_kick.model.robot import InputBox, Robot
-from turtle_kick.model.solenoid import Solenoid
+from turtle_kick.model.robot.solenoid import Solenoid
 
 #: Section of robot.yaml -> (field of Robot, parameter dataclass).
 SECTIONS = {'handler': BallHandler, 'solenoid': Solenoid, 'lever': ShootingLever,

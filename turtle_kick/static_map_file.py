@@ -5,9 +5,9 @@ import hashlib
 from pathlib import Path
 
 from turtle_kick import config
-from turtle_kick import model
-from turtle_kick.model import static_map
-from turtle_kick.model.map_builder import MapBox
+from turtle_kick.model import robot as robot_model
+from turtle_kick.model.map import static_map
+from turtle_kick.model.map.builder import MapBox
 from turtle_kick.model.robot import Robot
 from turtle_kick.robot_config import load_robot
 
@@ -19,13 +19,13 @@ def load_map_box(file: str = 'map.yaml') -> MapBox:
 
 
 #: The model code a map's shots come from: a change to any of it calls for a new map.
-INTERACTION_MODEL = ('kicker', 'lever', 'solenoid', 'contact', 'hybrid_rk4', 'handling', 'robot')
+INTERACTION_MODEL = ('kicker', 'lever', 'solenoid', 'contact', 'hybrid_rk4', 'handling', 'properties')
 
 
 def model_source_hash() -> str:
     digest = hashlib.sha256()
     for name in INTERACTION_MODEL:
-        digest.update((Path(model.__file__).parent / f'{name}.py').read_bytes())
+        digest.update((Path(robot_model.__file__).parent / f'{name}.py').read_bytes())
     return digest.hexdigest()[:8]
 
 
@@ -44,7 +44,7 @@ def default_map_path() -> Path:
 def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml', box_file='map.yaml'):
     """The map at ``path`` (default: the shipped one), checked against the loaded parameters.
 
-    Returns ``(map, robot)``; raises :class:`~turtle_kick.model.static_map.StaticMapError` for a
+    Returns ``(map, robot)``; raises :class:`~turtle_kick.model.map.static_map.StaticMapError` for a
     map built from other parameters and ConfigError for bad parameter files.
     """
     robot = load_robot(robot_file, ball_file)

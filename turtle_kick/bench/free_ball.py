@@ -6,9 +6,9 @@ import statistics
 import numpy as np
 
 from turtle_kick.bench import Measurement, best_time, per_call_times
-from turtle_kick.model.aim import aim
+from turtle_kick.model.ball.aim import aim
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 SECTION = 'free ball'
 

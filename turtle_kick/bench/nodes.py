@@ -52,7 +52,7 @@ def run(quick: bool) -> list[Measurement]:
     from rclpy.node import Node
     from std_msgs.msg import Header
 
-    from turtle_kick.model.handling import potentiometers_from_offset
+    from turtle_kick.model.robot.handling import potentiometers_from_offset
     from turtle_kick.nodes import messages, topics
     from turtle_kick.nodes.processes import start_node
     from turtle_kick.robot_config import load_robot

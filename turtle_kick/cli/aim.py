@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, emit, finite_float, fmt
 from turtle_kick.config import load_section
-from turtle_kick.model.aim import AimLimits, aim
+from turtle_kick.model.ball.aim import AimLimits, aim
 from turtle_kick.model.ball import Ball
 
 

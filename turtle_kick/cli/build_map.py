@@ -7,8 +7,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, add_robot_flag, emit
-from turtle_kick.model import static_map
-from turtle_kick.model.map_builder import build
+from turtle_kick.model.map import static_map
+from turtle_kick.model.map.builder import build
 from turtle_kick.robot_config import load_robot
 from turtle_kick.static_map_file import default_map_path, load_map_box, map_fingerprint
 

@@ -5,9 +5,9 @@ import argparse
 import json
 import math
 import sys
-from typing import Any
-
 import numpy as np
+
+from turtle_kick.jsonable import to_jsonable
 
 
 class UserError(Exception):
@@ -37,22 +37,6 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
 def add_robot_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--robot-config', default='robot.yaml', metavar='FILE',
                         help='robot parameter file (default: robot.yaml in the config directory)')
-
-
-def to_jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {key: to_jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(item) for item in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
 
 
 def emit(result: dict, as_json: bool, text: str) -> None:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from turtle_kick.cli.common import (UserError, add_config_flags, add_json_flag, add_robot_flag, emit,
                                      finite_float, fmt)
-from turtle_kick.model import handling
+from turtle_kick.model.robot import handling
 from turtle_kick.robot_config import load_robot
 
 

@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, add_robot_flag, emit, finite_float, fmt
-from turtle_kick.model.handling import HandlerError, potentiometers_from_offset
-from turtle_kick.model.inversion import ROUTES
-from turtle_kick.model.static_map import StaticMapError
+from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
+from turtle_kick.model.map.inversion import ROUTES
+from turtle_kick.model.map.static_map import StaticMapError
 from turtle_kick.planner import Planner, PlannerSettings
 from turtle_kick.static_map_file import load_checked_map
 

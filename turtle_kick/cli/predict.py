@@ -5,9 +5,9 @@ import numpy as np
 
 from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, emit, finite_float, fmt
 from turtle_kick.config import load_section
-from turtle_kick.model import automaton
+from turtle_kick.model.ball import automaton
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 
 def add_parser(subparsers) -> None:

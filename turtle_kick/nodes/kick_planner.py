@@ -34,7 +34,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from turtle_kick import planner as shot_planner
-from turtle_kick.model.inversion import ROUTES
+from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import NodeConfigError, Param, declare
 from turtle_kick.nodes.runner import run_node

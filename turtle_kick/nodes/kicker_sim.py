@@ -13,7 +13,7 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
   empties it and it recharges with ``recharge_time_constant``; published at ``sensor_rate``;
 * the robot's heading controller, as a stand-in: the latest ``kick/aim_yaw`` turns the robot
   instantly before the next kick (the yaw is used once);
-* the shot: on ``kicker/duty_cycle_cmd``, :func:`turtle_kick.model.kicker.kick` with the true
+* the shot: on ``kicker/duty_cycle_cmd``, :func:`turtle_kick.model.robot.kicker.kick` with the true
   lever angle and capacitor voltage of that instant gives q0, published as
   ``kick/ball_velocity`` (the true initial state) and ``kick/ball_path``; ``kick/impact`` is
   where the ball centre crosses the vertical plate through the latest ``kick/target``, facing
@@ -32,11 +32,11 @@ import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from turtle_kick.model.geometry import plane_crossing
-from turtle_kick.model.handling import HandlerError, potentiometers_from_offset
-from turtle_kick.model.inversion import rotate
-from turtle_kick.model.kicker import kick
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.geometry import plane_crossing
+from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import NodeConfigError, Param, declare
 from turtle_kick.nodes.runner import run_node
@@ -76,7 +76,7 @@ PATH_WITHOUT_IMPACT = 3.0  # s of path shown when the ball never reaches a plate
 
 
 class KickerSim(Node):
-    """Simulated kicker, ball handler and capacitor (turtle_kick.model.kicker)."""
+    """Simulated kicker, ball handler and capacitor (turtle_kick.model.robot.kicker)."""
 
     def __init__(self):
         super().__init__('kicker_sim')

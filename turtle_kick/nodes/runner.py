@@ -14,7 +14,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from turtle_kick.config import ConfigError
-from turtle_kick.model.static_map import StaticMapError
+from turtle_kick.model.map.static_map import StaticMapError
 from turtle_kick.nodes.parameters import NodeConfigError
 
 EPILOG = ('ROS arguments follow --ros-args: -p NAME:=VALUE, --params-file FILE (e.g. '

@@ -1,7 +1,7 @@
 """The hybrid automaton of Fig. 3 run event by event: flight (eq. 1) to the guard z = R_b, then
 the reset map (eq. 12). It applies the bounce law at every bounce rather than relying on the
 closed form's shortcuts, so it is both the list of bounce events a user sees and the reference
-the closed form (:mod:`turtle_kick.model.trajectory`) is tested against.
+the closed form (:mod:`turtle_kick.model.ball.trajectory`) is tested against.
 """
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.bounce import grip_bounce
-from turtle_kick.model.flight import propagate, time_to_floor
+from turtle_kick.model.ball.bounce import grip_bounce
+from turtle_kick.model.ball.flight import propagate, time_to_floor
 
 
 @dataclass(frozen=True)

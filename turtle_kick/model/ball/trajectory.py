@@ -4,7 +4,7 @@ The hybrid automaton of Fig. 3 alternates free flight (eq. 1) and grip bounces (
 run has a closed form, derived here rather than copied from eq. (16-17), which are loose:
 
 * The first impact comes at t_1 = (v_z0 + s_1) / g with impact speed
-  s_1 = sqrt(v_z0^2 + 2 g (z_0 - R)) (:func:`~turtle_kick.model.flight.time_to_floor`).
+  s_1 = sqrt(v_z0^2 + 2 g (z_0 - R)) (:func:`~turtle_kick.model.ball.flight.time_to_floor`).
 * Bounce k leaves the floor at vertical speed u_k = eps^k s_1, so arc k lasts 2 u_k / g and
   bounce k happens at t_k = t_1 + (2 s_1 / g) eps (1 - eps^(k-1)) / (1 - eps).
 * After the first grip bounce the contact point does not slip, and a grip bounce of a ball that
@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.bounce import tangential_bounce
-from turtle_kick.model.flight import time_to_floor
+from turtle_kick.model.ball.bounce import tangential_bounce
+from turtle_kick.model.ball.flight import time_to_floor
 
 
 def landing_bounce(impact_speed, ball: Ball) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Where and when a ball path meets the things a planner cares about (section V-B).
 
-All queries take a :class:`~turtle_kick.model.trajectory.Trajectory` and are exact: the
+All queries take a :class:`~turtle_kick.model.ball.trajectory.Trajectory` and are exact: the
 horizontal motion is linear before and after the first bounce, the height a parabola per arc.
 Results have the trajectory's batch shape; ``inf`` means never.
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from turtle_kick.model.trajectory import Trajectory
+from turtle_kick.model.ball.trajectory import Trajectory
 
 
 def first_root_after(a, b, c, start):

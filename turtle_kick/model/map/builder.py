@@ -6,8 +6,8 @@ from typing import Callable
 
 import numpy as np
 
-from turtle_kick.model import static_map
-from turtle_kick.model.kicker import kick
+from turtle_kick.model.map import static_map
+from turtle_kick.model.robot.kicker import kick
 from turtle_kick.model.robot import Robot
 
 

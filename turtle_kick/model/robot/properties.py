@@ -6,17 +6,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.contact import BallContact
-from turtle_kick.model.handling import BallHandler
-from turtle_kick.model.lever import ShootingLever
-from turtle_kick.model.solenoid import Solenoid
+from turtle_kick.model.robot.contact import BallContact
+from turtle_kick.model.robot.handling import BallHandler
+from turtle_kick.model.robot.lever import ShootingLever
+from turtle_kick.model.robot.solenoid import Solenoid
 
 
 @dataclass(frozen=True)
 class InputBox:
     """The reachable robot inputs U (eq. 23): inclusive (min, max) of each input.
 
-    Duty cycle [1], lever angle theta_1 [rad] (see :mod:`turtle_kick.model.lever`), ball offset
+    Duty cycle [1], lever angle theta_1 [rad] (see :mod:`turtle_kick.model.robot.lever`), ball offset
     x and y [m] from the nominal centred, fully retracted ball, capacitor voltage [V].
     """
 

@@ -6,11 +6,11 @@ by psi about its centre rotates the whole path, so a path reaches the target if 
 distance from the robot centre equals the target's range r while its height equals the target's,
 on arc k; psi then lines the two up. That leaves two unknowns and one condition, and the paper's
 rule for the free variable (section V-B) closes the system through v_z0, which decides the
-height of the arc (apex shot, or the lowest-speed one; see :mod:`turtle_kick.model.aim`).
+height of the arc (apex shot, or the lowest-speed one; see :mod:`turtle_kick.model.ball.aim`).
 
 Two routes:
 
-* ``paper``: the desired q0* from :func:`~turtle_kick.model.aim.aim` (with an assumed spin),
+* ``paper``: the desired q0* from :func:`~turtle_kick.model.ball.aim.aim` (with an assumed spin),
   then argmin over U of L = |v_h(u)| - |v_h*|)^2 + (v_z(u) - v_z*)^2 (eq. 23), Gauss-Newton with
   the map's analytic Jacobian.
 * ``direct`` (default): v_z0(u) = v_z0* and the height error at the target's range e(u) = 0,
@@ -27,12 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from turtle_kick.model.aim import AimLimits, aim
+from turtle_kick.model.ball.aim import AimLimits, aim
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.bounce import tangential_bounce
-from turtle_kick.model.flight import time_to_floor
-from turtle_kick.model.geometry import first_root_after
-from turtle_kick.model.static_map import ReducedMap
+from turtle_kick.model.ball.bounce import tangential_bounce
+from turtle_kick.model.ball.flight import time_to_floor
+from turtle_kick.model.ball.geometry import first_root_after
+from turtle_kick.model.map.static_map import ReducedMap
 
 ROUTES = ('direct', 'paper')
 #: Steps of the finite differences of the path with respect to q0 (position, velocity, spin).
@@ -81,7 +81,7 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     the turn that lines the crossing up with the target, the time, and whether the crossing
     exists and lies on arc ``bounces``. The planner's inner loop: it works on the state's
     components and only the arc asked for, with the closed form of
-    :mod:`turtle_kick.model.trajectory` (tested against it).
+    :mod:`turtle_kick.model.ball.trajectory` (tested against it).
     """
     q0 = np.asarray(q0, dtype=float)
     x, y, z, vx, vy, vz, wx, wy, _ = np.moveaxis(q0, -1, 0)

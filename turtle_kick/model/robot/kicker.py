@@ -21,7 +21,7 @@ guard crossings (:mod:`.hybrid_rk4`):
 - contact starts when the tip reaches the ball's radius and ends when eq. (20) would pull,
   min(delta, delta + d_b/k_b delta_dot) crossing zero;
 - slipping turns to sticking when the slip speed falls to
-  :data:`~turtle_kick.model.contact.STICK_SLIP_SPEED` (where the friction law already holds
+  :data:`~turtle_kick.model.robot.contact.STICK_SLIP_SPEED` (where the friction law already holds
   the slip, so the force is continuous; measured along the slip's direction at the step's
   start, so a step that overshoots zero is caught too), sticking to slipping when the stick
   force would exceed mu |F_b|; while friction is stopping a slip, a step lasts at most
@@ -47,12 +47,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from turtle_kick.model import contact as contact_law
-from turtle_kick.model import hybrid_rk4
-from turtle_kick.model import lever as lever_model
-from turtle_kick.model import solenoid as solenoid_model
-from turtle_kick.model.contact import STICK_SLIP_SPEED
-from turtle_kick.model.handling import nominal_ball_position
+from turtle_kick.model.robot import contact as contact_law
+from turtle_kick.model.robot import hybrid_rk4
+from turtle_kick.model.robot import lever as lever_model
+from turtle_kick.model.robot import solenoid as solenoid_model
+from turtle_kick.model.robot.contact import STICK_SLIP_SPEED
+from turtle_kick.model.robot.handling import nominal_ball_position
 from turtle_kick.model.robot import Robot
 
 #: RK4 step [s] during contact (contact half-period ~8 ms); halving it changes q0 by less than
@@ -151,7 +151,7 @@ def _initial_conditions(robot: Robot, duty, angle, offset_x, offset_y, voltage):
 
 
 class _ShotSystem:
-    """The shot as a :class:`~turtle_kick.model.hybrid_rk4.HybridSystem`; records releases.
+    """The shot as a :class:`~turtle_kick.model.robot.hybrid_rk4.HybridSystem`; records releases.
 
     Its rates and aux values come from :func:`_rates`, which also evaluates the guards, the
     step and the end test, so that one shot runs on plain floats throughout.
