@@ -1,8 +1,8 @@
 """Test-wide setup. DDS stays on this machine and on a private domain, set before rclpy loads."""
 import os
+from pathlib import Path
 import sys
 import tempfile
-from pathlib import Path
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ['ROS_DOMAIN_ID'] = os.environ.get('TURTLE_KICK_TEST_DOMAIN_ID',

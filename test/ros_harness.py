@@ -1,4 +1,5 @@
-"""Helpers for the node tests: node processes, a recording rclpy node, stand-in hardware.
+"""
+Helpers for the node tests: node processes, a recording rclpy node, stand-in hardware.
 
 The node executables run as separate processes (:mod:`turtle_kick.nodes.processes`) with the
 test environment that ``conftest.py`` sets up (localhost DDS, a private domain, ROS_LOG_DIR).
@@ -12,16 +13,15 @@ import math
 import threading
 import time
 
-import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
+import numpy as np
+import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSCompatibility, qos_check_compatible
+from rclpy.qos import qos_check_compatible, QoSCompatibility
 from std_msgs.msg import Header
-
 from turtle_kick.config import config_dir
 from turtle_kick.model.robot.handling import potentiometers_from_offset, volts_from_angles
 from turtle_kick.nodes import messages, topics
@@ -49,8 +49,10 @@ def params_file(node: str):
 
 
 def start(node: str, namespace: str, *files, **parameters):
-    """Start an installed node with its shipped parameter file, then ``files``, then
-    ``parameters``."""
+    """
+    Start an installed node with its shipped parameter file, then ``files``, then
+    ``parameters``.
+    """
     return start_node(node, namespace, [params_file(node), *files], parameters)
 
 
@@ -164,9 +166,11 @@ class RosTestNode:
         return problems
 
     def handshake(self, namespace: str, sensors: bool = False) -> None:
-        """Wait until the kick_planner in ``namespace`` answers targets (a target in a frame of
+        """
+        Wait until the kick_planner in ``namespace`` answers targets (a target in a frame of
         its own name comes back rejected) and, with ``sensors``, until it receives fresh sensor
-        values: a target too far away then comes back out_of_reach, not stale_sensors."""
+        values: a target too far away then comes back out_of_reach, not stale_sensors.
+        """
         if f'{namespace}/{topics.STATUS}' not in self.records:
             self.record(namespace, topics.STATUS)
         self.wait_for_subscribers(namespace, topics.TARGET)
@@ -187,10 +191,12 @@ class RosTestNode:
 
 
 class FakeHardware:
-    """The kicker's drivers, stood in for by the test node: potentiometers, capacitor voltage
+    """
+    The kicker's drivers, stood in for by the test node: potentiometers, capacitor voltage
     and a lever that follows its command at once (plus ``lever_offset``), published at 200 Hz.
     Set ``potentiometers``, ``voltage`` or ``lever_offset`` to None to stop that sensor;
-    ``lever_jitter`` [rad] makes the lever shake so that it never settles."""
+    ``lever_jitter`` [rad] makes the lever shake so that it never settles.
+    """
 
     def __init__(self, ros: RosTestNode, namespace: str, potentiometers, voltage: float = 400.0):
         self.ros, self.namespace = ros, namespace
@@ -260,8 +266,10 @@ def rejects(ros, namespace, message, code, reason, level):
 
 
 def shoot(ros, namespace, xyz):
-    """Publish one target; returns the impact point once the planner is ready again, or the
-    reason of a shot that did not fire."""
+    """
+    Publish one target; returns the impact point once the planner is ready again, or the
+    reason of a shot that did not fire.
+    """
     impacts = ros.count(namespace, topics.IMPACT)
     statuses = ros.count(namespace, topics.STATUS)
     ros.publish(namespace, topics.TARGET, target(xyz))

@@ -1,9 +1,8 @@
 """The inverse: targets -> initial ball states, round-tripped through the forward model."""
 import numpy as np
 import pytest
-
-from turtle_kick.model.ball.aim import APEX, FALLBACK_DESCENDING, AimLimits, aim
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import aim, AimLimits, APEX, FALLBACK_DESCENDING
 from turtle_kick.model.ball.trajectory import Trajectory
 
 BALL = Ball()

@@ -1,10 +1,9 @@
 """The grip bounce (eq. 12-14) against independent truths."""
-import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
+import numpy as np
+import pytest
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import bounce_matrix, contact_angular_momentum, grip_bounce
 

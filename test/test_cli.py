@@ -3,7 +3,6 @@ import json
 
 import numpy as np
 import pytest
-
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.trajectory import Trajectory
 

@@ -3,7 +3,6 @@ import json
 
 import numpy as np
 import pytest
-
 from turtle_kick.model.robot import handling, kicker
 from turtle_kick.robot_config import load_robot
 

@@ -1,8 +1,8 @@
 """``turtle-kick plan`` and ``turtle-kick build-map``."""
 import json
+
 import numpy as np
 import pytest
-
 from turtle_kick.config import config_dir
 
 

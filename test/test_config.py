@@ -1,11 +1,10 @@
 """Parameter files: units, ranges and sources are checked on load; the directory is found."""
 import pytest
-import yaml
-
 from turtle_kick import config
 from turtle_kick.config import ConfigError, load_section
-from turtle_kick.model.ball.aim import AimLimits
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import AimLimits
+import yaml
 
 
 def test_shipped_files_load_into_the_model_defaults():

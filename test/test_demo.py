@@ -1,6 +1,8 @@
-"""``turtle-kick demo`` end to end over DDS in a short mode: the ideal run hits every target within
+"""
+``turtle-kick demo`` end to end over DDS in a short mode: the ideal run hits every target within
 2 cm, compensation beats the paper's uncompensated planner, the PNGs are real images of the
-documented size, and the same seed repeats a run."""
+documented size, and the same seed repeats a run.
+"""
 import json
 import os
 import subprocess
@@ -8,7 +10,6 @@ import sys
 
 import matplotlib.image
 import pytest
-
 from turtle_kick import demo, plots
 from turtle_kick.cli import demo as cli_demo
 

@@ -1,12 +1,10 @@
 """Ball handler (section III-A, eq. 18, appendix B): geometry, calibration, errors."""
-import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from turtle_kick.model.robot import handling
+import numpy as np
+import pytest
+from turtle_kick.model.robot import handling, InputBox
 from turtle_kick.model.robot.handling import BallHandler, HandlerError
-from turtle_kick.model.robot import InputBox
 
 HANDLER = BallHandler()
 RADIUS = 0.1155

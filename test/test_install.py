@@ -1,15 +1,16 @@
-"""The package installs as ROS expects: colcon build + the ``ros2 run`` lookup, and a plain
-(non-editable) pip install that finds its config outside the source tree."""
+"""
+The package installs as ROS expects: colcon build + the ``ros2 run`` lookup, and a plain
+(non-editable) pip install that finds its config outside the source tree.
+"""
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import sysconfig
-from pathlib import Path
-
-import pytest
 
 from conftest import REPO
+import pytest
 from turtle_kick.nodes.processes import NodeProcess
 
 SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'pyproject.toml', 'resource', 'turtle_kick', 'config', 'README.md')

@@ -1,17 +1,17 @@
 """Robot-ball interaction (section III, eq. 19-22, appendices C-D): physics and integration."""
-import math
 from dataclasses import replace
+import math
 
 import numpy as np
 import pytest
-import yaml
 from scipy.integrate import solve_ivp
-
-from turtle_kick.config import ConfigError, config_dir
-from turtle_kick.model.robot import contact, kicker, lever as lever_model, solenoid as solenoid_model
+from turtle_kick.config import config_dir, ConfigError
+from turtle_kick.model.robot import contact, kicker, Robot
+from turtle_kick.model.robot import lever as lever_model
+from turtle_kick.model.robot import solenoid as solenoid_model
 from turtle_kick.model.robot.handling import nominal_ball_position
-from turtle_kick.model.robot import Robot
 from turtle_kick.robot_config import load_robot
+import yaml
 
 ROBOT = Robot()
 BOX = ROBOT.inputs
@@ -33,8 +33,10 @@ def random_inputs(count, seed, voltage=(100.0, 450.0)):
 
 
 def relative_difference(a, b):
-    """Largest difference of two q0 batches: velocity per speed, spin per speed / R_b,
-    position per R_b."""
+    """
+    Largest difference of two q0 batches: velocity per speed, spin per speed / R_b,
+    position per R_b.
+    """
     speed = np.linalg.norm(b[..., 3:6], axis=-1)
     return max(np.max(np.linalg.norm(a[..., 3:6] - b[..., 3:6], axis=-1) / speed),
                np.max(np.linalg.norm(a[..., 6:9] - b[..., 6:9], axis=-1) * BALL.radius / speed),
@@ -59,8 +61,10 @@ def bounce(mass, stiffness, damping, release_at_zero_force, speed=3.0):
 
 @pytest.mark.parametrize('restitution', [0.3, 0.6, 0.84, 0.95])
 def test_eq22_damping_reproduces_the_restitution(restitution):
-    """d_b from (m, k, eps) by eq. (22) gives eps back when eq. (20) is integrated with
-    appendix D's release (indentation back to zero)."""
+    """
+    d_b from (m, k, eps) by eq. (22) gives eps back when eq. (20) is integrated with
+    appendix D's release (indentation back to zero).
+    """
     stiffness = ROBOT.contact.plate_stiffness
     damping = contact.damping_from_restitution(BALL.mass, stiffness, restitution)
     assert damping ** 2 < 4 * BALL.mass * stiffness

@@ -1,9 +1,10 @@
-"""kick_planner + kicker_sim closed over real DDS: the paper's 12 targets hit within 2 cm, one
-duty-cycle command each; two robots in two namespaces keep to themselves."""
+"""
+kick_planner + kicker_sim closed over real DDS: the paper's 12 targets hit within 2 cm, one
+duty-cycle command each; two robots in two namespaces keep to themselves.
+"""
 import numpy as np
 import pytest
-
-from ros_harness import FAST_PLANNER, FAST_SIM, RosTestNode, closed_loop, shoot, start, stop_all
+from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all
 from turtle_kick.nodes import topics
 
 ROBOTS = ('/robot1', '/robot2')

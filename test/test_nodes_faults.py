@@ -1,11 +1,12 @@
-"""The second planning step corrects the two largest error sources of the paper (section V-B):
+"""
+The second planning step corrects the two largest error sources of the paper (section V-B):
 with the lever settling 2 degrees off its command and the capacitor charged 5 % low, the duty
-cycle re-solved for the measured lever angle and voltage keeps every impact within 3 cm."""
+cycle re-solved for the measured lever angle and voltage keeps every impact within 3 cm.
+"""
 import math
 
 import pytest
-
-from ros_harness import FAST_PLANNER, FAST_SIM, RosTestNode, closed_loop, start, stop_all
+from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, start, stop_all
 from test_nodes_closed_loop import RECORDED
 from turtle_kick.nodes import topics
 

@@ -1,14 +1,23 @@
-"""1,000 random bad messages on every input of kick_planner, in bursts at 1 kHz, while the
+"""
+1,000 random bad messages on every input of kick_planner, in bursts at 1 kHz, while the
 stand-in hardware keeps streaming good sensor values: no crash, no command, and the planner
-still fires (once) at the valid target that follows."""
+still fires (once) at the valid target that follows.
+"""
 import math
 import time
 
 import numpy as np
 import pytest
-
-from ros_harness import (BALL, FAST_PLANNER, FakeHardware, RosTestNode, fires_once, start,
-                         status_of, target)
+from ros_harness import (
+    BALL,
+    FakeHardware,
+    FAST_PLANNER,
+    fires_once,
+    RosTestNode,
+    start,
+    status_of,
+    target,
+)
 from turtle_kick.nodes import messages, topics
 
 NAMESPACE = '/fuzz'

@@ -1,17 +1,18 @@
-"""Node parameters: declared with a description, unit and range, shipped in config/*.yaml,
-loaded with --params-file in any namespace; out-of-range values are refused."""
+"""
+Node parameters: declared with a description, unit and range, shipped in config/*.yaml,
+loaded with --params-file in any namespace; out-of-range values are refused.
+"""
 import math
 import subprocess
 
 import pytest
-import yaml
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-
-from ros_harness import RosTestNode, TIMEOUT, params_file, start
+from ros_harness import params_file, RosTestNode, start, TIMEOUT
 from turtle_kick.nodes import kick_planner, kicker_sim
 from turtle_kick.nodes.processes import node_executable, ros_arguments
+import yaml
 
 NODES = {'kick_planner': kick_planner.PARAMETERS, 'kicker_sim': kicker_sim.PARAMETERS}
 

@@ -1,13 +1,30 @@
-"""kick_planner refuses what it cannot shoot: a status with the reason, no duty-cycle command,
-and the node still fires at the next valid target. The test node stands in for the hardware."""
+"""
+kick_planner refuses what it cannot shoot: a status with the reason, no duty-cycle command,
+and the node still fires at the next valid target. The test node stands in for the hardware.
+"""
 import math
 import time
 
 import pytest
-
-from ros_harness import (BALL, ERROR, FAST_PLANNER, NO_BALL, VALID_TARGET as VALID, WARN,
-                         FakeHardware, RosTestNode, counts, decision_after, fires_once, phase_is,
-                         rejects, start, status_of, stop_all, target)
+from ros_harness import (
+    BALL,
+    counts,
+    decision_after,
+    ERROR,
+    FakeHardware,
+    FAST_PLANNER,
+    fires_once,
+    NO_BALL,
+    phase_is,
+    rejects,
+    RosTestNode,
+    start,
+    status_of,
+    stop_all,
+    target,
+    WARN,
+)
+from ros_harness import VALID_TARGET as VALID
 from turtle_kick.nodes import topics
 
 NAMESPACE, BLIND = '/reject', '/blind'

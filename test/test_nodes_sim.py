@@ -1,8 +1,9 @@
-"""kicker_sim on its own, driven by the test as a planner would drive it: lever dynamics with a
-steady error, potentiometers, a capacitor that a kick empties, the shot's outputs, the seed."""
+"""
+kicker_sim on its own, driven by the test as a planner would drive it: lever dynamics with a
+steady error, potentiometers, a capacitor that a kick empties, the shot's outputs, the seed.
+"""
 import numpy as np
 import pytest
-
 from ros_harness import BALL, RosTestNode, start, stop_all, target
 from turtle_kick.nodes import messages, topics
 

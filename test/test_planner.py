@@ -1,13 +1,21 @@
 """The planner and the inversion of the static map, checked against the full interaction model."""
 import numpy as np
 import pytest
-
-from turtle_kick.model.robot.handling import potentiometers_from_offset
-from turtle_kick.model.map.inversion import path_at_range, rotate
-from turtle_kick.model.robot.kicker import kick
 from turtle_kick.model.ball.trajectory import Trajectory
-from turtle_kick.planner import (INVALID_TARGET, LEVER_NOT_SETTLED, NO_BALL, OK, OUT_OF_REACH,
-                                 STALE_SENSORS, Planner, PlannerSettings, predicted_path)
+from turtle_kick.model.map.inversion import path_at_range, rotate
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.planner import (
+    INVALID_TARGET,
+    LEVER_NOT_SETTLED,
+    NO_BALL,
+    OK,
+    OUT_OF_REACH,
+    Planner,
+    PlannerSettings,
+    predicted_path,
+    STALE_SENSORS,
+)
 from turtle_kick.static_map_file import load_checked_map
 
 PAPER_TARGETS = [(d, 0.0, h) for d in (3.5, 4.5, 5.5, 6.5) for h in (0.551, 1.008, 1.510)]

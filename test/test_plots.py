@@ -1,11 +1,12 @@
-"""Figures (turtle_kick.plots) and ``turtle-kick plot``: PNGs of the documented pixel size, and
-one-line errors for bad input."""
+"""
+Figures (turtle_kick.plots) and ``turtle-kick plot``: PNGs of the documented pixel size, and
+one-line errors for bad input.
+"""
 import json
 
 import matplotlib.image
 import numpy as np
 import pytest
-
 from turtle_kick import plots
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.trajectory import Trajectory

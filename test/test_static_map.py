@@ -3,7 +3,6 @@ import json
 
 import numpy as np
 import pytest
-
 from turtle_kick.model.map import static_map as sm
 
 LOWER = np.array([0.15, -0.4, 0.0, -0.02, 340.0])

@@ -1,14 +1,12 @@
 """The closed-form automaton against the event-stepping automaton and numerical integration."""
-import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
-
-from turtle_kick.model.ball import automaton, geometry
-from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball import automaton, Ball, geometry
 from turtle_kick.model.ball.bounce import grip_bounce
-from turtle_kick.model.ball.trajectory import Trajectory, position_after_bounces
+from turtle_kick.model.ball.trajectory import position_after_bounces, Trajectory
 
 BALL = Ball()
 

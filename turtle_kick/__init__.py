@@ -1,4 +1,5 @@
-"""turtle_kick: kick a ball to a 3-D target, through the air and after bounces.
+"""
+turtle_kick: kick a ball to a 3-D target, through the air and after bounces.
 
 Implements Senden, Douven and van de Molengraft, "A Model-Based Approach to Reach a 3D Target
 with a Soccer Ball, Kicked by a Soccer Robot" (Tech United Eindhoven). Physics lives in

@@ -1,4 +1,5 @@
-"""Find and load the parameter files in ``config/``.
+"""
+Find and load the parameter files in ``config/``.
 
 Every physical parameter lives in a YAML file as one entry of a named section::
 
@@ -22,8 +23,8 @@ import hashlib
 import json
 import math
 import os
-import sys
 from pathlib import Path
+import sys
 from typing import Any, TypeVar
 
 import yaml
@@ -43,7 +44,7 @@ def _ament_share_dir() -> Path | None:
     if not os.environ.get('AMENT_PREFIX_PATH'):
         return None
     try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+        from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
     except ImportError:
         return None
     try:

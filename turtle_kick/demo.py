@@ -1,4 +1,5 @@
-"""The paper's shooting experiment (section V-B) in simulation, end to end over DDS.
+"""
+The paper's shooting experiment (section V-B) in simulation, end to end over DDS.
 
 For each noise setting, :func:`run` starts ``kicker_sim`` and ``kick_planner`` as separate
 processes (the installed executables, the shipped ``config/*.yaml`` plus the setting's ``-p``
@@ -13,24 +14,23 @@ style statistics (:mod:`turtle_kick.shot_analysis`) and the Fig. 10/12 style PNG
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import tempfile
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
-
 from turtle_kick import plots
-from turtle_kick.jsonable import to_jsonable
 from turtle_kick.config import config_dir, load_section
+from turtle_kick.jsonable import to_jsonable
 from turtle_kick.model.ball import Ball
 from turtle_kick.nodes.processes import NodeProcess, start_node
-from turtle_kick.shot_analysis import TargetStats, sampled_bounces, table, target_stats
+from turtle_kick.shot_analysis import sampled_bounces, table, target_stats, TargetStats
 
 #: Targets (base_link, ball centre) by the number of bounces before them. 0: the paper's twelve
 #: (section V-B, Table I). 1 and 2: the same experiment after bounces. The ball rises to
@@ -101,9 +101,11 @@ class Options:
 
 
 def isolate_dds() -> Path | None:
-    """Keep DDS on this machine and on a domain of its own; returns the ROS log directory it
+    """
+    Keep DDS on this machine and on a domain of its own; returns the ROS log directory it
     created (None if the user set ROS_LOG_DIR). Must run before rclpy is imported: the node
-    processes inherit the environment."""
+    processes inherit the environment.
+    """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     theirs = os.environ.get('ROS_DOMAIN_ID')
     domain = 1 + os.getpid() % 100
@@ -136,7 +138,7 @@ def _start(node: str, namespace: str, parameters: dict) -> NodeProcess:
 
 def _shoot_setting(name: str, options: Options, bar) -> list[list]:
     """All shots of one setting: a fresh pair of node processes in namespace /demo_<pid>_<name>."""
-    from turtle_kick.demo_client import DemoClient   # rclpy: after isolate_dds()
+    from turtle_kick.demo_client import DemoClient  # rclpy: after isolate_dds()
     namespace = f'/demo_{os.getpid()}_{name.replace("-", "_")}'
     parameters = node_parameters(name, options)
     processes = [_start(node, namespace, parameters[node]) for node in ('kick_planner', 'kicker_sim')]
@@ -207,11 +209,13 @@ def _trajectory_plot(name: str, records, stats, ball: Ball, path: Path) -> Path 
 
 
 def run(options: Options) -> dict:
-    """Run the experiment; writes the PNGs and summary.json to ``options.output_dir`` and
-    returns the summary."""
+    """
+    Run the experiment; writes the PNGs and summary.json to ``options.output_dir`` and
+    returns the summary.
+    """
     started = time.monotonic()
     log_dir = isolate_dds()
-    from turtle_kick.nodes import kick_planner, kicker_sim      # rclpy: after isolate_dds()
+    from turtle_kick.nodes import kick_planner, kicker_sim  # rclpy: after isolate_dds()
     declared = {'kick_planner': kick_planner.PARAMETERS, 'kicker_sim': kicker_sim.PARAMETERS}
     for name in options.settings:
         for node, overrides in node_parameters(name, options).items():

@@ -1,4 +1,5 @@
-"""The demo's end of DDS: one rclpy node that shoots at targets and records what comes back.
+"""
+The demo's end of DDS: one rclpy node that shoots at targets and records what comes back.
 
 Import it only after the environment is set (ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE,
 ROS_LOG_DIR): :mod:`turtle_kick.demo` does. The node lives in a private rclpy context (no signal
@@ -17,19 +18,18 @@ last of them.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import threading
 import time
-from dataclasses import dataclass
 
+from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
-
 from turtle_kick.nodes import messages, topics
 
 TIMEOUT = 30.0          # s: longest wait for any one answer (discovery can take seconds)
@@ -116,8 +116,10 @@ class DemoClient:
 
     def _wait(self, topic: str, start: int, what: str, predicate=lambda m: True,
               count: int = 1, timeout: float = TIMEOUT, required: bool = True):
-        """The ``count``-th message on ``topic`` from index ``start`` on that satisfies
-        ``predicate``; NoAnswer (or None if not ``required``) after ``timeout``."""
+        """
+        The ``count``-th message on ``topic`` from index ``start`` on that satisfies
+        ``predicate``; NoAnswer (or None if not ``required``) after ``timeout``.
+        """
         def matching():
             return [m for m in self.records[topic][start:] if predicate(m)]
         with self.condition:

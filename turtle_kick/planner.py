@@ -1,4 +1,5 @@
-"""The shot planner: the latest sensor values + a target -> robot commands (paper section IV).
+"""
+The shot planner: the latest sensor values + a target -> robot commands (paper section IV).
 
 Pure Python and numpy, no ROS: the ``kick_planner`` node feeds it messages and publishes what it
 answers. A shot takes two steps, as the hardware needs them (section V-B names the lever angle
@@ -15,18 +16,21 @@ Every answer is a :class:`ShotPlan` with a status and a reason; only ``ok`` carr
 """
 from __future__ import annotations
 
-import functools
 from collections import deque
 from dataclasses import dataclass
+import functools
 
 import numpy as np
-
 from turtle_kick.model.ball.aim import AimLimits
-from turtle_kick.model.robot.handling import HandlerError, ball_from_potentiometers, nominal_ball_position
-from turtle_kick.model.map.inversion import Inverter, Solution
-from turtle_kick.model.robot import Robot
-from turtle_kick.model.map.static_map import StaticMap
 from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.map.inversion import Inverter, Solution
+from turtle_kick.model.map.static_map import StaticMap
+from turtle_kick.model.robot import Robot
+from turtle_kick.model.robot.handling import (
+    ball_from_potentiometers,
+    HandlerError,
+    nominal_ball_position,
+)
 
 OK = 'ok'
 NO_BALL = 'no_ball'
@@ -210,8 +214,10 @@ class Planner:
 
     @functools.lru_cache(maxsize=64)
     def _ball_offset(self, volts):
-        """Ball offset (2,) from the nominal position for potentiometer volts, or why there is
-        no ball (eq. 18)."""
+        """
+        Ball offset (2,) from the nominal position for potentiometer volts, or why there is
+        no ball (eq. 18).
+        """
         try:
             centre, _ = ball_from_potentiometers(self.robot.handler, self.robot.ball.radius, *volts)
         except HandlerError as error:
@@ -249,8 +255,10 @@ class Planner:
 
 
 def predicted_path(plan: ShotPlan, ball, samples: int = 120, after_target: float = 0.3):
-    """Sampled path of a planned shot up to shortly after the target: ``(times (M,),
-    states (M, 9), bounces (B, 3))`` with the bounce positions before the end."""
+    """
+    Sampled path of a planned shot up to shortly after the target: ``(times (M,),
+    states (M, 9), bounces (B, 3))`` with the bounce positions before the end.
+    """
     trajectory = Trajectory(plan.ball_state, ball)
     end = plan.time_of_arrival + after_target
     times = np.linspace(0.0, end, samples)

@@ -1,4 +1,5 @@
-"""Figures in the style of the paper, written as PNG files (matplotlib's Agg renderer).
+"""
+Figures in the style of the paper, written as PNG files (matplotlib's Agg renderer).
 
 Each function takes numpy data and an output path and draws one figure of a fixed size at
 :data:`DPI`, so every PNG of a kind has the same pixel size (width x height,
@@ -16,12 +17,11 @@ from __future__ import annotations
 from itertools import cycle
 from pathlib import Path
 
-import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Ellipse
-
+import numpy as np
 from turtle_kick.shot_analysis import distance_to_path, plate_coordinates
 
 DPI = 100
@@ -58,7 +58,8 @@ def _ellipse(mean, covariance, colour) -> Ellipse:
 
 def impact_figure(path, targets, impacts, hit_radius: float | None = None,
                   title: str = '') -> Path:
-    """Fig. 12/13: impacts on the plate, one panel per target distance.
+    """
+    Fig. 12/13: impacts on the plate, one panel per target distance.
 
     ``targets`` (T, 3) in base_link; ``impacts`` a list of T arrays (K_t, 3) where the ball
     crossed each target's plate. Per target: the target cross, the impacts (+),
@@ -111,10 +112,12 @@ def impact_figure(path, targets, impacts, hit_radius: float | None = None,
 
 def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actual_bounces=None,
                       labels=('predicted', 'simulated'), target=None, title: str = '') -> Path:
-    """Fig. 10: side view (horizontal distance from the robot centre, the base_link origin, vs
+    """
+    Fig. 10: side view (horizontal distance from the robot centre, the base_link origin, vs
     height) of a predicted path (N, 3) and, optionally, the actual one (M, 3) with, below, the
     absolute error: each actual position's smallest distance to the predicted path. Bounce
-    points (B, 3) and a ``target`` (3,) are marked."""
+    points (B, 3) and a ``target`` (3,) are marked.
+    """
     def side(points):
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         return np.hypot(points[:, 0], points[:, 1]), points[:, 2]
@@ -155,9 +158,11 @@ def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actu
 
 def map_figure(path, duty_cycles, lever_angles, values, value_label: str, points=None,
                title: str = '') -> Path:
-    """Fig. 9: one initial-state component as a surface over duty cycle (n,) and lever angle
+    """
+    Fig. 9: one initial-state component as a surface over duty cycle (n,) and lever angle
     (m,), ``values`` (n, m); ``points`` (K, 3) of (duty cycle, lever angle, value), e.g. the
-    interaction model's shots, are drawn as dots."""
+    interaction model's shots, are drawn as dots.
+    """
     duty, lever = np.meshgrid(duty_cycles, lever_angles, indexing='ij')
     values = np.asarray(values, dtype=float)
     if values.shape != duty.shape:

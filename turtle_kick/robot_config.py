@@ -5,10 +5,10 @@ import os
 
 from turtle_kick.config import load_section
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.robot import InputBox, Robot
 from turtle_kick.model.robot.contact import BallContact
 from turtle_kick.model.robot.handling import BallHandler
 from turtle_kick.model.robot.lever import ShootingLever
-from turtle_kick.model.robot import InputBox, Robot
 from turtle_kick.model.robot.solenoid import Solenoid
 
 #: Section of robot.yaml -> (field of Robot, parameter dataclass).

@@ -1,4 +1,5 @@
-"""What a shooting experiment measured, in the paper's terms (section V-B, Table I, Fig. 10-13).
+"""
+What a shooting experiment measured, in the paper's terms (section V-B, Table I, Fig. 10-13).
 
 Pure numpy, no physics: points on the plate, the statistics of a target's impacts and the
 Table-I-style table, and two operations on sampled ball paths (their bounces, and the distance
@@ -25,8 +26,10 @@ def plate_coordinates(points, target) -> np.ndarray:
 
 
 def sampled_bounces(points, floor: float) -> np.ndarray:
-    """The lowest sample of each arc of a sampled path (N, 3) that comes within ``floor`` of the
-    ground (ball centre height; pass about the ball radius plus a sample's drop): (B, 3)."""
+    """
+    The lowest sample of each arc of a sampled path (N, 3) that comes within ``floor`` of the
+    ground (ball centre height; pass about the ball radius plus a sample's drop): (B, 3).
+    """
     z = np.asarray(points, dtype=float)[:, 2]
     inner = np.arange(1, len(z) - 1)
     lowest = inner[(z[inner] < z[inner - 1]) & (z[inner] <= z[inner + 1]) & (z[inner] <= floor)]
@@ -34,8 +37,10 @@ def sampled_bounces(points, floor: float) -> np.ndarray:
 
 
 def distance_to_path(points, path) -> np.ndarray:
-    """Smallest distance of each point (M, 3) to the polyline ``path`` (N, 3): Fig. 10's absolute
-    error, which does not care when the ball passes, only whether it does."""
+    """
+    Smallest distance of each point (M, 3) to the polyline ``path`` (N, 3): Fig. 10's absolute
+    error, which does not care when the ball passes, only whether it does.
+    """
     points = np.asarray(points, dtype=float)[:, None, :]
     path = np.asarray(path, dtype=float)
     start, segment = path[:-1], np.diff(path, axis=0)
@@ -47,8 +52,10 @@ def distance_to_path(points, path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TargetStats:
-    """A target's impacts on its plate: the mean error (impact - target), the standard deviation
-    and the share within ``hit_radius``, in metres; NaN where there are too few impacts."""
+    """
+    A target's impacts on its plate: the mean error (impact - target), the standard deviation
+    and the share within ``hit_radius``, in metres; NaN where there are too few impacts.
+    """
 
     target: tuple[float, float, float]
     shots: int
@@ -74,8 +81,10 @@ class TargetStats:
 
 
 def target_stats(target, shots: int, impacts, hit_radius: float) -> TargetStats:
-    """Statistics of ``impacts`` (K, 3), base_link, of ``shots`` shots at ``target``; a shot
-    without an impact counts as a miss."""
+    """
+    Statistics of ``impacts`` (K, 3), base_link, of ``shots`` shots at ``target``; a shot
+    without an impact counts as a miss.
+    """
     target = tuple(float(v) for v in target)
     impacts = np.asarray(impacts, dtype=float).reshape(-1, 3)
     error = plate_coordinates(impacts, target) - plate_coordinates(target, target)
@@ -98,8 +107,10 @@ def _cm(metres: float) -> float:
 
 
 def table(settings: dict[str, list[TargetStats]]) -> str:
-    """Markdown table like the paper's Table I: per target and setting, mean error (x sideways,
-    z height), spread (one standard deviation) in cm and the hit rate."""
+    """
+    Markdown table like the paper's Table I: per target and setting, mean error (x sideways,
+    z height), spread (one standard deviation) in cm and the hit rate.
+    """
     names = list(settings)
     head = ['distance [m]', 'height [m]'] + [f'{n}: {q}' for n in names for q in
                                             ('mean x, z [cm]', 'std x, z [cm]', 'hits')]

@@ -30,8 +30,10 @@ def model_source_hash() -> str:
 
 
 def map_fingerprint(robot: Robot, box: MapBox, form) -> str:
-    """Ties a map to the robot and ball parameters, the box, the basis it was fitted with and
-    the interaction model's code."""
+    """
+    Ties a map to the robot and ball parameters, the box, the basis it was fitted with and
+    the interaction model's code.
+    """
     basis = '.'.join(f'{"".join(map(str, indices))}x{degree}' for indices, degree in form)
     return f'{config.fingerprint(robot, box)}-{model_source_hash()}-{basis}'
 
@@ -42,7 +44,8 @@ def default_map_path() -> Path:
 
 
 def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml', box_file='map.yaml'):
-    """The map at ``path`` (default: the shipped one), checked against the loaded parameters.
+    """
+    The map at ``path`` (default: the shipped one), checked against the loaded parameters.
 
     Returns ``(map, robot)``; raises :class:`~turtle_kick.model.map.static_map.StaticMapError` for a
     map built from other parameters and ConfigError for bad parameter files.

@@ -1,12 +1,13 @@
-"""``turtle-kick bench``: timings of every layer, measured, not asserted by tests.
+"""
+``turtle-kick bench``: timings of every layer, measured, not asserted by tests.
 
 Each section is a module of this package with ``run(quick: bool) -> list[Measurement]``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import importlib
 import time
-from dataclasses import dataclass
 from typing import Callable
 
 SECTIONS = ('free_ball', 'kicker', 'planner', 'nodes')

@@ -4,10 +4,9 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
-
-from turtle_kick.bench import Measurement, best_time, per_call_times
-from turtle_kick.model.ball.aim import aim
+from turtle_kick.bench import best_time, Measurement, per_call_times
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import aim
 from turtle_kick.model.ball.trajectory import Trajectory
 
 SECTION = 'free ball'

@@ -4,8 +4,7 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
-
-from turtle_kick.bench import Measurement, best_time, per_call_times
+from turtle_kick.bench import best_time, Measurement, per_call_times
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.robot_config import load_robot
 

@@ -1,4 +1,5 @@
-"""Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
+"""
+Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
 
 * Latency from a ``kick/target`` message to the ``kicker/lever_angle_cmd`` it causes, across
   processes: the benchmark publishes a target, spins until the command arrives, and repeats
@@ -18,7 +19,6 @@ import tempfile
 import time
 
 import numpy as np
-
 from turtle_kick.bench import Measurement
 from turtle_kick.config import ConfigError
 
@@ -51,7 +51,6 @@ def run(quick: bool) -> list[Measurement]:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from std_msgs.msg import Header
-
     from turtle_kick.model.robot.handling import potentiometers_from_offset
     from turtle_kick.nodes import messages, topics
     from turtle_kick.nodes.processes import start_node

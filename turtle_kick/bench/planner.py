@@ -4,10 +4,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
 from turtle_kick.bench import Measurement, per_call_times
-from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.map.builder import build
+from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.planner import Planner
 from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fingerprint
 

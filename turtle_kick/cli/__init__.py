@@ -1,4 +1,5 @@
-"""The ``turtle-kick`` command (also ``python -m turtle_kick``): the contract in DESIGN.md.
+"""
+The ``turtle-kick`` command (also ``python -m turtle_kick``): the contract in DESIGN.md.
 
 Each subcommand is a module of this package with ``add_parser(subparsers)`` that registers it
 and sets ``func`` to a callable taking the parsed arguments. A user's mistake (a
@@ -26,7 +27,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog='turtle-kick', description=__doc__.splitlines()[0])
+    parser = _Parser(prog='turtle-kick', description=__doc__.strip().splitlines()[0])
     subparsers = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f'turtle_kick.cli.{name.replace("-", "_")}').add_parser(subparsers)

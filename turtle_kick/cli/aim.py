@@ -1,10 +1,17 @@
 """``turtle-kick aim``: the initial ball state that reaches a target (sections II-C, V-B)."""
 from __future__ import annotations
 
-from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, emit, finite_float, fmt
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    emit,
+    finite_float,
+    fmt,
+    UserError,
+)
 from turtle_kick.config import load_section
-from turtle_kick.model.ball.aim import AimLimits, aim
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import aim, AimLimits
 
 
 def add_parser(subparsers) -> None:

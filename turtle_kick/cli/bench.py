@@ -5,9 +5,8 @@ import os
 import platform
 
 import numpy as np
-
 from turtle_kick import bench
-from turtle_kick.cli.common import UserError, add_json_flag, emit
+from turtle_kick.cli.common import add_json_flag, emit, UserError
 
 
 def add_parser(subparsers) -> None:

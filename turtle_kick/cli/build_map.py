@@ -1,12 +1,11 @@
 """``turtle-kick build-map``: fit the static map (eq. 24-26) to shots of the interaction model."""
 from __future__ import annotations
 
-import time
 from pathlib import Path
+import time
 
 from tqdm import tqdm
-
-from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, add_robot_flag, emit
+from turtle_kick.cli.common import add_config_flags, add_json_flag, add_robot_flag, emit, UserError
 from turtle_kick.model.map import static_map
 from turtle_kick.model.map.builder import build
 from turtle_kick.robot_config import load_robot

@@ -5,8 +5,8 @@ import argparse
 import json
 import math
 import sys
-import numpy as np
 
+import numpy as np
 from turtle_kick.jsonable import to_jsonable
 
 

@@ -1,11 +1,11 @@
 """``turtle-kick demo``: the paper's shooting experiment (section V-B) in simulation over DDS."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 from turtle_kick import demo
-from turtle_kick.cli.common import UserError, add_json_flag, emit
+from turtle_kick.cli.common import add_json_flag, emit, UserError
 
 MAX_SHOTS = 1000
 

@@ -1,8 +1,15 @@
 """``turtle-kick handler``: ball position from the handler potentiometers, or back (eq. 18)."""
 from __future__ import annotations
 
-from turtle_kick.cli.common import (UserError, add_config_flags, add_json_flag, add_robot_flag, emit,
-                                     finite_float, fmt)
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    add_robot_flag,
+    emit,
+    finite_float,
+    fmt,
+    UserError,
+)
 from turtle_kick.model.robot import handling
 from turtle_kick.robot_config import load_robot
 

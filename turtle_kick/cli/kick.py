@@ -3,8 +3,15 @@ from __future__ import annotations
 
 import math
 
-from turtle_kick.cli.common import (UserError, add_config_flags, add_json_flag, add_robot_flag, emit,
-                                     finite_float, fmt)
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    add_robot_flag,
+    emit,
+    finite_float,
+    fmt,
+    UserError,
+)
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.robot_config import load_robot
 

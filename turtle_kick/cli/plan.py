@@ -1,10 +1,18 @@
 """``turtle-kick plan``: robot commands for a target, as the kick_planner node computes them."""
 from __future__ import annotations
 
-from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, add_robot_flag, emit, finite_float, fmt
-from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    add_robot_flag,
+    emit,
+    finite_float,
+    fmt,
+    UserError,
+)
 from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.model.map.static_map import StaticMapError
+from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.planner import Planner, PlannerSettings
 from turtle_kick.static_map_file import load_checked_map
 

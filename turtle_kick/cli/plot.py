@@ -5,14 +5,19 @@ import math
 from pathlib import Path
 
 import numpy as np
-
 from turtle_kick import plots
-from turtle_kick.cli.common import (UserError, add_config_flags, add_json_flag, add_robot_flag, emit,
-                                     finite_float)
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    add_robot_flag,
+    emit,
+    finite_float,
+    UserError,
+)
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.robot.kicker import kick
-from turtle_kick.model.map.static_map import OUTPUTS, StaticMapError
 from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.map.static_map import OUTPUTS, StaticMapError
+from turtle_kick.model.robot.kicker import kick
 from turtle_kick.robot_config import load_robot
 from turtle_kick.static_map_file import load_checked_map
 

@@ -2,11 +2,16 @@
 from __future__ import annotations
 
 import numpy as np
-
-from turtle_kick.cli.common import UserError, add_config_flags, add_json_flag, emit, finite_float, fmt
+from turtle_kick.cli.common import (
+    add_config_flags,
+    add_json_flag,
+    emit,
+    finite_float,
+    fmt,
+    UserError,
+)
 from turtle_kick.config import load_section
-from turtle_kick.model.ball import automaton
-from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball import automaton, Ball
 from turtle_kick.model.ball.trajectory import Trajectory
 
 

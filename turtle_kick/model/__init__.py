@@ -1,4 +1,5 @@
-"""Pure physics of the ball and the kicker (numpy/scipy only, vectorised over batches).
+"""
+Pure physics of the ball and the kicker (numpy/scipy only, vectorised over batches).
 
 States are arrays of shape (..., 9): ``[x y z vx vy vz wx wy wz]`` in a right-handed frame with
 z up (REP 103 ``base_link``), SI units, z the height of the ball centre (a ball on the floor has

@@ -1,4 +1,5 @@
-"""kick_planner: target + sensor values -> lever angle, then duty-cycle command (DESIGN.md).
+"""
+kick_planner: target + sensor values -> lever angle, then duty-cycle command (DESIGN.md).
 
 A shot is a small state machine, driven by the target callback and a check timer:
 
@@ -32,13 +33,12 @@ import traceback
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
-
 from turtle_kick import planner as shot_planner
 from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
-from turtle_kick.nodes.parameters import NodeConfigError, Param, declare
+from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
-from turtle_kick.planner import Planner, PlannerSettings, ShotPlan, predicted_path
+from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
 PARAMETERS = (
@@ -51,7 +51,7 @@ PARAMETERS = (
     Param('route', 'direct', f'inversion route, one of {", ".join(ROUTES)}'),
     Param('compensate', True, 'use the measured capacitor voltage and re-solve the duty cycle '
           'for the measured lever angle before firing (false: as the paper did, plan at the '
-          'nominal voltage and fire the first step\'s duty cycle)'),
+          "nominal voltage and fire the first step's duty cycle)"),
     Param('max_sensor_age', 0.2, 'oldest sensor value a plan may use', 's', 0.001, 10.0),
     Param('lever_tolerance', 0.05, 'largest difference between the measured and the commanded '
           'lever angle at which the lever counts as arrived', 'rad', 0.0, 1.0),

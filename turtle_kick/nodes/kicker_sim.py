@@ -1,4 +1,5 @@
-"""kicker_sim: the robot's kicker and ball handler, simulated with the full interaction model.
+"""
+kicker_sim: the robot's kicker and ball handler, simulated with the full interaction model.
 
 What it simulates (all in ``frame_id``, the base_link the target was given in):
 
@@ -31,14 +32,13 @@ import math
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
-
 from turtle_kick.model.ball.geometry import plane_crossing
-from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
-from turtle_kick.model.map.inversion import rotate
-from turtle_kick.model.robot.kicker import kick
 from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
+from turtle_kick.model.robot.kicker import kick
 from turtle_kick.nodes import messages, topics
-from turtle_kick.nodes.parameters import NodeConfigError, Param, declare
+from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.robot_config import load_robot
 

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Path
+import numpy as np
 from std_msgs.msg import ColorRGBA, Float64, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -69,7 +69,8 @@ def _points(xyz) -> list[Point]:
 
 def shot_markers(header: Header, target, states=None, bounces=None, ball_radius: float = 0.1155
                  ) -> MarkerArray:
-    """Target (green if planned, red if rejected), predicted path and bounce points.
+    """
+    Target (green if planned, red if rejected), predicted path and bounce points.
 
     Without ``states`` (a rejected target) the path and bounce markers are deleted.
     """

@@ -1,4 +1,5 @@
-"""Declared node parameters: a description with the unit, a range, read once at start-up.
+"""
+Declared node parameters: a description with the unit, a range, read once at start-up.
 
 Every parameter is declared with a ParameterDescriptor whose FloatingPointRange or IntegerRange
 makes rclpy refuse an out-of-range value from ``--params-file`` or ``-p`` at declaration. The
@@ -44,7 +45,8 @@ class Param:
 
 
 def declare(node, params: tuple[Param, ...]) -> dict:
-    """Declare ``params`` on ``node`` and return their values by name.
+    """
+    Declare ``params`` on ``node`` and return their values by name.
 
     Raises :class:`NodeConfigError` naming the parameter, its range and unit for a value of the
     wrong type or out of range.

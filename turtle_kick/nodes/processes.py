@@ -1,4 +1,5 @@
-"""Start and stop the node executables as separate processes (for the tests and the benchmark).
+"""
+Start and stop the node executables as separate processes (for the tests and the benchmark).
 
 A node is started through its installed executable with a private environment (the caller's,
 which must already hold ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE and ROS_LOG_DIR), its
@@ -8,20 +9,22 @@ SIGINT as a user's Ctrl-C would.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 PACKAGE = 'turtle_kick'
 
 
 def node_executable(name: str) -> str:
-    """The installed executable ``name``: the console script next to the interpreter (pip), else
-    ``<prefix>/lib/turtle_kick/<name>``, the ament layout that ``ros2 run`` uses (colcon)."""
+    """
+    The installed executable ``name``: the console script next to the interpreter (pip), else
+    ``<prefix>/lib/turtle_kick/<name>``, the ament layout that ``ros2 run`` uses (colcon).
+    """
     found = shutil.which(name, path=str(Path(sys.executable).parent))
     ament = Path(sys.prefix) / 'lib' / PACKAGE / name
     if found is None and ament.is_file() and os.access(ament, os.X_OK):

@@ -1,4 +1,5 @@
-"""``main`` of a node executable: ``--help``, spin, and a clean exit on SIGINT.
+"""
+``main`` of a node executable: ``--help``, spin, and a clean exit on SIGINT.
 
 Exit codes: 0 after SIGINT/SIGTERM (rclpy's signal handler shuts the context down and the spin
 ends with ExternalShutdownException, or KeyboardInterrupt if the signal came first), 2 for a
@@ -12,7 +13,6 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
-
 from turtle_kick.config import ConfigError
 from turtle_kick.model.map.static_map import StaticMapError
 from turtle_kick.nodes.parameters import NodeConfigError
@@ -22,7 +22,8 @@ EPILOG = ('ROS arguments follow --ros-args: -p NAME:=VALUE, --params-file FILE (
 
 
 def run_node(node_class, name: str, params, args: list[str] | None = None) -> int:
-    """Create ``node_class()`` and spin it until shutdown; returns the exit code.
+    """
+    Create ``node_class()`` and spin it until shutdown; returns the exit code.
 
     ``params`` (the node's :class:`~turtle_kick.nodes.parameters.Param` tuple) is listed by
     ``--help``.
@@ -30,7 +31,7 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
     args = sys.argv if args is None else args
     listing = '\n'.join(f'  {p.name} (default {p.default!r}): {p.descriptor().description}'
                         for p in params)
-    parser = argparse.ArgumentParser(prog=name, description=node_class.__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog=name, description=node_class.__doc__.strip().splitlines()[0],
                                      epilog=f'{EPILOG.format(name=name)}\n\nparameters:\n{listing}',
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(remove_ros_args(args)[1:])

@@ -1,4 +1,5 @@
-"""The free ball (paper section II): flight, bounce, the hybrid automaton, geometry and aim.
+"""
+The free ball (paper section II): flight, bounce, the hybrid automaton, geometry and aim.
 
 :class:`Ball` (Table II) is re-exported here, so ``from turtle_kick.model.ball import Ball``.
 """

@@ -1,4 +1,5 @@
-"""The inverse of the free-ball model: a 3-D target -> the initial ball state (sections II-C, V-B).
+"""
+The inverse of the free-ball model: a 3-D target -> the initial ball state (sections II-C, V-B).
 
 The ball is kicked from the floor (z = R_b) at a horizontal position p_0 with an assumed spin
 w_0. Let D be the target's horizontal offset from p_0 and h = z_target - R_b.
@@ -25,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from turtle_kick.model.ball import Ball
 
 APEX = 'apex'
@@ -50,7 +50,8 @@ class AimLimits:
 
 @dataclass(frozen=True)
 class AimResult:
-    """Initial ball states for a batch of targets; unreachable ones are NaN with a reason.
+    """
+    Initial ball states for a batch of targets; unreachable ones are NaN with a reason.
 
     ``ball_state`` (..., 9), ``time_of_arrival`` (...), ``reachable`` (...) bool, ``strategy``
     and ``reason`` (...) object arrays of str ('' where not applicable; plain str for a single
@@ -145,7 +146,8 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
 
 def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         ball_position=(0.0, 0.0), spin=(0.0, 0.0, 0.0)) -> AimResult:
-    """Initial ball state whose path passes through ``target`` (..., 3) after ``bounces`` bounces.
+    """
+    Initial ball state whose path passes through ``target`` (..., 3) after ``bounces`` bounces.
 
     ``ball_position`` (..., 2) is where the ball lies on the floor, ``spin`` (..., 3) the spin
     the kick is assumed to give (only bounces feel it). Raises ValueError for non-finite input

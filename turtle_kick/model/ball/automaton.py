@@ -1,4 +1,5 @@
-"""The hybrid automaton of Fig. 3 run event by event: flight (eq. 1) to the guard z = R_b, then
+"""
+The hybrid automaton of Fig. 3 run event by event: flight (eq. 1) to the guard z = R_b, then
 the reset map (eq. 12). It applies the bounce law at every bounce rather than relying on the
 closed form's shortcuts, so it is both the list of bounce events a user sees and the reference
 the closed form (:mod:`turtle_kick.model.ball.trajectory`) is tested against.
@@ -8,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import grip_bounce
 from turtle_kick.model.ball.flight import propagate, time_to_floor
@@ -16,7 +16,8 @@ from turtle_kick.model.ball.flight import propagate, time_to_floor
 
 @dataclass(frozen=True)
 class BounceEvents:
-    """Bounces of a batch of N states, padded to E events.
+    """
+    Bounces of a batch of N states, padded to E events.
 
     ``time`` (N, E), ``before`` and ``after`` (N, E, 9); ``count`` (N,) valid events per state
     (the rest are NaN); ``landed`` (N,) whether the last valid event is the landing (the ball

@@ -1,4 +1,5 @@
-"""The grip bounce of a spinning ball on the floor (paper eq. 2-14, in vector form).
+"""
+The grip bounce of a spinning ball on the floor (paper eq. 2-14, in vector form).
 
 With n = (0, 0, 1) the floor normal, the impulse balance (eq. 3-8) and the no-slip condition
 at take-off (eq. 10-11) give, in any right-handed z-up frame (DESIGN.md):
@@ -16,12 +17,12 @@ out in its own frame.
 from __future__ import annotations
 
 import numpy as np
-
 from turtle_kick.model.ball import Ball
 
 
 def tangential_bounce(vx, vy, wx, wy, ball: Ball):
-    """Horizontal velocity and spin after a grip bounce, component by component (eq. 12-14).
+    """
+    Horizontal velocity and spin after a grip bounce, component by component (eq. 12-14).
 
     (w x n) = (w_y, -w_x) and (n x v) = (-v_y, v_x) for n = (0, 0, 1). Returns
     ``(vx+, vy+, wx+, wy+)``.
@@ -49,7 +50,8 @@ def bounce_matrix(ball: Ball) -> np.ndarray:
 
 
 def contact_angular_momentum(q, ball: Ball) -> np.ndarray:
-    """Angular momentum about the floor contact point, alpha m R^2 w + m R (n x v). (..., 3).
+    """
+    Angular momentum about the floor contact point, alpha m R^2 w + m R (n x v). (..., 3).
 
     Only its horizontal components are conserved by a bounce (the normal impulse has an arm).
     """

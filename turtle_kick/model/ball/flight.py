@@ -8,7 +8,8 @@ POSITION, VELOCITY, SPIN = slice(0, 3), slice(3, 6), slice(6, 9)
 
 
 def propagate(q, t, gravity: float) -> np.ndarray:
-    """State after a free flight of duration ``t`` (eq. 1 integrated; spin is constant).
+    """
+    State after a free flight of duration ``t`` (eq. 1 integrated; spin is constant).
 
     ``q`` has shape (..., 9); ``t`` broadcasts against ``q.shape[:-1]``. Returns (..., 9).
     """
@@ -24,7 +25,8 @@ def propagate(q, t, gravity: float) -> np.ndarray:
 
 
 def time_to_floor(z, vz, radius: float, gravity: float) -> tuple[np.ndarray, np.ndarray]:
-    """Time until the ball centre, at height ``z`` moving up at ``vz``, comes down to z = R_b,
+    """
+    Time until the ball centre, at height ``z`` moving up at ``vz``, comes down to z = R_b,
     and its impact speed there.
 
     Solves z + vz t - g t^2 / 2 = R_b for its later root, so a ball on the floor moving up

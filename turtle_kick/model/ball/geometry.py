@@ -1,4 +1,5 @@
-"""Where and when a ball path meets the things a planner cares about (section V-B).
+"""
+Where and when a ball path meets the things a planner cares about (section V-B).
 
 All queries take a :class:`~turtle_kick.model.ball.trajectory.Trajectory` and are exact: the
 horizontal motion is linear before and after the first bounce, the height a parabola per arc.
@@ -7,7 +8,6 @@ Results have the trajectory's batch shape; ``inf`` means never.
 from __future__ import annotations
 
 import numpy as np
-
 from turtle_kick.model.ball.trajectory import Trajectory
 
 
@@ -25,7 +25,8 @@ def first_root_after(a, b, c, start):
 
 
 def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.ndarray:
-    """First time the ball's horizontal distance from ``center`` (..., 2) equals ``distance``.
+    """
+    First time the ball's horizontal distance from ``center`` (..., 2) equals ``distance``.
 
     ``center`` defaults to where the ball was kicked; with the robot centre it gives the time
     the ball reaches a target's range, whatever the robot's heading.
@@ -44,8 +45,10 @@ def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.n
 
 
 def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndarray]:
-    """First time the ball centre reaches the vertical plane through ``point`` with horizontal
-    ``normal`` (pointing the way the ball travels), and the state then. ((...), (..., 9))."""
+    """
+    First time the ball centre reaches the vertical plane through ``point`` with horizontal
+    ``normal`` (pointing the way the ball travels), and the state then. ((...), (..., 9)).
+    """
     point = np.asarray(point, dtype=float)
     normal = np.asarray(normal, dtype=float)[..., 0:2]
     normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
@@ -64,7 +67,8 @@ def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndar
 
 
 def closest_approach(traj: Trajectory, point, max_arcs: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """Time and distance of the ball centre's closest approach to a 3-D ``point`` over the first
+    """
+    Time and distance of the ball centre's closest approach to a 3-D ``point`` over the first
     ``max_arcs`` arcs and the roll after them. ((...), (...)).
 
     On each arc the squared distance is a quartic in tau; its stationary points are the real

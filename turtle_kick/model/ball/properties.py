@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Ball:
-    """Ball and floor parameters of the free-ball model (section II).
+    """
+    Ball and floor parameters of the free-ball model (section II).
 
     ``restitution`` is eps_z of eq. (2); ``alpha`` sets I_G = alpha m R_b^2 (eq. 4);
     ``spin_z_restitution`` is the factor eq. (9) applies to the spin about z at a bounce (the

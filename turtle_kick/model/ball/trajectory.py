@@ -1,4 +1,5 @@
-"""The bouncing ball in closed form: bounce times and the state at any time (eq. 15-17, corrected).
+"""
+The bouncing ball in closed form: bounce times and the state at any time (eq. 15-17, corrected).
 
 The hybrid automaton of Fig. 3 alternates free flight (eq. 1) and grip bounces (eq. 12). Its
 run has a closed form, derived here rather than copied from eq. (16-17), which are loose:
@@ -21,7 +22,6 @@ the landing bounce, arcs 1 .. K-1 are flights and arc K is the roll.
 from __future__ import annotations
 
 import numpy as np
-
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
@@ -40,7 +40,8 @@ def landing_bounce(impact_speed, ball: Ball) -> np.ndarray:
 
 
 class Trajectory:
-    """Closed-form run of the hybrid automaton (Fig. 3) for a batch of initial states.
+    """
+    Closed-form run of the hybrid automaton (Fig. 3) for a batch of initial states.
 
     ``q0`` has shape (..., 9) (the batch shape is ``q0.shape[:-1]``); every per-state quantity
     below has the batch shape. Times are measured from the kick.

@@ -5,10 +5,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-
 from turtle_kick.model.map import static_map
-from turtle_kick.model.robot.kicker import kick
 from turtle_kick.model.robot import Robot
+from turtle_kick.model.robot.kicker import kick
 
 
 @dataclass(frozen=True)

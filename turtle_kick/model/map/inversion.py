@@ -1,4 +1,5 @@
-"""Inputs that put the ball through a target: the inverse of the static map (paper eq. 23).
+"""
+Inputs that put the ball through a target: the inverse of the static map (paper eq. 23).
 
 With the ball offset and capacitor voltage measured, the map reduces to q0(d, theta) of the duty
 cycle d and lever angle theta (eq. 25, :meth:`StaticMap.reduce`). The robot can also turn: a turn
@@ -26,9 +27,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from turtle_kick.model.ball.aim import AimLimits, aim
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import aim, AimLimits
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
@@ -47,7 +47,8 @@ _MAX_STEP = 0.1
 
 @dataclass(frozen=True)
 class Solution:
-    """Robot inputs for one target and what the map predicts they do.
+    """
+    Robot inputs for one target and what the map predicts they do.
 
     ``ball_state`` is q0 in base_link after the robot has turned by ``aim_yaw``; ``miss`` [m]
     the predicted distance from the target in the vertical plane at its range; ``on_bound``
@@ -75,7 +76,8 @@ def rotate(q, yaw):
 
 
 def path_at_range(q0, target, bounces: int, ball: Ball):
-    """Where paths (..., 9) meet the target's range from the robot centre, if on arc ``bounces``.
+    """
+    Where paths (..., 9) meet the target's range from the robot centre, if on arc ``bounces``.
 
     Returns ``(height_error, yaw, time, valid)``: the ball's height there minus the target's,
     the turn that lines the crossing up with the target, the time, and whether the crossing
@@ -116,9 +118,11 @@ class Inverter:
 
     def __init__(self, reduced: ReducedMap, ball: Ball, limits: AimLimits = AimLimits(),
                  grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0)):
-        """``reserve``: how far the first step keeps (duty cycle, lever angle) from the box's
+        """
+        ``reserve``: how far the first step keeps (duty cycle, lever angle) from the box's
         upper duty bound and from both lever bounds, so the second step can still make up for
-        a lever that settles off its command or a low capacitor."""
+        a lever that settles off its command or a low capacitor.
+        """
         self.reduced, self.ball, self.limits = reduced, ball, limits
         self._full_box = (reduced.lower, reduced.upper)
         self._first_step_box = (reduced.lower + [0.0, reserve[1]], reduced.upper - np.asarray(reserve))
@@ -168,8 +172,10 @@ class Inverter:
         return u
 
     def _error_and_gradient(self, u, target, bounces):
-        """e(u), de/du (chain rule: finite differences of the path in q0, the map's analytic
-        Jacobian) and the map's q0 and Jacobian; None if the path misses arc k."""
+        """
+        e(u), de/du (chain rule: finite differences of the path in q0, the map's analytic
+        Jacobian) and the map's q0 and Jacobian; None if the path misses arc k.
+        """
         q, jac = self.reduced.predict(u), self.reduced.jacobian(u)
         error, _, _, valid = path_at_range(np.vstack([q, q + np.diag(_Q_STEPS)]), target,
                                            bounces, self.ball)
@@ -188,9 +194,11 @@ class Inverter:
         return self.grid_inputs[np.argmin(np.where(valid, cost, np.inf))]
 
     def _direct_solve(self, u, target, bounces: int, want_z: float, box):
-        """Newton on r(u) = [e(u), T (v_z0(u) - v_z0*)], T = 0.1 s, with a backtracking line
+        """
+        Newton on r(u) = [e(u), T (v_z0(u) - v_z0*)], T = 0.1 s, with a backtracking line
         search that keeps the path on arc k; where it runs into a bound of U, Newton on e alone
-        along the input that is still free. Returns u or None."""
+        along the input that is still free. Returns u or None.
+        """
         free = None                                          # both inputs free
 
         def residual(found, u):
@@ -232,8 +240,10 @@ class Inverter:
         return u
 
     def solve_duty(self, lever_angle: float, target, bounces: int, duty_cycle: float):
-        """The second step of a shot: the duty cycle for a lever angle that is now fixed, over
-        the whole box."""
+        """
+        The second step of a shot: the duty cycle for a lever angle that is now fixed, over
+        the whole box.
+        """
         box = self._full_box
         u = self._clip(np.array([duty_cycle, lever_angle]), box)
         for _ in range(10):                                  # Newton on e(d)
@@ -244,8 +254,10 @@ class Inverter:
         return self.evaluate(u, target, bounces, 'direct')
 
     def evaluate(self, u, target, bounces: int, route: str, box=None) -> Solution | None:
-        """What inputs u do to the ball; None if the path never reaches the target on arc k.
-        ``box`` is the one u was solved in (default: the whole map), for ``on_bound``."""
+        """
+        What inputs u do to the ball; None if the path never reaches the target on arc k.
+        ``box`` is the one u was solved in (default: the whole map), for ``on_bound``.
+        """
         q = self.reduced.predict(u)
         error, yaw, t, valid = path_at_range(q, target, bounces, self.ball)
         if not valid:
@@ -254,7 +266,8 @@ class Inverter:
                         float(abs(error)), self._on_bound(u, self._full_box if box is None else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
-        """Inputs for ``target`` (3,) in base_link after ``bounces`` bounces.
+        """
+        Inputs for ``target`` (3,) in base_link after ``bounces`` bounces.
 
         Returns ``(solution, reason)``: a :class:`Solution` (None when unreachable) and why not.
         ``spin`` is the spin the paper's route assumes for q0*.

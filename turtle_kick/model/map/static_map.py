@@ -1,4 +1,5 @@
-"""The static map from robot inputs to the ball's initial state (paper section IV, eq. 24-26).
+"""
+The static map from robot inputs to the ball's initial state (paper section IV, eq. 24-26).
 
 The inputs are u = (duty cycle, lever angle, ball offset x, ball offset y, capacitor voltage);
 the paper's map has the first four, and this one adds the capacitor voltage, the error source
@@ -13,10 +14,10 @@ duty cycle and lever angle collapses the map to the paper's matrix P of eq. (25)
 """
 from __future__ import annotations
 
-import itertools
-import json
 from dataclasses import dataclass
 from functools import cached_property
+import itertools
+import json
 from pathlib import Path
 
 import numpy as np
@@ -45,8 +46,10 @@ def _group_exponents(indices, degree, n_inputs):
 
 
 def exponents(form, n_inputs: int = len(INPUTS)) -> np.ndarray:
-    """Exponents (n_terms, n_inputs) of the product basis of ``form``: every product of one
-    monomial from each group."""
+    """
+    Exponents (n_terms, n_inputs) of the product basis of ``form``: every product of one
+    monomial from each group.
+    """
     terms = np.zeros((1, n_inputs), dtype=np.int64)
     for indices, degree in form:
         group = _group_exponents(indices, degree, n_inputs)
@@ -90,8 +93,10 @@ class StaticMap:
         return monomials(scale(u, self.lower, self.upper), self.powers) @ self.coefficients
 
     def reduce(self, offset_x: float, offset_y: float, voltage: float) -> 'ReducedMap':
-        """The map with the ball offset and voltage fixed: eq. (25)'s P for the duty cycle and
-        lever angle alone."""
+        """
+        The map with the ball offset and voltage fixed: eq. (25)'s P for the duty cycle and
+        lever angle alone.
+        """
         powers = self.powers
         pair_powers, slot = self._pairs
         fixed = scale([0.0, 0.0, offset_x, offset_y, voltage], self.lower, self.upper)
@@ -192,8 +197,10 @@ def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:
 
 
 def fit_quality(static_map: StaticMap, inputs, states) -> dict:
-    """Per component on held-out shots: R^2, RMS error, and the RMS error as a share of the RMS
-    ball speed."""
+    """
+    Per component on held-out shots: R^2, RMS error, and the RMS error as a share of the RMS
+    ball speed.
+    """
     predicted = static_map.predict(inputs)
     states = np.asarray(states, dtype=float)
     error = predicted - states

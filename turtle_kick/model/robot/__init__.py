@@ -1,4 +1,5 @@
-"""The robot-ball interaction (paper section III): handler, solenoid, lever, contact, kicker.
+"""
+The robot-ball interaction (paper section III): handler, solenoid, lever, contact, kicker.
 
 :class:`Robot` and :class:`InputBox` (eq. 23's U) are re-exported here.
 """

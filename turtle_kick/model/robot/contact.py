@@ -1,4 +1,5 @@
-"""The ball as a mass-spring-damper with Coulomb friction at its surface (eq. 20-22, app. C-D).
+"""
+The ball as a mass-spring-damper with Coulomb friction at its surface (eq. 20-22, app. C-D).
 
 Normal force (eq. 20). With the indentation delta = R_b - |n_b|, n_b = r_b - r_t (tip -> ball
 centre), and its rate delta_dot = -(dn_b/dt . n_hat), eq. (20) is
@@ -32,8 +33,8 @@ the ball is (-R_b n_hat) x F_f, with I_G = alpha m R_b^2.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 #: Slip speed [m/s] below which a contact counts as stuck: a numerical tolerance, far below the
 #: metres per second a kick slips at.
@@ -46,7 +47,8 @@ class OverdampedError(ValueError):
 
 @dataclass(frozen=True)
 class BallContact:
-    """Contact properties of the ball against the lever tip (a pin) and a plate or the floor.
+    """
+    Contact properties of the ball against the lever tip (a pin) and a plate or the floor.
 
     ``pressure`` is the ball's overpressure [Pa]; the spring constants are linear in it
     (Fig. 8) with ``*_slope`` [N/m/Pa] and ``*_offset`` [N/m]. ``pin_restitution`` is the COR
@@ -122,7 +124,8 @@ def normal_force(indentation, rate, stiffness: float, damping: float):
 
 
 def coulomb_friction(slip, stick_force, capacity, sticking):
-    """Friction on the ball (3 components) by eq. (21) with stick and slip.
+    """
+    Friction on the ball (3 components) by eq. (21) with stick and slip.
 
     ``slip`` is the tangential slip velocity of the ball's surface over the tip, ``stick_force``
     the tangential force that would keep it from changing, ``capacity`` = mu |F_b| and

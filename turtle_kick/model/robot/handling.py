@@ -1,4 +1,5 @@
-"""Ball handler: potentiometers -> lever angles -> ball position, and back (section III-A, app. B).
+"""
+Ball handler: potentiometers -> lever angles -> ball position, and back (section III-A, app. B).
 
 Two levers carry a wheel each. Lever ``k`` turns about a horizontal hinge at ``h_k``; seen from
 above it points forward and inward at 30 degrees to the forward axis (paper: "under an angle of
@@ -21,8 +22,8 @@ right one. All functions broadcast over leading batch dimensions.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -35,7 +36,8 @@ class HandlerError(ValueError):
 
 @dataclass(frozen=True)
 class BallHandler:
-    """Geometry and potentiometer calibration of the two handler levers.
+    """
+    Geometry and potentiometer calibration of the two handler levers.
 
     ``hinge`` is the left hinge (x, y, z) [m]; the right one is its mirror image in the x-z
     plane. ``angle_range`` is the calibrated (mechanical) lever angle range [rad]; a lever at or
@@ -87,7 +89,8 @@ def wheel_centre(handler: BallHandler, lever: int, angle) -> np.ndarray:
 
 
 def ball_position(handler: BallHandler, radius: float, left_angle, right_angle) -> np.ndarray:
-    """Ball centre (..., 3) from the two lever angles [rad]: eq. (18), corrected.
+    """
+    Ball centre (..., 3) from the two lever angles [rad]: eq. (18), corrected.
 
     Raises :class:`HandlerError` when a lever is outside its calibrated range, holds no ball,
     or the two spheres do not meet on the plane z = R_b.
@@ -120,7 +123,8 @@ def ball_position(handler: BallHandler, radius: float, left_angle, right_angle) 
 
 
 def lever_angle(handler: BallHandler, radius: float, lever: int, ball_xy) -> np.ndarray:
-    """Angle [rad] at which ``lever``'s wheel touches a floor ball at ``ball_xy`` (..., 2).
+    """
+    Angle [rad] at which ``lever``'s wheel touches a floor ball at ``ball_xy`` (..., 2).
 
     With q = r_b - h, eq. (18) for one lever reads a cos(gamma) + b sin(gamma) = c with
     a = q . u, b = q_z, c = (|q|^2 + l_a^2 - (R_b + R_w)^2) / (2 l_a); of its two roots the wheel
@@ -175,15 +179,18 @@ def ball_from_potentiometers(handler: BallHandler, radius: float, left_volts, ri
 
 def potentiometers_from_offset(handler: BallHandler, radius: float, offset_xy
                                ) -> tuple[np.ndarray, ...]:
-    """The (left, right) potentiometer voltages a ball at ``offset_xy`` (..., 2) from the
-    nominal position produces: the forward direction, for the simulator."""
+    """
+    The (left, right) potentiometer voltages a ball at ``offset_xy`` (..., 2) from the
+    nominal position produces: the forward direction, for the simulator.
+    """
     ball_xy = nominal_ball_position(handler, radius)[:2] + np.asarray(offset_xy, float)
     angles = [lever_angle(handler, radius, lever, ball_xy) for lever in range(2)]
     return volts_from_angles(handler, *angles)
 
 
 def fit_calibration(volts, angles) -> tuple[float, float]:
-    """Least-squares ``(gain, offset)`` of ``angle = gain * volts + offset`` for one lever.
+    """
+    Least-squares ``(gain, offset)`` of ``angle = gain * volts + offset`` for one lever.
 
     Needs at least two measurements at different voltages (appendix B).
     """

@@ -1,4 +1,5 @@
-"""Fixed-step RK4 for a batch of hybrid automata, with located mode switches.
+"""
+Fixed-step RK4 for a batch of hybrid automata, with located mode switches.
 
 Every row of the batch is one system with its own time, continuous state ``y`` (n_state,),
 discrete modes (n_modes,) and constant parameters (n_params,), all stored column-wise as
@@ -52,7 +53,8 @@ class HybridSystem(Protocol):
 
 
 def integrate(system: HybridSystem, y, modes, params, horizon: float):
-    """Integrate every row from t = 0 until it is finished or reaches ``horizon`` [s].
+    """
+    Integrate every row from t = 0 until it is finished or reaches ``horizon`` [s].
 
     Returns the final states, modes and times of all rows (copies of the inputs' shapes).
     """
@@ -111,7 +113,8 @@ def _hermite(y0, f0, y1, f1, theta, dt):
 
 def _switch_at_crossing(system, y0, f0, aux0, y1, f1, g0, g1, crossed, modes, params, dt, t,
                         ids):
-    """Locate the earliest guard crossing of each row, step there and switch its mode.
+    """
+    Locate the earliest guard crossing of each row, step there and switch its mode.
 
     The crossing is found on the step's Hermite interpolant; the row is then re-stepped there
     by RK4. Returns the shortened steps, the states, rates and aux values after the switch, and

@@ -1,4 +1,5 @@
-"""The shot from trigger to release: robot inputs -> initial ball state q0 (section III).
+"""
+The shot from trigger to release: robot inputs -> initial ball state q0 (section III).
 
 One shot is a hybrid automaton (Fig. 4) with the continuous state
 
@@ -42,18 +43,16 @@ The lever moves in the plane y = 0; an off-centre ball (offset y) is hit off its
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
-
 from turtle_kick.model.robot import contact as contact_law
-from turtle_kick.model.robot import hybrid_rk4
+from turtle_kick.model.robot import hybrid_rk4, Robot
 from turtle_kick.model.robot import lever as lever_model
 from turtle_kick.model.robot import solenoid as solenoid_model
 from turtle_kick.model.robot.contact import STICK_SLIP_SPEED
 from turtle_kick.model.robot.handling import nominal_ball_position
-from turtle_kick.model.robot import Robot
 
 #: RK4 step [s] during contact (contact half-period ~8 ms); halving it changes q0 by less than
 #: 1e-4 relative (see the tests). Without contact the flow is slower (coil L/R = 2 ms), so the
@@ -83,7 +82,8 @@ SLIP_STEP_FRACTION = 0.9
 
 @dataclass(frozen=True)
 class Shot:
-    """Outcome of a batch of shots, each array with the inputs' broadcast shape in front.
+    """
+    Outcome of a batch of shots, each array with the inputs' broadcast shape in front.
 
     ``ball_state`` (..., 9) is q0: the ball's state when it last left the tip, or at the end if
     it never did. ``release_time`` [s] is that instant after the trigger (nan if never touched),
@@ -110,7 +110,8 @@ class Shot:
 
 def kick(robot: Robot, duty_cycle, lever_angle, ball_offset_x=0.0, ball_offset_y=0.0,
          capacitor_voltage=None, *, step: float = STEP, horizon: float = HORIZON) -> Shot:
-    """Simulate shots for the inputs (scalars or arrays that broadcast together).
+    """
+    Simulate shots for the inputs (scalars or arrays that broadcast together).
 
     ``capacitor_voltage`` defaults to the solenoid's nominal voltage. Raises ValueError for
     inputs outside ``robot.inputs``.
@@ -151,7 +152,8 @@ def _initial_conditions(robot: Robot, duty, angle, offset_x, offset_y, voltage):
 
 
 class _ShotSystem:
-    """The shot as a :class:`~turtle_kick.model.robot.hybrid_rk4.HybridSystem`; records releases.
+    """
+    The shot as a :class:`~turtle_kick.model.robot.hybrid_rk4.HybridSystem`; records releases.
 
     Its rates and aux values come from :func:`_rates`, which also evaluates the guards, the
     step and the end test, so that one shot runs on plain floats throughout.
@@ -233,7 +235,8 @@ class _ShotSystem:
 
 
 def _rates(system: _ShotSystem, y, modes, params, xp, with_aux: bool):
-    """Time derivatives of the state and (``with_aux``) the aux values, component-wise.
+    """
+    Time derivatives of the state and (``with_aux``) the aux values, component-wise.
 
     Works on floats (``xp`` = math) and on (k,) arrays (``xp`` = numpy) alike. The aux values
     are, by rows: the five guards as start values (1 where a guard does not apply), the slip
@@ -328,7 +331,8 @@ def _smaller(a, b):
 
 def _friction(system, kin, plunger_mass, free, coil_force, rate, normal, sticking, unit,
               relative, spin, distance, closing, with_aux):
-    """Eq. (21) with stick and slip: friction on the ball, slip, stick margin, slowing rate.
+    """
+    Eq. (21) with stick and slip: friction on the ball, slip, stick margin, slowing rate.
 
     ``unit`` is n_hat, ``relative`` the ball centre's velocity relative to the tip, ``spin``
     the ball's. The slip rate without friction is b = P a_rel - n_hat_dot (v_rel . n_hat); the

@@ -1,4 +1,5 @@
-"""Shooting lever driven by the plunger: kinematics and equation of motion (eq. 19, Fig. 6).
+"""
+Shooting lever driven by the plunger: kinematics and equation of motion (eq. 19, Fig. 6).
 
 Geometry, in the robot's x-z symmetry plane (the lever moves only there). Hinge 1 is fixed to
 the robot at H1. The height arm H1 -> H2 of length l_1 makes the *lever angle* theta_1 with the
@@ -34,9 +35,9 @@ plunger (a few newtons against kilonewtons of coil force) is neglected.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
+import math
 from typing import NamedTuple
 
 import numpy as np

@@ -4,7 +4,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.robot.contact import BallContact
 from turtle_kick.model.robot.handling import BallHandler
@@ -14,7 +13,8 @@ from turtle_kick.model.robot.solenoid import Solenoid
 
 @dataclass(frozen=True)
 class InputBox:
-    """The reachable robot inputs U (eq. 23): inclusive (min, max) of each input.
+    """
+    The reachable robot inputs U (eq. 23): inclusive (min, max) of each input.
 
     Duty cycle [1], lever angle theta_1 [rad] (see :mod:`turtle_kick.model.robot.lever`), ball offset
     x and y [m] from the nominal centred, fully retracted ball, capacitor voltage [V].

@@ -1,4 +1,5 @@
-"""Capacitor, IGBT and reluctance actuator that drive the plunger (section III-B).
+"""
+Capacitor, IGBT and reluctance actuator that drive the plunger (section III-B).
 
 The capacitor C, charged to V_c, is switched onto the coil by an IGBT with PWM duty cycle D; a
 free-wheeling diode carries the coil current while the IGBT is off. Averaged over a PWM period
@@ -43,7 +44,8 @@ class Solenoid:
 
 
 def coil(solenoid: Solenoid, flux, voltage, stroke, duty, empty, xp):
-    """Coil current [A], magnetic force on the plunger [N] and d(flux)/dt, dV_c/dt.
+    """
+    Coil current [A], magnetic force on the plunger [N] and d(flux)/dt, dV_c/dt.
 
     ``empty`` is 1 once the capacitor has run down to 0 V (the diode then holds it there).
     ``xp`` is ``math`` for one shot or ``numpy`` for a batch.
