@@ -30,7 +30,8 @@ def test_round_trip_passes_within_a_millimetre_after_exactly_k_bounces(bounces, 
 def test_direct_shot_reaches_the_apex_when_slow_enough():
     result = aim([4.5, 0.0, 1.510], BALL, ball_position=START)
     assert result.strategy == APEX
-    assert Trajectory(result.ball_state, BALL).state_at(result.time_of_arrival)[5] == pytest.approx(0, abs=1e-12)
+    assert (Trajectory(result.ball_state, BALL).state_at(result.time_of_arrival)[5]
+            == pytest.approx(0, abs=1e-12))
 
 
 def test_direct_shot_too_fast_for_the_apex_falls_back_to_the_lower_angle_on_the_way_down():

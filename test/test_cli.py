@@ -21,11 +21,13 @@ def test_predict_json_shape(run_cli):
 
 
 def test_aim_json_shape_and_round_trip(run_cli):
-    out = run_cli('aim', '--target', 5.5, 0.2, 1.008, '--ball-position', 0.25, 0, '--json', check=True)
+    out = run_cli('aim', '--target', 5.5, 0.2, 1.008, '--ball-position', 0.25, 0, '--json',
+                  check=True)
     data = json.loads(out.stdout)
     assert set(data) >= {'ball_state', 'time_of_arrival', 'strategy', 'reachable', 'reason'}
     assert data['reachable'] and len(data['ball_state']) == 9
-    position = Trajectory(np.array(data['ball_state']), Ball()).state_at(data['time_of_arrival'])[:3]
+    position = Trajectory(np.array(data['ball_state']), Ball()).state_at(
+        data['time_of_arrival'])[:3]
     np.testing.assert_allclose(position, [5.5, 0.2, 1.008], atol=1e-9)
 
 
@@ -33,7 +35,8 @@ def test_unreachable_aim_is_an_answer_not_an_error(run_cli):
     out = run_cli('aim', '--target', -4, 0, 1, '--json')
     assert out.returncode == 0
     data = json.loads(out.stdout)
-    assert data['reachable'] is False and 'behind' in data['reason'] and data['ball_state'][0] is None
+    assert (data['reachable'] is False and 'behind' in data['reason']
+            and data['ball_state'][0] is None)
 
 
 def test_human_readable_output(run_cli):

@@ -15,7 +15,8 @@ def test_shipped_files_load_into_the_model_defaults():
 def test_every_entry_has_unit_range_and_source():
     for path in config.config_dir().glob('*.yaml'):
         data = yaml.safe_load(path.read_text())
-        if not isinstance(data, dict) or any('ros__parameters' in (v or {}) for v in data.values()):
+        if not isinstance(data, dict) or any('ros__parameters' in (v or {})
+                                             for v in data.values()):
             continue                                   # ROS node parameter files
         for section, entries in data.items():
             for name, entry in entries.items():
@@ -36,7 +37,8 @@ def edited(tmp_path, change):
      "unknown parameter 'spin'"),
     (lambda b: b['radius'].update(value=-0.1), "parameter 'radius': -0.1 m is outside"),
     (lambda b: b['mass'].pop('source'), "parameter 'mass': missing keys ['source']"),
-    (lambda b: b['mass'].update(value='heavy'), "parameter 'mass': 'heavy' is not a finite number"),
+    (lambda b: b['mass'].update(value='heavy'),
+     "parameter 'mass': 'heavy' is not a finite number"),
     (lambda b: b['restitution'].update(value=1.0, range=[0, 1]), 'restitution must be in (0, 1)'),
 ])
 def test_bad_entries_are_rejected_with_the_parameter_name(tmp_path, change, message):

@@ -1,6 +1,8 @@
 """
-The package installs as ROS expects: colcon build + the ``ros2 run`` lookup, and a plain
-(non-editable) pip install that finds its config outside the source tree.
+Test that the package installs as ROS expects.
+
+Colcon build + the ``ros2 run`` lookup, and a plain (non-editable) pip install that finds its
+config outside the source tree.
 """
 import os
 from pathlib import Path
@@ -13,7 +15,8 @@ from conftest import REPO
 import pytest
 from turtle_kick.nodes.processes import NodeProcess
 
-SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'pyproject.toml', 'resource', 'turtle_kick', 'config', 'README.md')
+SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'pyproject.toml', 'resource', 'turtle_kick',
+           'config', 'README.md')
 EXECUTABLES = ('turtle-kick', 'kick_planner', 'kicker_sim')
 NODES = ('kick_planner', 'kicker_sim')
 
@@ -35,7 +38,8 @@ def ros2_run_path(prefix_path: str, package: str, executable: str) -> Path:
     code = ('import sys; from ament_index_python.packages import get_package_prefix;'
             'print(get_package_prefix(sys.argv[1]))')
     prefix = subprocess.run([sys.executable, '-c', code, package], check=True, text=True,
-                            capture_output=True, env={**os.environ, 'AMENT_PREFIX_PATH': prefix_path}
+                            capture_output=True,
+                            env={**os.environ, 'AMENT_PREFIX_PATH': prefix_path}
                             ).stdout.strip()
     return Path(prefix) / 'lib' / package / executable
 
@@ -53,8 +57,10 @@ def colcon_install(tmp_path_factory):
 
 
 def installed_env(install: Path) -> dict:
-    site = install / 'turtle_kick' / 'lib' / f'python{sys.version_info.major}.{sys.version_info.minor}' / 'site-packages'
-    return {**os.environ, 'AMENT_PREFIX_PATH': str(install / 'turtle_kick'), 'PYTHONPATH': str(site)}
+    site = (install / 'turtle_kick' / 'lib'
+            / f'python{sys.version_info.major}.{sys.version_info.minor}' / 'site-packages')
+    return {**os.environ, 'AMENT_PREFIX_PATH': str(install / 'turtle_kick'),
+            'PYTHONPATH': str(site)}
 
 
 def test_colcon_build_installs_index_marker_package_xml_and_config(colcon_install):
@@ -85,7 +91,8 @@ def test_ros2_run_starts_each_node_and_sigint_stops_it_cleanly(colcon_install, n
 
 
 def test_colcon_install_reads_config_from_the_share_directory(colcon_install, tmp_path):
-    code = 'from turtle_kick.config import config_dir; import turtle_kick; print(config_dir()); print(turtle_kick.__file__)'
+    code = ('from turtle_kick.config import config_dir; import turtle_kick; '
+            'print(config_dir()); print(turtle_kick.__file__)')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True,
                          cwd=tmp_path, env=installed_env(colcon_install)).stdout.split()
     assert out[0] == str(colcon_install / 'turtle_kick' / 'share' / 'turtle_kick' / 'config')
@@ -97,7 +104,8 @@ def test_plain_pip_install_finds_its_config_outside_the_source_tree(tmp_path):
     venv = tmp_path / 'venv'
     subprocess.run([sys.executable, '-m', 'venv', '--without-pip', str(venv)], check=True)
     python = venv / 'bin' / 'python'
-    site = Path(subprocess.run([str(python), '-c', 'import sysconfig; print(sysconfig.get_paths()["purelib"])'],
+    site = Path(subprocess.run([str(python), '-c',
+                                'import sysconfig; print(sysconfig.get_paths()["purelib"])'],
                                check=True, capture_output=True, text=True).stdout.strip())
     # Dependencies come from the test environment; turtle_kick itself from this install only.
     (site / 'test_environment.pth').write_text(sysconfig.get_paths()['purelib'] + '\n')
@@ -107,8 +115,10 @@ def test_plain_pip_install_finds_its_config_outside_the_source_tree(tmp_path):
                     '--ignore-installed', '--quiet', str(source)], check=True, timeout=300,
                    capture_output=True)
     shutil.rmtree(source)
-    out = subprocess.run([str(venv / 'bin' / 'turtle-kick'), 'aim', '--target', '5', '0', '1', '--json'],
+    out = subprocess.run([str(venv / 'bin' / 'turtle-kick'), 'aim', '--target', '5', '0', '1',
+                          '--json'],
                          capture_output=True, text=True, cwd=tmp_path,
-                         env={k: v for k, v in os.environ.items() if k != 'TURTLE_KICK_CONFIG_DIR'})
+                         env={k: v for k, v in os.environ.items()
+                              if k != 'TURTLE_KICK_CONFIG_DIR'})
     assert out.returncode == 0, out.stderr
     assert '"reachable": true' in out.stdout

@@ -20,7 +20,7 @@ LOW, HIGH = BOX.lever_angle
 
 
 def kinetic_energy(q):
-    """Translational plus rotational kinetic energy of the ball [J]."""
+    """Return the translational plus rotational kinetic energy of the ball [J]."""
     return (0.5 * BALL.mass * np.sum(q[..., 3:6] ** 2, axis=-1)
             + 0.5 * BALL.inertia * np.sum(q[..., 6:9] ** 2, axis=-1))
 
@@ -34,8 +34,9 @@ def random_inputs(count, seed, voltage=(100.0, 450.0)):
 
 def relative_difference(a, b):
     """
-    Largest difference of two q0 batches: velocity per speed, spin per speed / R_b,
-    position per R_b.
+    Return the largest difference of two q0 batches.
+
+    Velocity per speed, spin per speed / R_b, position per R_b.
     """
     speed = np.linalg.norm(b[..., 3:6], axis=-1)
     return max(np.max(np.linalg.norm(a[..., 3:6] - b[..., 3:6], axis=-1) / speed),
@@ -62,8 +63,9 @@ def bounce(mass, stiffness, damping, release_at_zero_force, speed=3.0):
 @pytest.mark.parametrize('restitution', [0.3, 0.6, 0.84, 0.95])
 def test_eq22_damping_reproduces_the_restitution(restitution):
     """
-    d_b from (m, k, eps) by eq. (22) gives eps back when eq. (20) is integrated with
-    appendix D's release (indentation back to zero).
+    Check that d_b from (m, k, eps) by eq. (22) gives eps back when eq. (20) is integrated.
+
+    The integration uses appendix D's release (indentation back to zero).
     """
     stiffness = ROBOT.contact.plate_stiffness
     damping = contact.damping_from_restitution(BALL.mass, stiffness, restitution)
@@ -259,7 +261,7 @@ def test_halving_the_step_changes_q0_by_less_than_1e_4():
 
 
 def reference_shot(inputs):
-    """The same hybrid automaton integrated by scipy's DOP853 (rtol 1e-10) with events."""
+    """Integrate the same hybrid automaton by scipy's DOP853 (rtol 1e-10) with events."""
     y, modes, params = kicker._initial_conditions(ROBOT, *(np.array([x]) for x in inputs))
     system = kicker._ShotSystem(ROBOT, params, kicker.STEP)
     t, ids = 0.0, np.array([0])

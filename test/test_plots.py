@@ -1,6 +1,7 @@
 """
-Figures (turtle_kick.plots) and ``turtle-kick plot``: PNGs of the documented pixel size, and
-one-line errors for bad input.
+Test the figures (turtle_kick.plots) and ``turtle-kick plot``.
+
+PNGs of the documented pixel size, and one-line errors for bad input.
 """
 import json
 
@@ -16,7 +17,7 @@ TARGETS = np.array([(x, 0.0, z) for x in (3.5, 6.5) for z in (0.551, 1.51)])
 
 
 def assert_png(path, kind):
-    """A non-blank PNG of the size documented for ``kind``."""
+    """Assert that ``path`` is a non-blank PNG of the size documented for ``kind``."""
     image = matplotlib.image.imread(path)
     width, height = plots.pixel_size(kind)
     assert image.shape[:2] == (height, width)
@@ -72,14 +73,15 @@ def test_plot_trajectory_cli(run_cli, tmp_path):
                   0.6, 0.2, '--output', output, '--json', check=True)
     assert json.loads(out.stdout) == {'output': str(output), 'width': 800, 'height': 600}
     assert_png(output, 'trajectory')
-    out = run_cli('plot', 'trajectory', '--state', *STATE, '--output', tmp_path / 'b.png', check=True)
+    out = run_cli('plot', 'trajectory', '--state', *STATE, '--output', tmp_path / 'b.png',
+                  check=True)
     assert out.stdout.strip() == str(tmp_path / 'b.png')
 
 
 def test_plot_map_cli(run_cli, tmp_path):
     output = tmp_path / 'map.png'
-    out = run_cli('plot', 'map', '--component', 'vx', '--ball-offset', 0.01, 0, '--capacitor-voltage',
-                  380, '--model-points', 3, '--output', output, check=True)
+    out = run_cli('plot', 'map', '--component', 'vx', '--ball-offset', 0.01, 0,
+                  '--capacitor-voltage', 380, '--model-points', 3, '--output', output, check=True)
     assert out.stdout.strip() == str(output)
     assert_png(output, 'map')
 

@@ -10,7 +10,11 @@ UPPER = np.array([1.0, 0.5, 0.03, 0.02, 420.0])
 
 
 def smooth_truth(u):
-    """A smooth stand-in for the kicker: speed from duty and voltage, angle from the lever."""
+    """
+    Return a smooth stand-in for the kicker.
+
+    Speed from duty and voltage, angle from the lever.
+    """
     d, lever, x, y, v = np.moveaxis(np.asarray(u), -1, 0)
     speed = 12 * d * (v / 400) ** 0.8
     angle = 0.6 - lever

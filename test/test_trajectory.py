@@ -20,7 +20,11 @@ states = st.builds(kicked, st.floats(0, 1.5), st.floats(-10, 10), st.floats(-10,
 
 
 def integrate(q0, ball, t_end):
-    """Reference: solve_ivp of eq. (1) with the guard z = R_b as an event, eq. (12) at each."""
+    """
+    Integrate the reference: solve_ivp of eq. (1) with the guard z = R_b as an event.
+
+    Eq. (12) is applied at each event.
+    """
     def flight(_, q):
         return np.concatenate([q[3:6], [0.0, 0.0, -ball.gravity], np.zeros(3)])
 
@@ -92,15 +96,21 @@ def test_rolling_ball_keeps_its_velocity_and_rolls_without_slipping():
 @given(st.floats(0.5, 8), st.floats(-5, 5), st.floats(1, 8), st.floats(-40, 40),
        st.floats(-40, 40), st.integers(1, 5), st.floats(0, 1))
 def test_position_after_k_bounces_is_the_corrected_eq_17(vx, vy, vz, wx, wy, k, frac):
-    """Eq. (17) with the y-row sign fixed (DESIGN.md), a ball kicked from the floor at the origin."""
+    """
+    Check eq. (17) with the y-row sign fixed (DESIGN.md).
+
+    The ball is kicked from the floor at the origin.
+    """
     q0 = np.array([0, 0, BALL.radius, vx, vy, vz, wx, wy, 0])
     eps, a, r, g = BALL.restitution, BALL.alpha, BALL.radius, BALL.gravity
     if eps ** k * vz < BALL.rolling_speed:
         return
     tau = frac * 2 * eps ** k * vz / g
     series = sum(eps ** (k - i) for i in range(1, k))
-    x = (vx + a * r * wy) / (1 + a) * tau + 2 * vz * vx / g + 2 * vz * (vx + a * r * wy) / (g * (1 + a)) * series
-    y = (vy - a * r * wx) / (1 + a) * tau + 2 * vz * vy / g + 2 * vz * (vy - a * r * wx) / (g * (1 + a)) * series
+    x = ((vx + a * r * wy) / (1 + a) * tau + 2 * vz * vx / g
+         + 2 * vz * (vx + a * r * wy) / (g * (1 + a)) * series)
+    y = ((vy - a * r * wx) / (1 + a) * tau + 2 * vz * vy / g
+         + 2 * vz * (vy - a * r * wx) / (g * (1 + a)) * series)
     z = vz * eps ** k * tau - 0.5 * g * tau ** 2
     np.testing.assert_allclose(position_after_bounces(q0, k, tau, BALL), [x, y, z + r], atol=1e-12)
 

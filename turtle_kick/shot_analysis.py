@@ -27,8 +27,10 @@ def plate_coordinates(points, target) -> np.ndarray:
 
 def sampled_bounces(points, floor: float) -> np.ndarray:
     """
-    The lowest sample of each arc of a sampled path (N, 3) that comes within ``floor`` of the
-    ground (ball centre height; pass about the ball radius plus a sample's drop): (B, 3).
+    Return the lowest sample of each arc of a path that comes within ``floor`` of the ground.
+
+    The path is sampled (N, 3); ``floor`` is a ball centre height (pass about the ball radius
+    plus a sample's drop). The result is (B, 3).
     """
     z = np.asarray(points, dtype=float)[:, 2]
     inner = np.arange(1, len(z) - 1)
@@ -38,8 +40,10 @@ def sampled_bounces(points, floor: float) -> np.ndarray:
 
 def distance_to_path(points, path) -> np.ndarray:
     """
-    Smallest distance of each point (M, 3) to the polyline ``path`` (N, 3): Fig. 10's absolute
-    error, which does not care when the ball passes, only whether it does.
+    Return the smallest distance of each point (M, 3) to the polyline ``path`` (N, 3).
+
+    This is Fig. 10's absolute error, which does not care when the ball passes, only whether it
+    does.
     """
     points = np.asarray(points, dtype=float)[:, None, :]
     path = np.asarray(path, dtype=float)
@@ -53,8 +57,10 @@ def distance_to_path(points, path) -> np.ndarray:
 @dataclass(frozen=True)
 class TargetStats:
     """
-    A target's impacts on its plate: the mean error (impact - target), the standard deviation
-    and the share within ``hit_radius``, in metres; NaN where there are too few impacts.
+    Hold the statistics of a target's impacts on its plate, in metres.
+
+    The mean error (impact - target), the standard deviation and the share within
+    ``hit_radius``; NaN where there are too few impacts.
     """
 
     target: tuple[float, float, float]
@@ -74,7 +80,8 @@ class TargetStats:
     def to_dict(self) -> dict:
         cm = 100.0
         return {'target': list(self.target), 'shots': self.shots, 'impacts': self.impacts,
-                'mean_error_x_cm': cm * self.mean_error[0], 'mean_error_z_cm': cm * self.mean_error[1],
+                'mean_error_x_cm': cm * self.mean_error[0],
+                'mean_error_z_cm': cm * self.mean_error[1],
                 'std_x_cm': cm * self.std[0], 'std_z_cm': cm * self.std[1],
                 'mean_miss_cm': cm * self.mean_miss, 'max_miss_cm': cm * self.max_miss,
                 'hits': self.hits, 'hit_rate': self.hit_rate}
@@ -82,8 +89,9 @@ class TargetStats:
 
 def target_stats(target, shots: int, impacts, hit_radius: float) -> TargetStats:
     """
-    Statistics of ``impacts`` (K, 3), base_link, of ``shots`` shots at ``target``; a shot
-    without an impact counts as a miss.
+    Compute the statistics of ``impacts`` (K, 3), base_link, of ``shots`` shots at ``target``.
+
+    A shot without an impact counts as a miss.
     """
     target = tuple(float(v) for v in target)
     impacts = np.asarray(impacts, dtype=float).reshape(-1, 3)
@@ -108,12 +116,14 @@ def _cm(metres: float) -> float:
 
 def table(settings: dict[str, list[TargetStats]]) -> str:
     """
-    Markdown table like the paper's Table I: per target and setting, mean error (x sideways,
-    z height), spread (one standard deviation) in cm and the hit rate.
+    Return a Markdown table like the paper's Table I.
+
+    Per target and setting: mean error (x sideways, z height), spread (one standard deviation)
+    in cm and the hit rate.
     """
     names = list(settings)
-    head = ['distance [m]', 'height [m]'] + [f'{n}: {q}' for n in names for q in
-                                            ('mean x, z [cm]', 'std x, z [cm]', 'hits')]
+    head = ['distance [m]', 'height [m]'] + [
+        f'{n}: {q}' for n in names for q in ('mean x, z [cm]', 'std x, z [cm]', 'hits')]
     rows = [head, ['---'] * len(head)]
     for index, stats in enumerate(settings[names[0]]):
         row = [f'{np.hypot(*stats.target[:2]):g}', f'{stats.target[2]:g}']

@@ -32,7 +32,7 @@ class Measurement:
 
 
 def best_time(function: Callable[[], object], repeats: int) -> float:
-    """The fastest of ``repeats`` wall-clock runs of ``function``, in seconds."""
+    """Return the fastest of ``repeats`` wall-clock runs of ``function``, in seconds."""
     best = float('inf')
     for _ in range(repeats):
         start = time.perf_counter()

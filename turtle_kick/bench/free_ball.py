@@ -13,7 +13,11 @@ SECTION = 'free ball'
 
 
 def random_kicks(n: int, ball: Ball, rng: np.random.Generator) -> np.ndarray:
-    """n kicked balls: on the floor in front of the robot, 1-12 m/s, up to 60 deg, with spin."""
+    """
+    Return n kicked balls.
+
+    On the floor in front of the robot, 1-12 m/s, up to 60 deg, with spin.
+    """
     q = np.zeros((n, 9))
     q[:, 0] = 0.25
     q[:, 2] = ball.radius
@@ -48,7 +52,8 @@ def run(quick: bool) -> list[Measurement]:
     return [
         Measurement(SECTION, 'predict: states per second (batch of 100,000, <= 5 bounces)',
                     n / predict, 'states/s', 5e6, 'higher'),
-        Measurement(SECTION, 'aim k=0: one call, median', statistics.median(aim0) * 1e6, 'us', 50.0),
+        Measurement(SECTION, 'aim k=0: one call, median', statistics.median(aim0) * 1e6, 'us',
+                    50.0),
         Measurement(SECTION, 'aim k=1: one call, median', statistics.median(aim1) * 1e6, 'us'),
         Measurement(SECTION, 'aim k=0: targets per second (batch of 10,000)',
                     targets.shape[0] / aim_batch, 'targets/s', None, 'higher'),

@@ -33,7 +33,8 @@ def run(quick: bool) -> list[Measurement]:
     times = np.array(per_call_times(plan_fresh_target, count - 1)) * 1e3
     results = [
         Measurement(SECTION, 'plan, fresh target: median', float(np.median(times)), 'ms', 0.3),
-        Measurement(SECTION, 'plan, fresh target: 99th percentile', float(np.percentile(times, 99)), 'ms', 1.0),
+        Measurement(SECTION, 'plan, fresh target: 99th percentile',
+                    float(np.percentile(times, 99)), 'ms', 1.0),
     ]
     if not quick:
         box = load_map_box()

@@ -23,7 +23,8 @@ def add_parser(subparsers) -> None:
     parser.add_argument('--bounces', type=int, default=0, metavar='K',
                         help='bounces before the target (default 0)')
     parser.add_argument('--ball-position', type=finite_float, nargs=2, default=(0.0, 0.0),
-                        metavar=('X', 'Y'), help='where the ball lies on the floor [m] (default 0 0)')
+                        metavar=('X', 'Y'),
+                        help='where the ball lies on the floor [m] (default 0 0)')
     parser.add_argument('--spin', type=finite_float, nargs=3, default=(0.0, 0.0, 0.0),
                         metavar=('WX', 'WY', 'WZ'), help='spin the kick gives [rad/s] (default 0)')
     parser.add_argument('--aim-config', default='aim.yaml', metavar='FILE',
@@ -43,6 +44,7 @@ def run(args) -> None:
     out = {'reachable': reachable, 'ball_state': result.ball_state,
            'time_of_arrival': result.time_of_arrival, 'strategy': str(result.strategy),
            'reason': str(result.reason)}
-    text = (f'ball state {fmt(result.ball_state)}\narrives after {float(result.time_of_arrival):.4f} s'
+    text = (f'ball state {fmt(result.ball_state)}\n'
+            f'arrives after {float(result.time_of_arrival):.4f} s'
             f' ({result.strategy})' if reachable else f'unreachable: {result.reason}')
     emit(out, args.json, text)

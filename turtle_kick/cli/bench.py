@@ -10,8 +10,9 @@ from turtle_kick.cli.common import add_json_flag, emit, UserError
 
 
 def add_parser(subparsers) -> None:
-    parser = subparsers.add_parser('bench', help='benchmarks of every layer',
-                                   description='Time the model, planner and nodes on this machine.')
+    parser = subparsers.add_parser(
+        'bench', help='benchmarks of every layer',
+        description='Time the model, planner and nodes on this machine.')
     parser.add_argument('--section', action='append', choices=bench.SECTIONS,
                         help='run only this section (repeatable; default: all)')
     parser.add_argument('--quick', action='store_true', help='fewer repetitions (for smoke tests)')
@@ -23,7 +24,8 @@ def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
         with open('/proc/cpuinfo') as info:
-            cpu = next(line.split(':', 1)[1].strip() for line in info if line.startswith('model name'))
+            cpu = next(line.split(':', 1)[1].strip() for line in info
+                       if line.startswith('model name'))
     except (OSError, StopIteration):
         pass
     return {'cpu': cpu, 'cores': os.cpu_count(), 'python': platform.python_version(),
@@ -42,7 +44,7 @@ def run(args) -> None:
         verdict = {True: 'meets goal', False: 'MISSES goal', None: ''}[r.meets_goal]
         goal = f'(goal {"<=" if r.better == "lower" else ">="} {r.goal:g})' if r.goal else ''
         rows.append(f'[{r.section}] {r.name}: {r.value:,.4g} {r.unit} {goal} {verdict}'.rstrip())
-    emit({'machine': host, 'results': [dict(section=r.section, name=r.name, value=r.value,
-                                            unit=r.unit, goal=r.goal, better=r.better,
-                                            meets_goal=r.meets_goal) for r in results]},
+    emit({'machine': host, 'results': [{'section': r.section, 'name': r.name, 'value': r.value,
+                                        'unit': r.unit, 'goal': r.goal, 'better': r.better,
+                                        'meets_goal': r.meets_goal} for r in results]},
          args.json, '\n'.join(rows))

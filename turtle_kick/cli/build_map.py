@@ -20,13 +20,15 @@ def add_parser(subparsers) -> None:
         description='Sample the input box, shoot with the interaction model, fit the polynomial '
                     'map and rate it on held-out shots.')
     parser.add_argument('--shots', type=int, default=12_000, help='shots to fit (default 12000)')
-    parser.add_argument('--held-out', type=int, default=3_000, help='shots to rate the fit (default 3000)')
+    parser.add_argument('--held-out', type=int, default=3_000,
+                        help='shots to rate the fit (default 3000)')
     parser.add_argument('--form', choices=sorted(FORMS), default='voltage',
                         help="basis: 'paper' (eq. 25-26, no voltage) or 'voltage' (also quadratic "
-                             "in the capacitor voltage; default)")
+                             'in the capacitor voltage; default)')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--output', type=Path, default=None,
-                        help='map file to write (default: static_map.json in the config directory)')
+                        help='map file to write '
+                             '(default: static_map.json in the config directory)')
     add_robot_flag(parser)
     parser.add_argument('--map-config', default='map.yaml', metavar='FILE')
     add_config_flags(parser)

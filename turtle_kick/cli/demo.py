@@ -25,9 +25,11 @@ def add_parser(subparsers) -> None:
                         help=f'noise settings, from {", ".join(demo.SETTINGS)} '
                              f'(default: {" ".join(demo.DEFAULT_SETTINGS)})')
     parser.add_argument('--seed', type=int, default=0,
-                        help="seed of kicker_sim's errors: the same seed repeats a run (default 0)")
+                        help="seed of kicker_sim's errors: the same seed repeats a run "
+                             '(default 0)')
     parser.add_argument('--output-dir', type=Path, default=demo.DEFAULT_OUTPUT, metavar='DIR',
-                        help=f'where the PNGs and summary.json go (default: ./{demo.DEFAULT_OUTPUT})')
+                        help='where the PNGs and summary.json go '
+                             f'(default: ./{demo.DEFAULT_OUTPUT})')
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -56,7 +58,11 @@ def run(args) -> None:
 
 
 def summary_text(summary: dict) -> str:
-    """The human-readable report of a demo summary: the table, a line per setting, the files."""
+    """
+    Return the human-readable report of a demo summary.
+
+    The table, a line per setting, the files.
+    """
     experiment = summary['experiment']
     lines = [f"{len(experiment['targets'])} targets after {experiment['bounces']} bounce(s), "
              f"{experiment['shots']} shots each, seed {experiment['seed']}; x sideways (right), "

@@ -22,7 +22,8 @@ def add_parser(subparsers) -> None:
         'plan', help='lever angle, duty cycle and aim yaw for a target',
         description='Plan a shot with the static map: step 1 for the commanded lever angle, and '
                     'with --lever-angle step 2, the duty cycle for the measured lever angle.')
-    parser.add_argument('--target', type=finite_float, nargs=3, required=True, metavar=('X', 'Y', 'Z'))
+    parser.add_argument('--target', type=finite_float, nargs=3, required=True,
+                        metavar=('X', 'Y', 'Z'))
     parser.add_argument('--bounces', type=int, default=0, metavar='K')
     ball = parser.add_mutually_exclusive_group()
     ball.add_argument('--ball-offset', type=finite_float, nargs=2, metavar=('X', 'Y'),

@@ -11,7 +11,8 @@ import numpy as np
 from std_msgs.msg import ColorRGBA, Float64, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN, 'error': DiagnosticStatus.ERROR}
+LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
+          'error': DiagnosticStatus.ERROR}
 GREEN, RED, BLUE, ORANGE = ((0.1, 0.8, 0.1), (0.9, 0.1, 0.1), (0.2, 0.4, 1.0), (1.0, 0.6, 0.0))
 
 
@@ -34,7 +35,11 @@ def point_stamped(xyz, header: Header) -> PointStamped:
 
 
 def twist_stamped(state, header: Header) -> TwistStamped:
-    """linear = the ball's velocity, angular = its spin (state [9]: x y z vx vy vz wx wy wz)."""
+    """
+    Return a TwistStamped: linear = the ball's velocity, angular = its spin.
+
+    ``state`` [9]: x y z vx vy vz wx wy wz.
+    """
     message = TwistStamped(header=header)
     linear, angular = message.twist.linear, message.twist.angular
     linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = (float(v) for v in state[3:9])
@@ -102,12 +107,12 @@ def _text(value) -> str:
 
 
 def status(name: str, level: str, message: str, values: dict) -> DiagnosticStatus:
-    """A DiagnosticStatus with ``level`` 'ok', 'warn' or 'error' and the values as text."""
+    """Return a DiagnosticStatus with ``level`` 'ok', 'warn' or 'error' and the values as text."""
     return DiagnosticStatus(level=LEVELS[level], name=name, message=message,
                             values=[KeyValue(key=key, value=_text(value))
                                     for key, value in values.items() if value is not None])
 
 
 def status_values(message: DiagnosticStatus) -> dict:
-    """The key/values of a status as a dict of strings."""
+    """Return the key/values of a status as a dict of strings."""
     return {item.key: item.value for item in message.values}

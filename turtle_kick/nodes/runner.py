@@ -31,8 +31,10 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
     args = sys.argv if args is None else args
     listing = '\n'.join(f'  {p.name} (default {p.default!r}): {p.descriptor().description}'
                         for p in params)
-    parser = argparse.ArgumentParser(prog=name, description=node_class.__doc__.strip().splitlines()[0],
-                                     epilog=f'{EPILOG.format(name=name)}\n\nparameters:\n{listing}',
+    parser = argparse.ArgumentParser(prog=name,
+                                     description=node_class.__doc__.strip().splitlines()[0],
+                                     epilog=f'{EPILOG.format(name=name)}\n\n'
+                                            f'parameters:\n{listing}',
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(remove_ros_args(args)[1:])
     rclpy.init(args=args)

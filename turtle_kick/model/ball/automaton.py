@@ -1,8 +1,10 @@
 """
-The hybrid automaton of Fig. 3 run event by event: flight (eq. 1) to the guard z = R_b, then
-the reset map (eq. 12). It applies the bounce law at every bounce rather than relying on the
-closed form's shortcuts, so it is both the list of bounce events a user sees and the reference
-the closed form (:mod:`turtle_kick.model.ball.trajectory`) is tested against.
+Run the hybrid automaton of Fig. 3 event by event.
+
+Flight (eq. 1) to the guard z = R_b, then the reset map (eq. 12). It applies the bounce law at
+every bounce rather than relying on the closed form's shortcuts, so it is both the list of bounce
+events a user sees and the reference the closed form (:mod:`turtle_kick.model.ball.trajectory`)
+is tested against.
 """
 from __future__ import annotations
 
@@ -32,7 +34,11 @@ class BounceEvents:
 
 
 def simulate(q0, ball: Ball, max_bounces: int = 64, until: float = np.inf) -> BounceEvents:
-    """Bounce events of each state (N, 9), stopping at the landing, ``max_bounces`` or ``until``."""
+    """
+    Return the bounce events of each state (N, 9).
+
+    Each state stops at the landing, ``max_bounces`` or ``until``.
+    """
     q = np.array(q0, dtype=float).reshape(-1, 9)
     n = q.shape[0]
     times = np.full((n, max_bounces), np.nan)

@@ -107,7 +107,7 @@ def damping_from_restitution(mass: float, stiffness: float, restitution: float) 
 
 
 def restitution_from_damping(mass: float, stiffness: float, damping: float) -> float:
-    """The COR of eq. (22); :class:`OverdampedError` when d^2 >= 4 m k (no bounce)."""
+    """Return the COR of eq. (22); raise :class:`OverdampedError` when d^2 >= 4 m k (no bounce)."""
     if not (mass > 0 and stiffness > 0 and damping >= 0):
         raise ValueError('need mass > 0, spring constant > 0 and damping >= 0')
     discriminant = 4 * mass * stiffness - damping ** 2

@@ -105,7 +105,7 @@ def _rk4(system, y, rates, modes, params, dt):
 
 
 def _hermite(y0, f0, y1, f1, theta, dt):
-    """The step's cubic Hermite interpolant at the fractions theta (k,)."""
+    """Evaluate the step's cubic Hermite interpolant at the fractions theta (k,)."""
     t2, t3 = theta * theta, theta * theta * theta
     return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + theta) * dt * f0
             + (3 * t2 - 2 * t3) * y1 + (t3 - t2) * dt * f1)

@@ -72,7 +72,7 @@ class ShootingLever:
 
     @cached_property
     def plunger_direction(self) -> tuple[float, float]:
-        """d = (cos theta_3, sin theta_3)."""
+        """Return d = (cos theta_3, sin theta_3)."""
         return math.cos(self.plunger_angle), math.sin(self.plunger_angle)
 
     @cached_property
@@ -127,7 +127,7 @@ def generalized_mass(lever: ShootingLever, kin: LeverKinematics):
 
 def stroke_acceleration(lever: ShootingLever, kin: LeverKinematics, rate, coil_force,
                         tip_force_x, tip_force_z, mass):
-    """s'' from M s'' = F_coil - J g g' s'^2 + g (j . F_tip)."""
+    """Return s'' from M s'' = F_coil - J g g' s'^2 + g (j . F_tip)."""
     return (coil_force - lever.inertia * kin.g * kin.dg * rate * rate
             + kin.g * (kin.jac_x * tip_force_x + kin.jac_z * tip_force_z)) / mass
 
