@@ -17,3 +17,4 @@
     settle_timeout: 1.0       # s: abort the shot if the lever has not settled by then
     cooldown: 2.0             # s: targets rejected after a fire while the capacitor recharges
     check_rate: 250.0         # Hz: lever-settled check while a shot is pending
+    max_target_age: 1.0       # s: older target stamps are rejected (a zero stamp means now)

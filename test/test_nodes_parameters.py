@@ -1,6 +1,7 @@
 """
 Node parameters: declared with a description, unit and range, shipped in config/*.yaml,
-loaded with --params-file in any namespace; out-of-range values are refused.
+loaded with --params-file in any namespace; out-of-range values are refused; the tunable ones
+change at runtime through the parameter services, validated with the reason of a refusal.
 """
 import math
 import subprocess
@@ -48,7 +49,7 @@ def test_a_bad_parameter_stops_the_node_at_start_with_one_clear_line(node, param
     assert parameter in lines[0] or 'ball offset' in lines[0]
 
 
-def test_a_params_file_applies_in_a_namespace_and_parameters_are_read_only(tmp_path):
+def test_a_params_file_applies_in_a_namespace_and_runtime_changes_are_validated(tmp_path):
     custom = tmp_path / 'custom.yaml'
     custom.write_text(yaml.safe_dump({'/**/kick_planner': {'ros__parameters': {'cooldown': 7.5}}}))
     process = start('kick_planner', '/params', custom)
@@ -61,15 +62,29 @@ def test_a_params_file_applies_in_a_namespace_and_parameters_are_read_only(tmp_p
         def call(future):
             ros.wait_until(future.done, 'a parameter service reply')
             return future.result()
-        values = call(client.get_parameters(['cooldown', 'max_sensor_age'])).values
-        assert [v.double_value for v in values] == [7.5, 0.2]
+
+        def values(*names):
+            return [v.double_value for v in call(client.get_parameters(list(names))).values]
+
+        def set_one(name, value):
+            return call(client.set_parameters([Parameter(name, value=value)])).results[0]
+        assert values('cooldown', 'max_sensor_age') == [7.5, 0.2]
         descriptor = call(client.describe_parameters(['max_sensor_age'])).descriptors[0]
         assert descriptor.type == ParameterType.PARAMETER_DOUBLE and '[s]' in descriptor.description
         assert (descriptor.floating_point_range[0].from_value,
                 descriptor.floating_point_range[0].to_value) == (0.001, 10.0)
-        result = call(client.set_parameters([Parameter('cooldown', value=1.0)])).results[0]
-        assert not result.successful
-        assert math.isclose(call(client.get_parameters(['cooldown'])).values[0].double_value, 7.5)
+        # Accepted at runtime: a tunable parameter within its range.
+        assert set_one('cooldown', 1.0).successful
+        assert math.isclose(values('cooldown')[0], 1.0)
+        # Refused with the reason: inconsistent, out of range, wrong type, read-only.
+        refused = set_one('settle_time', 1.5)
+        assert not refused.successful and 'settle_timeout' in refused.reason
+        assert not set_one('max_sensor_age', -1.0).successful
+        assert not set_one('cooldown', 'soon').successful
+        read_only = set_one('map_file', 'other.json')
+        assert not read_only.successful and 'read-only' in read_only.reason
+        assert values('settle_time', 'cooldown') == [0.05, 1.0]
+        assert 'parameters changed: cooldown = 1.0' in process.log()
     finally:
         ros.close()
         assert process.stop() == 0

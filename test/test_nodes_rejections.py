@@ -64,16 +64,18 @@ CASES = {
     'stale potentiometers': ({'potentiometers': None}, VALID, 'base_link', 'stale_sensors',
                              'older than 0.2 s', WARN),
     'stale capacitor voltage': ({'voltage': None}, VALID, 'base_link', 'stale_sensors',
-                                'capacitor voltage older', WARN),
+                                'capacitor voltage reading', WARN),
     'no ball': ({'potentiometers': NO_BALL}, VALID, 'base_link', 'no_ball', 'no ball', WARN),
-    'capacitor outside the map': ({'voltage': 150.0}, VALID, 'base_link', 'out_of_reach',
-                                  'capacitor voltage 150.0 V', ERROR),
+    'capacitor recharging': ({'voltage': 150.0}, VALID, 'base_link', 'capacitor_charging',
+                             'capacitor voltage 150.0 V', WARN),
+    'capacitor over the map': ({'voltage': 900.0}, VALID, 'base_link', 'out_of_reach',
+                               'capacitor voltage 900.0 V', ERROR),
     'lever stuck': ({'lever_offset': 0.3}, VALID, 'base_link', 'lever_not_settled',
                     'did not settle', ERROR),
     'lever shaking': ({'lever_jitter': 0.01}, VALID, 'base_link', 'lever_not_settled',
                       'did not settle', ERROR),
-    'lever silent': ({'lever_offset': None}, VALID, 'base_link', 'lever_not_settled',
-                     'did not settle', ERROR),
+    'lever silent': ({'lever_offset': None}, VALID, 'base_link', 'stale_sensors',
+                     'lever angle reading', ERROR),
 }
 HEALTHY = {'potentiometers': BALL, 'voltage': 400.0, 'lever_offset': 0.0, 'lever_jitter': 0.0}
 

@@ -6,6 +6,7 @@ from turtle_kick.model.map.inversion import path_at_range, rotate
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.planner import (
+    CAPACITOR_CHARGING,
     INVALID_TARGET,
     LEVER_NOT_SETTLED,
     NO_BALL,
@@ -145,8 +146,8 @@ def test_sensor_problems_are_reported(shipped):
     planner.set_potentiometers(*lowest, NOW)
     no_ball = planner.plan((5, 0, 1), 0, NOW)
     assert no_ball.status == NO_BALL and no_ball.reason
-    planner = ready_planner(shipped, voltage=200.0)
-    assert planner.plan((5, 0, 1), 0, NOW).status == OUT_OF_REACH
+    planner = ready_planner(shipped, voltage=200.0)        # below the map: recharging
+    assert planner.plan((5, 0, 1), 0, NOW).status == CAPACITOR_CHARGING
 
 
 def test_second_step_waits_for_a_settled_lever(shipped):

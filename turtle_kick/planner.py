@@ -38,6 +38,7 @@ STALE_SENSORS = 'stale_sensors'
 OUT_OF_REACH = 'out_of_reach'
 INVALID_TARGET = 'invalid_target'
 LEVER_NOT_SETTLED = 'lever_not_settled'
+CAPACITOR_CHARGING = 'capacitor_charging'
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,10 @@ class PlannerSettings:
     duty_reserve: float = 0.08
     lever_reserve: float = 0.05          # rad
     route: str = 'direct'
+    # True: plan with the measured capacitor voltage and re-solve the duty cycle for the
+    # measured lever angle before firing; False: the paper's way, the nominal voltage and the
+    # first step's duty cycle. The sensor checks before a fire are the same either way.
+    compensate: bool = True
     # A reduced map is reused while the ball offset and voltage move less than this.
     offset_resolution: float = 2e-4      # m
     voltage_resolution: float = 0.5      # V
@@ -96,7 +101,7 @@ class Planner:
         self.static_map, self.robot, self.limits, self.settings = static_map, robot, limits, settings
         self._potentiometers = _Reading()
         self._lever = _Reading()
-        self._lever_history: deque = deque(maxlen=1024)
+        self._lever_history: deque = deque()   # (stamp, angle), the last settle_time of them
         self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)   # nominal until one arrives
         self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
         self._inverters: dict = {}
@@ -108,6 +113,10 @@ class Planner:
     def set_lever_angle(self, angle: float, stamp: float) -> None:
         self._lever = _Reading(float(angle), stamp)
         self._lever_history.append((stamp, float(angle)))
+        # Kept by time, not by count: any lever rate settles within any settle time.
+        history, oldest = self._lever_history, stamp - self.settings.settle_time
+        while len(history) > 2 and history[1][0] <= oldest:
+            history.popleft()
 
     def set_capacitor_voltage(self, volts: float, stamp: float) -> None:
         self._voltage = _Reading(float(volts), stamp)
@@ -135,28 +144,46 @@ class Planner:
         return self._answer(checked, bounces, solution, reason, offset, voltage)
 
     def refine(self, plan: ShotPlan, now: float) -> ShotPlan:
-        """Step 2: the duty cycle for the lever angle and voltage measured now (lever settled)."""
+        """
+        Step 2, the last word before a fire: the sensor checks, then the duty cycle.
+
+        Every fire passes the same checks, in either mode (:meth:`sensor_problem`, a settled
+        lever within the map); with ``compensate`` the duty cycle is then re-solved for the
+        lever angle and capacitor voltage measured now, without it the plan is fired as it is.
+        """
         if not plan.reachable:
             return plan
-        state = self._sensor_state(plan.target, plan.bounces, now)
-        if isinstance(state, ShotPlan):
-            return state
-        if self._age(self._lever, now) > self.settings.max_sensor_age:
-            return self._reject(plan.target, plan.bounces, STALE_SENSORS,
-                                'no fresh measured lever angle')
+        problem = self.sensor_problem(plan.target, plan.bounces, now)
+        if problem is not None:
+            return problem
         if not self.lever_settled(now):
             return self._reject(plan.target, plan.bounces, LEVER_NOT_SETTLED,
                                 'the measured lever angle has not settled')
-        offset, voltage = state
+        offset, voltage = self._sensor_state(plan.target, plan.bounces, now)
         lever = self._lever.value
         low, high = self.static_map.lower[1], self.static_map.upper[1]
         if not low <= lever <= high:
             return self._reject(plan.target, plan.bounces, OUT_OF_REACH,
-                                f'measured lever angle {lever:.3f} rad is outside the map [{low:g}, {high:g}]')
+                                f'measured lever angle {lever:.3f} rad is outside the map '
+                                f'[{low:g}, {high:g}]')
+        if not self.settings.compensate:
+            return plan
         solution = self._inverter(offset, voltage).solve_duty(lever, np.array(plan.target),
                                                               plan.bounces, plan.duty_cycle)
         reason = '' if solution else 'no duty cycle reaches the target at the measured lever angle'
         return self._answer(plan.target, plan.bounces, solution, reason, offset, voltage)
+
+    def sensor_problem(self, target, bounces: int, now: float) -> ShotPlan | None:
+        """
+        Why the sensors forbid a shot now (a rejection naming the sensor), or None.
+
+        The potentiometers and the capacitor voltage as for :meth:`plan`, and the measured
+        lever angle, all no older than ``max_sensor_age``.
+        """
+        state = self._sensor_state(target, bounces, now)
+        if isinstance(state, ShotPlan):
+            return state
+        return self._stale(self._lever, 'lever angle', target, bounces, now)
 
     # -- helpers -------------------------------------------------------------------------------
     @staticmethod
@@ -185,17 +212,24 @@ class Planner:
             return self._reject(values, bounces, OUT_OF_REACH, 'target behind the robot')
         return values
 
-    def _sensor_state(self, target, bounces, now):
-        """(ball offset, capacitor voltage) from fresh sensors, or a rejection."""
+    def _stale(self, reading: _Reading, name: str, target, bounces, now) -> ShotPlan | None:
+        """A stale_sensors rejection naming the sensor and its age, or None if it is fresh."""
         max_age = self.settings.max_sensor_age
-        if self._potentiometers.value is None:
-            return self._reject(target, bounces, STALE_SENSORS, 'no potentiometer reading received yet')
-        if self._age(self._potentiometers, now) > max_age:
+        if reading.value is None:
+            return self._reject(target, bounces, STALE_SENSORS, f'no {name} reading received yet')
+        age = self._age(reading, now)
+        if age > max_age:
             return self._reject(target, bounces, STALE_SENSORS,
-                                f'potentiometer reading older than {max_age:g} s')
-        if self._age(self._voltage, now) > max_age:
-            return self._reject(target, bounces, STALE_SENSORS,
-                                f'capacitor voltage older than {max_age:g} s')
+                                f'{name} reading {age:.2f} s old (older than {max_age:g} s)')
+        return None
+
+    def _sensor_state(self, target, bounces, now):
+        """(ball offset, capacitor voltage to plan with) from fresh sensors, or a rejection."""
+        for reading, name in ((self._potentiometers, 'potentiometer'),
+                              (self._voltage, 'capacitor voltage')):
+            stale = self._stale(reading, name, target, bounces, now)
+            if stale is not None:
+                return stale
         offset = self._ball_offset(self._potentiometers.value)
         if isinstance(offset, str):
             return self._reject(target, bounces, NO_BALL, offset)
@@ -206,10 +240,16 @@ class Planner:
                 return self._reject(target, bounces, OUT_OF_REACH,
                                     f'{name} {value * 1000:.1f} mm is outside the map')
         voltage = self._voltage.value
-        if not lower[4] <= voltage <= upper[4]:
+        if voltage < lower[4]:
+            return self._reject(target, bounces, CAPACITOR_CHARGING,
+                                f'capacitor voltage {voltage:.1f} V is below the map\'s '
+                                f'{lower[4]:g} V: recharging, not ready yet')
+        if voltage > upper[4]:
             return self._reject(target, bounces, OUT_OF_REACH,
                                 f'capacitor voltage {voltage:.1f} V is outside the map '
                                 f'[{lower[4]:g}, {upper[4]:g}] V')
+        if not self.settings.compensate:
+            voltage = self.robot.solenoid.nominal_voltage
         return np.clip(offset, lower[2:4], upper[2:4]), voltage
 
     @functools.lru_cache(maxsize=64)

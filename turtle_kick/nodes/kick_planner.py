@@ -31,13 +31,17 @@ import math
 import traceback
 
 import numpy as np
+from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick import planner as shot_planner
 from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes.diagnostics import Diagnostics, planner_parts, SensorMonitor, ShotCounter
+from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
+from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -65,9 +69,14 @@ PARAMETERS = (
           'capacitor recharges', 's', 0.0, 60.0),
     Param('check_rate', 250.0, 'rate of the lever-settled check while a shot is pending',
           'Hz', 1.0, 2000.0),
+    Param('max_target_age', 1.0, 'oldest target stamp accepted (a zero stamp means now): a '
+          'moving robot must not shoot at a target computed from where it was', 's', 0.001,
+          60.0),
 )
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
-NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, 'cooldown'}
+NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
+             'cooldown'}
+DUPLICATE_PLANNER, STALE_TARGET, SHUTDOWN = 'duplicate_planner', 'stale_target', 'shutdown'
 IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
 
 
@@ -76,14 +85,16 @@ class KickPlanner(Node):
 
     def __init__(self):
         super().__init__('kick_planner')
-        self.p = declare(self, PARAMETERS)
-        if self.p['route'] not in ROUTES:
-            raise NodeConfigError(f"parameter 'route' must be one of {', '.join(ROUTES)}")
+        self.p = declare(self, PARAMETERS, PLANNER_TUNABLE)
+        if check_planner(self.p):
+            raise NodeConfigError(check_planner(self.p))
         static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'])
-        settings = PlannerSettings(max_sensor_age=self.p['max_sensor_age'],
-                                   settle_tolerance=self.p['settle_tolerance'],
-                                   settle_time=self.p['settle_time'], route=self.p['route'])
-        self.planner = Planner(static_map, self.robot, settings=settings)
+        self.planner = Planner(static_map, self.robot, settings=self._settings())
+        RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner,
+                          lambda names: setattr(self.planner, 'settings', self._settings()))
+        self.sensors = SensorMonitor(('left potentiometer', 'right potentiometer',
+                                      'lever angle', 'capacitor voltage'))
+        self.shots = ShotCounter()
         self.state, self.pending, self.commanded_at, self.ready_at = IDLE, None, 0.0, 0.0
         self.potentiometers = [None, None]    # (volts, stamp) of the left and right one
         self.lever_angle = None               # the latest measured lever angle [rad]
@@ -96,12 +107,23 @@ class KickPlanner(Node):
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
+        self.duplicates = DuplicateGuard(self, self.pub[topics.DUTY_CYCLE_CMD], self._on_duplicates)
+        self.diagnostics = Diagnostics(self, lambda now: planner_parts(self, now),
+                                       learned_correction=True)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
             f'{self.p["bounces"]} bounce(s), cooldown {self.p["cooldown"]:g} s')
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def _settings(self) -> PlannerSettings:
+        return PlannerSettings(**{name: self.p[name] for name in (
+            'max_sensor_age', 'settle_tolerance', 'settle_time', 'route', 'compensate')})
+
+    @property
+    def other_planners(self) -> list[str]:
+        return self.duplicates.current
 
     # -- sensors -------------------------------------------------------------------------------
     def _finite(self, message, what: str) -> bool:
@@ -114,6 +136,7 @@ class KickPlanner(Node):
         if not self._finite(message, 'potentiometer voltage'):
             return
         self.potentiometers[side] = (message.data, self.now())
+        self.sensors.seen(('left potentiometer', 'right potentiometer')[side], self.now())
         if None not in self.potentiometers:
             (left, left_stamp), (right, right_stamp) = self.potentiometers
             self.planner.set_potentiometers(left, right, min(left_stamp, right_stamp))
@@ -122,22 +145,26 @@ class KickPlanner(Node):
         if self._finite(message, 'lever angle'):
             self.lever_angle = message.data
             self.planner.set_lever_angle(message.data, self.now())
+            self.sensors.seen('lever angle', self.now())
 
     def on_capacitor_voltage(self, message) -> None:
-        # Without compensation the planner works, as the paper's did, at the nominal voltage.
-        if self.p['compensate'] and self._finite(message, 'capacitor voltage'):
+        # Checked in either mode; only with compensate does the planner plan with it.
+        if self._finite(message, 'capacitor voltage'):
             self.planner.set_capacitor_voltage(message.data, self.now())
+            self.sensors.seen('capacitor voltage', self.now())
 
     # -- the shot ------------------------------------------------------------------------------
     def on_target(self, message) -> None:
         target = messages.point_xyz(message.point)
         try:
-            self._accept(target, message.header.frame_id)
+            self._accept(target, message.header.frame_id, message.header.stamp)
         except Exception:  # noqa: BLE001 - a bad message must never stop the kicker
             self._internal_error(target)
 
-    def _accept(self, target, frame_id: str) -> None:
+    def _accept(self, target, frame_id: str, stamp) -> None:
         now = self.now()
+        stamped = stamp.sec + 1e-9 * stamp.nanosec
+        age = now - stamped if stamped else 0.0     # a zero stamp means now
         replacing = self.state == AIMING
         if self.state == COOLDOWN:
             self._reject(target, 'cooldown', f'cooling down for {self.ready_at - now:.2f} s '
@@ -145,7 +172,17 @@ class KickPlanner(Node):
             return
         if frame_id not in ('', self.p['frame_id']):
             self._reject(target, shot_planner.INVALID_TARGET,
-                         f"target frame '{frame_id}' is not '{self.p['frame_id']}'")
+                         f"target frame '{messages.shorten(frame_id)}' is not "
+                         f"'{self.p['frame_id']}'")
+            return
+        if abs(age) > self.p['max_target_age']:
+            self._reject(target, STALE_TARGET, (
+                f'target stamped {age:.2f} s ago' if age > 0 else
+                f'target stamped {-age:.2f} s in the future') +
+                f' (max_target_age {self.p["max_target_age"]:g} s)')
+            return
+        if self.duplicates.check():
+            self._reject(target, DUPLICATE_PLANNER, self._duplicate_reason())
             return
         plan = self.planner.plan(target, self.p['bounces'], now)
         if not plan.reachable:
@@ -173,8 +210,11 @@ class KickPlanner(Node):
         if self.state != AIMING:
             return
         plan = self.pending
-        if self._lever_arrived(plan, now):
-            self._fire(self.planner.refine(plan, now) if self.p['compensate'] else plan, now)
+        problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
+        if problem is not None:         # a sensor died or the ball went: say which, at once
+            self._abort(plan, problem.status, problem.reason)
+        elif self._lever_arrived(plan, now):
+            self._fire(self.planner.refine(plan, now), now)
         elif now - self.commanded_at > self.p['settle_timeout']:
             self._abort(plan, shot_planner.LEVER_NOT_SETTLED,
                         f'the measured lever angle did not settle at {plan.lever_angle:.4f} rad '
@@ -189,6 +229,9 @@ class KickPlanner(Node):
     def _fire(self, refined: ShotPlan, now: float) -> None:
         if not refined.reachable:
             self._abort(refined, refined.status, refined.reason)
+            return
+        if self.duplicates.check():
+            self._abort(refined, DUPLICATE_PLANNER, self._duplicate_reason())
             return
         duty = float(np.clip(refined.duty_cycle, 0.0, 1.0))
         self.pub[topics.AIM_YAW].publish(messages.float64(refined.aim_yaw))
@@ -220,6 +263,25 @@ class KickPlanner(Node):
         self.pub[topics.MARKERS].publish(messages.shot_markers(self._header(), target))
         self.get_logger().warn(f'target {target} rejected: {reason}', throttle_duration_sec=0.5)
 
+    def _duplicate_reason(self) -> str:
+        return (f'another node publishes on kicker/duty_cycle_cmd: '
+                f'{", ".join(self.other_planners)}; refusing to fire')
+
+    def _on_duplicates(self, others) -> None:
+        if others:
+            self._publish_status('error', self._duplicate_reason(), 'blocked', DUPLICATE_PLANNER)
+
+    def on_stop(self) -> None:
+        """Say that a pending shot is cancelled when the node is stopped (runner)."""
+        if self.state != AIMING:
+            return
+        target = self.pending.target
+        self._finish(IDLE)
+        reason = 'the node is stopping; the pending shot is cancelled'
+        self._publish_status('error', f'aborted: {reason}', 'aborted', SHUTDOWN, target)
+        self.get_logger().warn(f'shot at {target} aborted: {reason}')
+        self.pub[topics.STATUS].wait_for_all_acked(Duration(seconds=1.0))
+
     def _internal_error(self, target) -> None:
         self._finish(IDLE)
         self.get_logger().error(f'internal error, shot cancelled:\n{traceback.format_exc()}')
@@ -243,6 +305,7 @@ class KickPlanner(Node):
 
     def _publish_status(self, level, message, phase, code, target=None, plan=None) -> None:
         values = {'phase': phase, 'status': code, 'target': target}
+        self.shots.count(phase, code)
         if plan is not None:
             values.update(bounces=plan.bounces, lever_angle=plan.lever_angle,
                           duty_cycle=plan.duty_cycle, aim_yaw=plan.aim_yaw,

@@ -111,3 +111,8 @@ def status(name: str, level: str, message: str, values: dict) -> DiagnosticStatu
 def status_values(message: DiagnosticStatus) -> dict:
     """The key/values of a status as a dict of strings."""
     return {item.key: item.value for item in message.values}
+
+
+def shorten(text: str, limit: int = 64) -> str:
+    """Return ``text`` cut to ``limit`` characters for a status or log line, saying so."""
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'

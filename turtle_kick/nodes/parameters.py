@@ -1,10 +1,11 @@
 """
-Declared node parameters: a description with the unit, a range, read once at start-up.
+Declared node parameters: a description with the unit, a range, and whether it is read-only.
 
 Every parameter is declared with a ParameterDescriptor whose FloatingPointRange or IntegerRange
-makes rclpy refuse an out-of-range value from ``--params-file`` or ``-p`` at declaration. The
-nodes read their parameters when they start and mark them read-only: a kicker does not change
-its tuning mid-shot; restart the node to change one.
+makes rclpy refuse an out-of-range value from ``--params-file`` or ``-p`` at declaration, and
+at runtime. Those a node names as tunable can change at runtime through the parameter services
+(validated by :mod:`turtle_kick.nodes.runtime_parameters`); the others (files, frames, rates)
+are read-only and their description says that a change needs a restart.
 """
 from __future__ import annotations
 
@@ -29,10 +30,13 @@ class Param:
     low: float | None = None
     high: float | None = None
 
-    def descriptor(self) -> ParameterDescriptor:
+    def descriptor(self, tunable: bool = False) -> ParameterDescriptor:
+        """Return the descriptor: description with unit, range, read-only unless ``tunable``."""
         unit = f' [{self.unit}]' if self.unit else ''
-        descriptor = ParameterDescriptor(name=self.name, description=self.description + unit,
-                                         read_only=True)
+        access = ' (tunable at runtime)' if tunable else ' (read-only: restart to change)'
+        descriptor = ParameterDescriptor(name=self.name,
+                                         description=self.description + unit + access,
+                                         read_only=not tunable)
         if self.low is None:
             return descriptor
         if isinstance(self.default, int) and not isinstance(self.default, bool):
@@ -44,9 +48,11 @@ class Param:
         return descriptor
 
 
-def declare(node, params: tuple[Param, ...]) -> dict:
+def declare(node, params: tuple[Param, ...], tunable=()) -> dict:
     """
     Declare ``params`` on ``node`` and return their values by name.
+
+    The parameters named in ``tunable`` are writable at runtime, the others read-only.
 
     Raises :class:`NodeConfigError` naming the parameter, its range and unit for a value of the
     wrong type or out of range.
@@ -55,7 +61,7 @@ def declare(node, params: tuple[Param, ...]) -> dict:
     for param in params:
         try:
             values[param.name] = node.declare_parameter(
-                param.name, param.default, param.descriptor()).value
+                param.name, param.default, param.descriptor(param.name in tunable)).value
         except InvalidParameterTypeException:
             kind = {float: 'a float (with a decimal point)', int: 'an integer',
                     str: 'a string', bool: 'true or false'}[type(param.default)]

@@ -1,52 +1,95 @@
 """
-``main`` of a node executable: ``--help``, spin, and a clean exit on SIGINT.
+``main`` of a node executable: ``--help``, spin, and a clean exit, whatever stops it.
 
-Exit codes: 0 after SIGINT/SIGTERM (rclpy's signal handler shuts the context down and the spin
-ends with ExternalShutdownException, or KeyboardInterrupt if the signal came first), 2 for a
-parameter or file that keeps the node from starting (one line on the log, no traceback).
+Exit codes: 0 after SIGINT or SIGTERM, at any moment (while importing, constructing or
+spinning); 2 for bad ROS arguments (a missing or broken ``--params-file``, ``-p name:=``) or a
+parameter or file that keeps the node from starting. Either way one line, no traceback.
+
+rclpy's own signal handler is not installed: it shuts the context down at once, so a node could
+neither say that a pending shot is cancelled nor finish constructing without an RCLError.
+Instead SIGINT and SIGTERM raise KeyboardInterrupt, the executor spins in short slices so that
+it is seen within 0.1 s, and the node's ``on_stop()`` (if it has one) runs while the context is
+still up. Unknown parameters and misspelled node selectors are warned about once the node is up
+(:mod:`turtle_kick.nodes.params_files`).
 """
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from turtle_kick.config import ConfigError
 from turtle_kick.model.map.static_map import StaticMapError
 from turtle_kick.nodes.parameters import NodeConfigError
+from turtle_kick.nodes.params_files import startup_warnings
 
 EPILOG = ('ROS arguments follow --ros-args: -p NAME:=VALUE, --params-file FILE (e.g. '
           'config/{name}.yaml), -r __ns:=/robot2 (one namespace per robot).')
+SPIN_SLICE = 0.1   # s: the longest a stop signal waits to be seen
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _ros_error(error: Exception) -> str:
+    """The first line of an rcl error, without rcl's source locations."""
+    text = str(error).splitlines()[0].split(', at /')[0]
+    return text.removeprefix('Failed to parse ROS arguments: ')
 
 
 def run_node(node_class, name: str, params, args: list[str] | None = None) -> int:
     """
-    Create ``node_class()`` and spin it until shutdown; returns the exit code.
+    Create ``node_class()`` and spin it until a stop signal; return the exit code.
 
     ``params`` (the node's :class:`~turtle_kick.nodes.parameters.Param` tuple) is listed by
-    ``--help``.
+    ``--help`` and names the parameters that unknown ones are checked against.
     """
     args = sys.argv if args is None else args
-    listing = '\n'.join(f'  {p.name} (default {p.default!r}): {p.descriptor().description}'
-                        for p in params)
-    parser = argparse.ArgumentParser(prog=name, description=node_class.__doc__.strip().splitlines()[0],
-                                     epilog=f'{EPILOG.format(name=name)}\n\nparameters:\n{listing}',
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.parse_args(remove_ros_args(args)[1:])
-    rclpy.init(args=args)
+    logger = rclpy.logging.get_logger(name)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
     node = None
     try:
+        try:
+            _parser(node_class, name, params).parse_args(remove_ros_args(args)[1:])
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        except rclpy_implementation.RCLError as error:
+            sys.stderr.write(f'{name}: cannot start: {_ros_error(error)}\n')
+            return 2
         node = node_class()
-        rclpy.spin(node)
+        for line in startup_warnings(args, name, [param.name for param in params]):
+            node.get_logger().warn(line)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_SLICE)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        if node is None:
+            logger.info('stopped while starting')
+        elif hasattr(node, 'on_stop'):
+            node.on_stop()
     except (NodeConfigError, ConfigError, StaticMapError) as error:
-        rclpy.logging.get_logger(name).fatal(f'cannot start: {error}')
+        logger.fatal(f'cannot start: {error}')
         return 2
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)    # a second Ctrl-C must not interrupt
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)   # the clean-up
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _parser(node_class, name: str, params) -> argparse.ArgumentParser:
+    listing = '\n'.join(f'  {p.name} (default {p.default!r}): {p.descriptor().description}'
+                        for p in params)
+    return argparse.ArgumentParser(
+        prog=name, description=node_class.__doc__.strip().splitlines()[0],
+        epilog=f'{EPILOG.format(name=name)}\n\nparameters:\n{listing}',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
