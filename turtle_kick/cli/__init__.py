@@ -12,14 +12,18 @@ import argparse
 import importlib
 import sys
 
-from turtle_kick.cli.common import UserError
+from turtle_kick.cli.common import NEGATIVE_NUMBER, UserError
 from turtle_kick.config import ConfigError
 
 COMMANDS = ('predict', 'aim', 'build-map', 'plan', 'kick', 'handler', 'demo', 'plot', 'bench')
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump), exit code 2."""
+    """argparse with one-line errors (no usage dump), exit code 2; -1e-3 is a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message):
         sys.stderr.write(f'{self.prog}: error: {message}\n')

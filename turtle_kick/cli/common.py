@@ -2,12 +2,21 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import re
 import sys
 
 import numpy as np
 from turtle_kick.jsonable import to_jsonable
+
+
+#: An argument that is a negative number in any notation (-1, -.5, -1e-3, -inf): a value.
+NEGATIVE_NUMBER = re.compile(r'^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$',
+                             re.IGNORECASE)
+#: No input of turtle-kick is physical beyond this magnitude (m, m/s, rad/s, V, s).
+PHYSICAL_BOUND = 1e4
 
 
 class UserError(Exception):
@@ -15,14 +24,26 @@ class UserError(Exception):
 
 
 def finite_float(text: str) -> float:
-    """argparse type: a finite real number (rejects nan, inf and words)."""
+    """Parse an argparse value: a finite real number of physical magnitude."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f'{text!r} is not a finite number')
+    if abs(value) > PHYSICAL_BOUND:
+        raise argparse.ArgumentTypeError(f'{text!r} is beyond any physical magnitude here '
+                                         f'(|value| <= {PHYSICAL_BOUND:g} in SI units)')
     return value
+
+
+@contextlib.contextmanager
+def writing(path):
+    """Turn an OSError while writing ``path`` into a one-line :class:`UserError`."""
+    try:
+        yield
+    except OSError as error:
+        raise UserError(f'cannot write {path}: {error.strerror or error}') from None
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:

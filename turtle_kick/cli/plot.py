@@ -13,6 +13,7 @@ from turtle_kick.cli.common import (
     emit,
     finite_float,
     UserError,
+    writing,
 )
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.trajectory import Trajectory
@@ -123,8 +124,9 @@ def run_trajectory(args) -> None:
         actual, actual_bounces = _sampled(shot.ball_state, robot.ball, args.duration)
         labels = (labels[0], f'interaction model: duty {duty:g}, lever {lever:g} rad')
     speed = float(np.linalg.norm(q0[3:6]))
-    plots.trajectory_figure(output, given, actual, given_bounces, actual_bounces, labels,
-                            title=f'kick at {speed:.1f} m/s (Fig. 10 style)')
+    with writing(output):
+        plots.trajectory_figure(output, given, actual, given_bounces, actual_bounces, labels,
+                                title=f'kick at {speed:.1f} m/s (Fig. 10 style)')
     _written(output, 'trajectory', args.json)
 
 
@@ -156,8 +158,10 @@ def run_map(args) -> None:
                            indexing='ij')
         state = kick(robot, d, a, *args.ball_offset, voltage).ball_state[..., component]
         points = np.stack([d.ravel(), a.ravel(), state.ravel()], axis=-1)
-    plots.map_figure(output, duty, lever, values, f'{args.component} [{UNITS[args.component]}]',
-                     points, title=f'static map: {args.component} at ball offset '
-                                   f'({args.ball_offset[0]:g}, {args.ball_offset[1]:g}) m, '
-                                   f'{voltage:g} V (Fig. 9 style)')
+    with writing(output):
+        plots.map_figure(output, duty, lever, values,
+                         f'{args.component} [{UNITS[args.component]}]', points,
+                         title=f'static map: {args.component} at ball offset '
+                               f'({args.ball_offset[0]:g}, {args.ball_offset[1]:g}) m, '
+                               f'{voltage:g} V (Fig. 9 style)')
     _written(output, 'map', args.json)

@@ -168,3 +168,25 @@ def sim_parts(node, now: float) -> list:
         ('robot', 'ok', node.robot_fingerprint, {'fingerprint': node.robot_fingerprint}),
         ('shots', 'ok', f'{node.shots.fired} kicks', node.shots.values()),
     ]
+
+
+class MonitoredPublisher:
+    """A publisher that records each message in a :class:`SensorMonitor` as it sends it."""
+
+    def __init__(self, node, publisher, monitor: SensorMonitor, name: str):
+        self.node, self.publisher, self.monitor, self.name = node, publisher, monitor, name
+
+    def publish(self, message) -> None:
+        """Publish ``message`` and record it."""
+        self.monitor.seen(self.name, self.node.get_clock().now().nanoseconds * 1e-9)
+        self.publisher.publish(message)
+
+    def __getattr__(self, attribute):
+        return getattr(self.publisher, attribute)
+
+
+def monitored(node, publishers: dict, names: dict) -> tuple[SensorMonitor, dict]:
+    """Return a monitor of the ``names`` (topic -> sensor name) and ``publishers`` wrapped."""
+    monitor = SensorMonitor(names.values())
+    return monitor, {topic: MonitoredPublisher(node, publisher, monitor, names[topic])
+                     if topic in names else publisher for topic, publisher in publishers.items()}

@@ -37,7 +37,9 @@ from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
+from turtle_kick.config import fingerprint
 from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes.diagnostics import Diagnostics, monitored, ShotCounter, sim_parts
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.robot_config import load_robot
@@ -70,6 +72,9 @@ PARAMETERS = (
     Param('seed', 0, 'seed of the noise and spread', '1', 0, 2 ** 31 - 1),
 )
 NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread')
+SENSOR_NAMES = {topics.LEVER_ANGLE: 'lever angle', topics.LEFT_POTENTIOMETER: 'left potentiometer',
+                topics.RIGHT_POTENTIOMETER: 'right potentiometer',
+                topics.CAPACITOR_VOLTAGE: 'capacitor voltage'}
 PATH_SAMPLES = 100
 PATH_AFTER_IMPACT = 0.3   # s of path shown beyond the plate
 PATH_WITHOUT_IMPACT = 3.0  # s of path shown when the ball never reaches a plate
@@ -103,6 +108,9 @@ class KickerSim(Node):
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE, topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER,
             topics.CAPACITOR_VOLTAGE, topics.BALL_VELOCITY, topics.BALL_PATH, topics.IMPACT)}
+        self.sensors, self.pub = monitored(self, self.pub, SENSOR_NAMES)
+        self.shots, self.robot_fingerprint = ShotCounter(), fingerprint(self.robot)
+        self.diagnostics = Diagnostics(self, lambda now: sim_parts(self, now))
         # aim_yaw before duty_cycle_cmd: if both wait in one spin, the yaw is taken first.
         topics.subscription(self, topics.LEVER_ANGLE_CMD, self.on_lever_command)
         topics.subscription(self, topics.AIM_YAW, self.on_aim_yaw)
@@ -181,6 +189,7 @@ class KickerSim(Node):
         duty = message.data
         if not (math.isfinite(duty) and 0.0 <= duty <= 1.0):
             self.get_logger().warn(f'ignoring duty cycle {duty!r} (must be in [0, 1])')
+            self.shots.count('rejected', 'invalid_duty_cycle')
             return
         now = self.now()
         self._advance(now)
@@ -190,7 +199,9 @@ class KickerSim(Node):
             shot = kick(self.robot, duty, self.lever, *offset, voltage)
         except ValueError as error:
             self.get_logger().error(f'no kick: {error}')
+            self.shots.count('rejected', 'no_kick')
             return
+        self.shots.count('fired', 'ok')
         q0 = rotate(shot.ball_state, self.aim_yaw)
         self.get_logger().info(f'kick: duty {duty:.4f}, lever {self.lever:.4f} rad, '
                                f'{voltage:.1f} V, yaw {self.aim_yaw:.4f} rad, '

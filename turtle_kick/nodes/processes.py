@@ -53,6 +53,7 @@ class NodeProcess:
                  log_dir: str | None = None):
         self.command = [executable, *args]
         log_dir = log_dir or os.environ.get('ROS_LOG_DIR') or tempfile.gettempdir()
+        os.makedirs(log_dir, exist_ok=True)     # as rclpy itself would
         handle, name = tempfile.mkstemp(prefix=Path(executable).name + '_', suffix='.log',
                                         dir=log_dir)
         os.close(handle)

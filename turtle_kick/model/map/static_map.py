@@ -154,6 +154,11 @@ def load(path) -> StaticMap:
         raise StaticMapError(f'{path}: malformed static map ({error})') from None
     if tuple(names) != INPUTS or coefficients.shape != (len(exponents(form)), len(OUTPUTS)):
         raise StaticMapError(f'{path}: malformed static map (inputs or coefficient shape)')
+    if not np.all(np.isfinite(coefficients)):
+        raise StaticMapError(f'{path}: {np.count_nonzero(~np.isfinite(coefficients))} '
+                             'coefficient(s) not finite; rebuild it with `turtle-kick build-map`')
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower < upper)):
+        raise StaticMapError(f'{path}: the input box must be finite with lower < upper')
     return result
 
 
