@@ -30,7 +30,7 @@ def shipped():
 
 
 def planner_with_a_plan(shipped, compensate: bool):
-    """A planner fed fresh sensors at NOW and the plan it makes for TARGET."""
+    """Return a planner fed fresh sensors at NOW, its plan for TARGET and the volts."""
     static_map, robot = shipped
     planner = Planner(static_map, robot, settings=PlannerSettings(compensate=compensate))
     volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.0, 0.0))
@@ -47,8 +47,8 @@ def settle_lever(planner, angle, until, rate=200.0, duration=0.2):
 
 
 @pytest.mark.parametrize('compensate', [True, False])
-def test_a_fire_on_stale_potentiometers_is_refused_naming_the_sensor_and_its_age(shipped,
-                                                                                compensate):
+def test_a_fire_on_stale_potentiometers_is_refused_naming_the_sensor_and_its_age(
+        shipped, compensate):
     planner, plan, _ = planner_with_a_plan(shipped, compensate)
     later = NOW + 0.55            # the potentiometers stopped; the lever settled since
     planner.set_capacitor_voltage(400.0, later)

@@ -1,7 +1,8 @@
 """
-Bad input meets one clear line, never a traceback (issue 9): a map file with non-finite
-coefficients, negative numbers in exponent notation, an unwritable output, magnitudes beyond
-anything physical, and a ROS_LOG_DIR that does not exist yet.
+Check that bad input meets one clear line, never a traceback (issue 9).
+
+A map file with non-finite coefficients, negative numbers in exponent notation, an unwritable
+output, magnitudes beyond anything physical, and a ROS_LOG_DIR that does not exist yet.
 """
 import json
 import os
@@ -17,7 +18,7 @@ STATE = ['0', '0', '0.1155', '5', '0', '3', '0', '0', '0']
 
 @pytest.fixture
 def nan_map(tmp_path):
-    """The shipped map with one NaN coefficient: its fingerprint still matches."""
+    """Write the shipped map with one NaN coefficient: its fingerprint still matches."""
     data = json.loads(default_map_path().read_text())
     data['coefficients'][3][2] = float('nan')
     path = tmp_path / 'nan_map.json'

@@ -1,7 +1,9 @@
 """
-kick_planner on a real robot (issue 9): no fire on stale data in any mode, none from a second
-planner, old targets refused, long frame ids cut, a pending shot reported at a stop, unknown
-parameters named at start, /diagnostics that shows a dead sensor before any target arrives.
+Check kick_planner as a real robot needs it (issue 9).
+
+No fire on stale data in any mode, none from a second planner, old targets refused, long
+frame ids cut, a pending shot reported at a stop, unknown parameters named at start, and
+/diagnostics that shows a dead sensor before any target arrives.
 """
 import threading
 import time
@@ -27,7 +29,6 @@ from ros_harness import (
     target,
     TIMEOUT,
     VALID_TARGET,
-    WARN,
 )
 from std_msgs.msg import Header
 from turtle_kick.nodes import diagnostics, messages, topics
@@ -46,7 +47,7 @@ def ros():
 
 @pytest.fixture(scope='module')
 def paper_planner(ros):
-    """A planner with the paper's setting compensate:=false, on stand-in hardware."""
+    """Start a planner with the paper's setting compensate:=false, on stand-in hardware."""
     process = start('kick_planner', SAFE, **FAST_PLANNER, compensate=False)
     try:
         process.wait_ready()
@@ -68,8 +69,8 @@ def heal(hardware):
 @pytest.mark.parametrize('change, code', [({'potentiometers': None}, 'stale_sensors'),
                                           ({'potentiometers': NO_BALL}, 'no_ball')],
                          ids=['potentiometers stop', 'no ball'])
-def test_without_compensation_a_fire_still_needs_fresh_sensors_and_a_ball(ros, paper_planner,
-                                                                         change, code):
+def test_without_compensation_a_fire_still_needs_fresh_sensors_and_a_ball(
+        ros, paper_planner, change, code):
     hardware, _ = paper_planner
     duty, statuses = counts(ros, SAFE)
     hardware.lever_offset = 0.3                 # the lever arrives late, as in the issue
@@ -129,7 +130,7 @@ def test_a_10_kb_frame_id_is_cut_in_the_status_and_the_log(ros, paper_planner):
 
 
 def diagnostics_of(ros, node_name: str, predicate, timeout=TIMEOUT) -> dict:
-    """The first /diagnostics array of ``node_name`` whose parts satisfy ``predicate``."""
+    """Return the parts of the first /diagnostics array of ``node_name`` that satisfy it."""
     found, condition = [], threading.Condition()
 
     def on_array(array):

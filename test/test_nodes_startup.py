@@ -1,7 +1,8 @@
 """
-Starting and stopping a node executable never ends in a traceback (issue 9): bad ROS
-arguments give one line and exit code 2; a SIGINT or SIGTERM at any moment of the start
-(importing, constructing, spinning) gives exit code 0.
+Check that starting and stopping a node executable never ends in a traceback (issue 9).
+
+Bad ROS arguments give one line and exit code 2; a SIGINT or SIGTERM at any moment of the
+start (importing, constructing, spinning) gives exit code 0.
 """
 import signal
 import subprocess
@@ -29,13 +30,35 @@ def test_bad_ros_arguments_give_one_line_and_exit_2(tmp_path, args, words):
     assert len(lines) == 1 and 'cannot start' in lines[0] and words in lines[0], lines
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-@pytest.mark.parametrize('delay', [0.05, 0.2, 0.35, 0.6, 1.0])
-def test_a_stop_signal_during_the_start_exits_0_without_a_traceback(tmp_path, signum, delay):
+def time_to_ready(tmp_path) -> float:
+    """Return how long kick_planner takes here from its start to its ready line [s]."""
+    began = time.monotonic()
     process = subprocess.Popen([node_executable('kick_planner')], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
-    time.sleep(delay)       # the moment of the signal is the point of the test
-    process.send_signal(signum)
-    output, _ = process.communicate(timeout=60)
-    assert process.returncode == 0, output
-    assert 'Traceback' not in output and len(output.strip().splitlines()) <= 3, output
+    for line in process.stdout:
+        if ']: ready:' in line:
+            break
+    ready = time.monotonic() - began
+    process.send_signal(signal.SIGINT)
+    process.communicate(timeout=60)
+    return ready
+
+
+#: When the signal comes, as a fraction of the time to the ready line: importing the modules
+#: (numpy, scipy, rclpy) takes the first half or so, constructing the node the rest.
+MOMENTS = (0.3, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_stop_signal_during_the_start_exits_0_without_a_traceback(tmp_path, signum):
+    ready = time_to_ready(tmp_path)
+    for moment in MOMENTS:
+        process = subprocess.Popen([node_executable('kick_planner')], stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+        time.sleep(moment * ready)      # the moment of the signal is the point of the test
+        process.send_signal(signum)
+        output, _ = process.communicate(timeout=60)
+        where = f'signal at {moment:g} of {ready:.2f} s'
+        assert process.returncode == 0, f'{where}: {output}'
+        assert 'Traceback' not in output, f'{where}: {output}'
+        assert len(output.strip().splitlines()) <= 3, f'{where}: {output}'

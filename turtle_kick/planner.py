@@ -213,7 +213,7 @@ class Planner:
         return values
 
     def _stale(self, reading: _Reading, name: str, target, bounces, now) -> ShotPlan | None:
-        """A stale_sensors rejection naming the sensor and its age, or None if it is fresh."""
+        """Return a stale_sensors rejection naming the sensor and its age, None if fresh."""
         max_age = self.settings.max_sensor_age
         if reading.value is None:
             return self._reject(target, bounces, STALE_SENSORS, f'no {name} reading received yet')
@@ -242,7 +242,7 @@ class Planner:
         voltage = self._voltage.value
         if voltage < lower[4]:
             return self._reject(target, bounces, CAPACITOR_CHARGING,
-                                f'capacitor voltage {voltage:.1f} V is below the map\'s '
+                                f'capacitor voltage {voltage:.1f} V is below the map '
                                 f'{lower[4]:g} V: recharging, not ready yet')
         if voltage > upper[4]:
             return self._reject(target, bounces, OUT_OF_REACH,

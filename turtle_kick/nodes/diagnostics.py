@@ -1,9 +1,9 @@
 """
-``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz, as the diagnostic aggregator and
-rqt_robot_monitor expect it.
+Publish ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz, as ROS tools expect it.
 
-Unlike ``kick/status``, which answers targets, this reports the node's health whether or not a
-target ever arrives: a dead sensor shows up within a second. Each node publishes one
+The diagnostic aggregator and rqt_robot_monitor read this topic. Unlike ``kick/status``,
+which answers targets, it reports the node's health whether or not a target ever arrives: a
+dead sensor shows up within a second. Each node publishes one
 DiagnosticStatus per part, named ``<node's full name>: <part>`` (hardware_id: the node's full
 name), values as text with their units:
 
@@ -85,7 +85,8 @@ class ShotCounter:
 
     def values(self) -> dict:
         """Return ``{'fired': n, '<phase> <reason>': n, ...}``."""
-        return {'fired': str(self.fired), **{key: str(n) for key, n in sorted(self.refused.items())}}
+        refused = {key: str(n) for key, n in sorted(self.refused.items())}
+        return {'fired': str(self.fired), **refused}
 
 
 class Diagnostics:
@@ -124,7 +125,7 @@ class Diagnostics:
 
 
 def planner_parts(node, now: float) -> list:
-    """The parts of a kick_planner (see the module docstring)."""
+    """Return the parts of a kick_planner (see the module docstring)."""
     planner, p = node.planner, node.p
     problem = planner.sensor_problem((math.nan,) * 3, 0, now)
     if node.other_planners:
@@ -157,7 +158,7 @@ def planner_parts(node, now: float) -> list:
 
 
 def sim_parts(node, now: float) -> list:
-    """The parts of a kicker_sim (see the module docstring)."""
+    """Return the parts of a kicker_sim (see the module docstring)."""
     voltage = node.capacitor_voltage(now)
     charged = voltage >= 0.98 * node.charged
     readiness = ('ok', 'charged') if charged else ('warn', f'recharging: {voltage:.1f} V')

@@ -19,10 +19,14 @@ A new target while aiming replaces the pending shot; a rejected one cancels it (
 longer wants the old target). Rejections publish a status with the reason and never a command:
 non-finite coordinates, a frame other than ``frame_id`` (an empty frame id means ``frame_id``),
 targets behind the robot or out of reach, sensors older than ``max_sensor_age`` or never
-received, potentiometers that say there is no ball, a lever that never settles. Sensor messages
+received, potentiometers that say there is no ball, a lever that never settles, a target
+stamped more than ``max_target_age`` ago (a zero stamp means now), another publisher on
+``kicker/duty_cycle_cmd``. Before every fire, in both modes, :meth:`Planner.refine` runs the
+same sensor checks; while aiming they run on every tick, so a dead sensor aborts the shot at
+once naming it. Sensor messages
 are stamped with their receipt time on the node clock; a non-finite sensor value counts as no
-reading. Every status carries the keys ``phase`` (aiming, fired, rejected, aborted, ready) and
-``status`` (the planner's code, ``cooldown`` or ``internal_error``): level WARN when the robot
+reading. Every status carries the keys ``phase`` (aiming, fired, rejected, aborted, ready, blocked)
+and ``status`` (the planner's code, ``cooldown`` or ``internal_error``): level WARN when the robot
 is not ready (try again), ERROR when the target cannot be shot or the shot failed.
 """
 from __future__ import annotations
@@ -107,7 +111,8 @@ class KickPlanner(Node):
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
-        self.duplicates = DuplicateGuard(self, self.pub[topics.DUTY_CYCLE_CMD], self._on_duplicates)
+        self.duplicates = DuplicateGuard(self, self.pub[topics.DUTY_CYCLE_CMD],
+                                         self._on_duplicates)
         self.diagnostics = Diagnostics(self, lambda now: planner_parts(self, now),
                                        learned_correction=True)
         self.get_logger().info(

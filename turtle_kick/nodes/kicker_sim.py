@@ -32,12 +32,12 @@ import math
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
+from turtle_kick.config import fingerprint
 from turtle_kick.model.ball.geometry import plane_crossing
 from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
-from turtle_kick.config import fingerprint
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.diagnostics import Diagnostics, monitored, ShotCounter, sim_parts
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param

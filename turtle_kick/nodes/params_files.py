@@ -17,7 +17,7 @@ ALL_NODES = ('*', '**')
 
 
 def _ros_arguments(args) -> tuple[list[str], list[str]]:
-    """The params files and the ``-p`` parameter names of every ``--ros-args`` block."""
+    """Return the params files and ``-p`` parameter names of every ``--ros-args`` block."""
     files, names, inside = [], [], False
     items = iter(args)
     for item in items:
@@ -34,7 +34,7 @@ def _ros_arguments(args) -> tuple[list[str], list[str]]:
 
 def startup_warnings(args, node_name: str, known) -> list[str]:
     """
-    One line for each unknown parameter given to ``node_name`` and each misspelled selector.
+    Return one line for each unknown parameter of ``node_name`` and misspelled selector.
 
     A selector whose last part is neither a node of this package nor a wildcard, but close to
     one (difflib), counts as misspelled; others may belong to other packages' nodes.

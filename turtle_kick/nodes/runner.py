@@ -38,7 +38,7 @@ def _interrupt(signum, frame):
 
 
 def _ros_error(error: Exception) -> str:
-    """The first line of an rcl error, without rcl's source locations."""
+    """Return the first line of an rcl error, without rcl's source locations."""
     text = str(error).splitlines()[0].split(', at /')[0]
     return text.removeprefix('Failed to parse ROS arguments: ')
 

@@ -40,7 +40,8 @@ class RuntimeParameters:
     """
 
     def __init__(self, node, values: dict, tunable, check, apply):
-        self.values, self.tunable, self.check, self.apply = values, frozenset(tunable), check, apply
+        self.values, self.tunable = values, frozenset(tunable)
+        self.check, self.apply = check, apply
         self.logger = node.get_logger()
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._accepted)
