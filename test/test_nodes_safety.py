@@ -199,16 +199,16 @@ def test_two_planners_in_one_namespace_refuse_to_fire_and_name_each_other(ros):
             process.wait_ready()
         hardware = FakeHardware(ros, TWICE, BALL)
         ros.record(TWICE, topics.STATUS, topics.DUTY_CYCLE_CMD)
-        blocked = ros.wait_for(TWICE, topics.STATUS, phase_is('blocked'), count=2)
-        assert all(status_of(m)['status'] == 'duplicate_planner' for m in blocked)
-        assert all(m.level == ERROR and f'{TWICE}/kick_planner' in m.message for m in blocked)
-        for process in processes:
-            assert f'another node publishes on {TWICE}/kicker/duty_cycle_cmd' in process.log()
+        ros.wait_for_subscribers(TWICE, topics.TARGET, count=2)
+        for process in processes:       # at start: an ERROR line naming the other node
+            ros.wait_until(lambda: f'another node publishes on {TWICE}/kicker/duty_cycle_cmd: '
+                           f'{TWICE}/kick_planner' in process.log(), 'the duplicate error')
         statuses = ros.count(TWICE, topics.STATUS)
         ros.publish(TWICE, topics.TARGET, target(VALID_TARGET))
         decisions = ros.wait_for(TWICE, topics.STATUS, phase_is('rejected', 'aborted', 'fired'),
                                  statuses, count=2)
         assert [status_of(m)['status'] for m in decisions] == ['duplicate_planner'] * 2
+        assert all(m.level == ERROR and f'{TWICE}/kick_planner' in m.message for m in decisions)
         hardware.wait_ticks(100)              # time for a fire that must not come
         assert ros.count(TWICE, topics.DUTY_CYCLE_CMD) == 0
     finally:

@@ -186,7 +186,7 @@ class KickPlanner(Node):
                 f'target stamped {-age:.2f} s in the future') +
                 f' (max_target_age {self.p["max_target_age"]:g} s)')
             return
-        if self.duplicates.check():
+        if self.other_planners:         # as of the last check; checked afresh before the fire
             self._reject(target, DUPLICATE_PLANNER, self._duplicate_reason())
             return
         plan = self.planner.plan(target, self.p['bounces'], now)

@@ -6,11 +6,12 @@ spinning); 2 for bad ROS arguments (a missing or broken ``--params-file``, ``-p 
 parameter or file that keeps the node from starting. Either way one line, no traceback.
 
 rclpy's own signal handler is not installed: it shuts the context down at once, so a node could
-neither say that a pending shot is cancelled nor finish constructing without an RCLError.
-Instead SIGINT and SIGTERM raise KeyboardInterrupt, the executor spins in short slices so that
-it is seen within 0.1 s, and the node's ``on_stop()`` (if it has one) runs while the context is
-still up. Unknown parameters and misspelled node selectors are warned about once the node is up
-(:mod:`turtle_kick.nodes.params_files`).
+neither say that a pending shot is cancelled nor finish constructing without an RCLError. Instead
+SIGINT and SIGTERM raise KeyboardInterrupt while the node is starting; once it spins they only set
+a flag (an exception raised inside rclpy's C++ code can abort the process), which the executor
+loop, spinning in slices of 0.1 s, sees; then the node's ``on_stop()`` (if it has one) runs while
+the context is still up. Unknown parameters and misspelled node selectors are warned about once the
+node is up (:mod:`turtle_kick.nodes.params_files`).
 """
 from __future__ import annotations
 
@@ -33,8 +34,18 @@ EPILOG = ('ROS arguments follow --ros-args: -p NAME:=VALUE, --params-file FILE (
 SPIN_SLICE = 0.1   # s: the longest a stop signal waits to be seen
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+class _StopSignal:
+    """The handler of SIGINT and SIGTERM: KeyboardInterrupt while starting, a flag after."""
+
+    def __init__(self):
+        self.requested = self.spinning = False
+        signal.signal(signal.SIGINT, self)
+        signal.signal(signal.SIGTERM, self)
+
+    def __call__(self, signum, frame):
+        self.requested = True
+        if not self.spinning:
+            raise KeyboardInterrupt
 
 
 def _ros_error(error: Exception) -> str:
@@ -52,8 +63,7 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
     """
     args = sys.argv if args is None else args
     logger = rclpy.logging.get_logger(name)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    stop = _StopSignal()
     node = None
     try:
         try:
@@ -67,8 +77,11 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
             node.get_logger().warn(line)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():
+        stop.spinning = True
+        while rclpy.ok() and not stop.requested:
             executor.spin_once(timeout_sec=SPIN_SLICE)
+        if stop.requested and hasattr(node, 'on_stop'):
+            node.on_stop()
     except (KeyboardInterrupt, ExternalShutdownException):
         if node is None:
             logger.info('stopped while starting')
