@@ -19,15 +19,15 @@ A new target while aiming replaces the pending shot; a rejected one cancels it (
 longer wants the old target). Rejections publish a status with the reason and never a command:
 non-finite coordinates, a frame other than ``frame_id`` (an empty frame id means ``frame_id``),
 targets behind the robot or out of reach, sensors older than ``max_sensor_age`` or never
-received, potentiometers that say there is no ball, a lever that never settles, a target
-stamped more than ``max_target_age`` ago (a zero stamp means now), another publisher on
+received, potentiometers that say there is no ball, a lever that never settles, a target stamped
+more than ``max_target_age`` ago (a zero stamp means now), another publisher on
 ``kicker/duty_cycle_cmd``. Before every fire, in both modes, :meth:`Planner.refine` runs the
 same sensor checks; while aiming they run on every tick, so a dead sensor aborts the shot at
-once naming it. Sensor messages
-are stamped with their receipt time on the node clock; a non-finite sensor value counts as no
-reading. Every status carries the keys ``phase`` (aiming, fired, rejected, aborted, ready, blocked)
-and ``status`` (the planner's code, ``cooldown`` or ``internal_error``): level WARN when the robot
-is not ready (try again), ERROR when the target cannot be shot or the shot failed.
+once naming it. Sensor messages are stamped with their receipt time on the node clock; a
+non-finite sensor value counts as no reading. Every status carries the keys ``phase`` (aiming,
+fired, rejected, aborted, ready, blocked) and ``status`` (the planner's code, ``cooldown`` or
+``internal_error``): level WARN when the robot is not ready (try again), ERROR when the target
+cannot be shot or the shot failed.
 """
 from __future__ import annotations
 
@@ -90,8 +90,9 @@ class KickPlanner(Node):
     def __init__(self):
         super().__init__('kick_planner')
         self.p = declare(self, PARAMETERS, PLANNER_TUNABLE)
-        if check_planner(self.p):
-            raise NodeConfigError(check_planner(self.p))
+        inconsistent = check_planner(self.p)
+        if inconsistent:
+            raise NodeConfigError(inconsistent)
         static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
         RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner,
