@@ -3,7 +3,9 @@ import json
 
 import numpy as np
 import pytest
+from turtle_kick.config import load_section
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.ball.trajectory import Trajectory
 
 STATE = ['0.25', '0', '0.1155', '6', '0.3', '4', '0', '-20', '0']
@@ -16,8 +18,16 @@ def test_predict_json_shape(run_cli):
     assert data['bounces'] and set(data['bounces'][0]) == {'time', 'before', 'after', 'landing'}
     assert all(len(b['before']) == 9 and len(b['after']) == 9 for b in data['bounces'])
     assert data['bounces'][-1]['time'] <= 2.0
-    expected = Trajectory(np.array(STATE, float), Ball()).states_at([0, 0.5, 1.0, 2.0])
+    shipped = load_section(Ball, 'ball', 'ball.yaml')            # real air on turf
+    expected = ball_path(np.array(STATE, float), shipped).states_at([0, 0.5, 1.0, 2.0])
     np.testing.assert_allclose(data['states'], expected, atol=1e-12)
+
+
+def test_predict_with_the_papers_ball_is_the_closed_form(run_cli):
+    out = run_cli('predict', '--state', *STATE, '--times', 0, 0.5, 1.0, 2.0, '--json',
+                  '--ball-config', 'ball_paper.yaml', check=True)
+    expected = Trajectory(np.array(STATE, float), Ball()).states_at([0, 0.5, 1.0, 2.0])
+    np.testing.assert_allclose(json.loads(out.stdout)['states'], expected, atol=1e-12)
 
 
 def test_aim_json_shape_and_round_trip(run_cli):
@@ -25,8 +35,10 @@ def test_aim_json_shape_and_round_trip(run_cli):
     data = json.loads(out.stdout)
     assert set(data) >= {'ball_state', 'time_of_arrival', 'strategy', 'reachable', 'reason'}
     assert data['reachable'] and len(data['ball_state']) == 9
-    position = Trajectory(np.array(data['ball_state']), Ball()).state_at(data['time_of_arrival'])[:3]
-    np.testing.assert_allclose(position, [5.5, 0.2, 1.008], atol=1e-9)
+    shipped = load_section(Ball, 'ball', 'ball.yaml')
+    path = ball_path(np.array(data['ball_state']), shipped)
+    position = path.state_at(data['time_of_arrival'])[:3]
+    np.testing.assert_allclose(position, [5.5, 0.2, 1.008], atol=1e-3)
 
 
 def test_unreachable_aim_is_an_answer_not_an_error(run_cli):

@@ -8,7 +8,10 @@ import yaml
 
 
 def test_shipped_files_load_into_the_model_defaults():
-    assert load_section(Ball, 'ball', 'ball.yaml') == Ball()
+    # The model's defaults are the paper's ball (no air, concrete, grip); 1e6 grips as inf does.
+    assert load_section(Ball, 'ball', 'ball_paper.yaml') == Ball(bounce_friction=1e6)
+    shipped = load_section(Ball, 'ball', 'ball.yaml')       # real air on FIFA turf
+    assert shipped.air_density == 1.2 and 0.55 <= shipped.restitution <= 0.65
     assert load_section(AimLimits, 'aim', 'aim.yaml') == AimLimits()
 
 

@@ -22,7 +22,7 @@ import functools
 
 import numpy as np
 from turtle_kick.model.ball.aim import AimLimits
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import Inverter, Solution
 from turtle_kick.model.map.static_map import StaticMap
 from turtle_kick.model.robot import Robot
@@ -259,7 +259,7 @@ def predicted_path(plan: ShotPlan, ball, samples: int = 120, after_target: float
     Sampled path of a planned shot up to shortly after the target: ``(times (M,),
     states (M, 9), bounces (B, 3))`` with the bounce positions before the end.
     """
-    trajectory = Trajectory(plan.ball_state, ball)
+    trajectory = ball_path(plan.ball_state, ball)
     end = plan.time_of_arrival + after_target
     times = np.linspace(0.0, end, samples)
     k = np.arange(1, plan.bounces + 2)

@@ -111,12 +111,14 @@ def impact_figure(path, targets, impacts, hit_radius: float | None = None,
 
 
 def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actual_bounces=None,
-                      labels=('predicted', 'simulated'), target=None, title: str = '') -> Path:
+                      labels=('predicted', 'simulated'), target=None, title: str = '',
+                      airless=None) -> Path:
     """
     Fig. 10: side view (horizontal distance from the robot centre, the base_link origin, vs
     height) of a predicted path (N, 3) and, optionally, the actual one (M, 3) with, below, the
     absolute error: each actual position's smallest distance to the predicted path. Bounce
-    points (B, 3) and a ``target`` (3,) are marked.
+    points (B, 3) and a ``target`` (3,) are marked; ``airless`` (K, 3), dashed, is the
+    predicted kick flown without air.
     """
     def side(points):
         points = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -139,6 +141,8 @@ def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actu
             top.plot(*side(bounces), 'v', color=colour, markersize=9, markeredgecolor='k',
                      label=bounce_label)
             bounce_label = '_bounces'
+    if airless is not None:
+        top.plot(*side(airless), '--', color='tab:gray', label='same kick without air')
     if target is not None:
         top.plot(*side(target), 'x', color='k', markersize=10, markeredgewidth=2, label='target')
     top.set_ylabel('height of the ball centre [m]')

@@ -1,11 +1,13 @@
 """The shipped static map and the parameters it must have been built from."""
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from pathlib import Path
 
 from turtle_kick import config
 from turtle_kick.model import robot as robot_model
+from turtle_kick.model.ball import Ball
 from turtle_kick.model.map import static_map
 from turtle_kick.model.map.builder import MapBox
 from turtle_kick.model.robot import Robot
@@ -29,13 +31,22 @@ def model_source_hash() -> str:
     return digest.hexdigest()[:8]
 
 
+#: The ball parameters the interaction model uses (section III): only they shape q0.
+BALL_FIELDS_IN_Q0 = ('mass', 'radius', 'alpha')
+
+
 def map_fingerprint(robot: Robot, box: MapBox, form) -> str:
     """
     Ties a map to the robot and ball parameters, the box, the basis it was fitted with and
     the interaction model's code.
+
+    Of the ball it covers only what shapes q0 (:data:`BALL_FIELDS_IN_Q0`): the air and the
+    field act after the kick, so another air or field entry keeps the map valid.
     """
+    ball = Ball(**{name: getattr(robot.ball, name) for name in BALL_FIELDS_IN_Q0})
     basis = '.'.join(f'{"".join(map(str, indices))}x{degree}' for indices, degree in form)
-    return f'{config.fingerprint(robot, box)}-{model_source_hash()}-{basis}'
+    return (f'{config.fingerprint(dataclasses.replace(robot, ball=ball), box)}-'
+            f'{model_source_hash()}-{basis}')
 
 
 

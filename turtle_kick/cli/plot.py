@@ -1,6 +1,7 @@
 """``turtle-kick plot``: one figure as a PNG, Fig. 10 style (a trajectory) or Fig. 9 (the map)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from turtle_kick.cli.common import (
     UserError,
 )
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.static_map import OUTPUTS, StaticMapError
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.robot_config import load_robot
@@ -93,7 +94,7 @@ def _checked_output(path: Path) -> Path:
 
 def _sampled(q0, ball: Ball, duration: float):
     """Positions (SAMPLES, 3) over [0, duration] and the bounce points (B, 3) in that time."""
-    trajectory = Trajectory(q0, ball)
+    trajectory = ball_path(q0, ball)
     positions = trajectory.states_at(np.linspace(0.0, duration, SAMPLES))[:, :3]
     times = trajectory.bounce_time(np.arange(1, int(trajectory.landing) + 1))
     times = times[times <= duration]
@@ -123,8 +124,11 @@ def run_trajectory(args) -> None:
         actual, actual_bounces = _sampled(shot.ball_state, robot.ball, args.duration)
         labels = (labels[0], f'interaction model: duty {duty:g}, lever {lever:g} rad')
     speed = float(np.linalg.norm(q0[3:6]))
+    # With air on, the same kick without air (the paper's free flight) for comparison.
+    airless = (_sampled(q0, dataclasses.replace(robot.ball, air_density=0.0), args.duration)[0]
+               if robot.ball.in_air else None)
     plots.trajectory_figure(output, given, actual, given_bounces, actual_bounces, labels,
-                            title=f'kick at {speed:.1f} m/s (Fig. 10 style)')
+                            title=f'kick at {speed:.1f} m/s (Fig. 10 style)', airless=airless)
     _written(output, 'trajectory', args.json)
 
 

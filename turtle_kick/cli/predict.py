@@ -11,8 +11,8 @@ from turtle_kick.cli.common import (
     UserError,
 )
 from turtle_kick.config import load_section
-from turtle_kick.model.ball import automaton, Ball
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.path import ball_path, bounce_events
 
 
 def add_parser(subparsers) -> None:
@@ -38,13 +38,14 @@ def run(args) -> None:
     times = np.array(args.times)
     if np.any(times < 0):
         raise UserError('times must be >= 0 (seconds after the kick)')
-    states = Trajectory(q0, ball).states_at(times)
-    events = automaton.simulate(q0, ball, until=float(times.max()))
+    path = ball_path(q0, ball)
+    states = path.states_at(times)
+    events = bounce_events(path, float(times.max()))
     n = int(events.count[0])
     bounces = [{'time': events.time[0, i], 'before': events.before[0, i],
                 'after': events.after[0, i], 'landing': bool(events.landed[0] and i == n - 1)}
                for i in range(n)]
     lines = [f't = {t:8.4f} s  q = {fmt(q)}' for t, q in zip(times, states)]
     lines += [f'bounce {i + 1} at t = {b["time"]:.4f} s, x y = {fmt(b["before"][:2])}'
-              + (' (lands, rolls on)' if b['landing'] else '') for i, b in enumerate(bounces)]
+              + (' (lands, rolls)' if b['landing'] else '') for i, b in enumerate(bounces)]
     emit({'states': states, 'bounces': bounces}, args.json, '\n'.join(lines))

@@ -1,6 +1,7 @@
 """
 The hybrid automaton of Fig. 3 run event by event: flight (eq. 1) to the guard z = R_b, then
-the reset map (eq. 12). It applies the bounce law at every bounce rather than relying on the
+the reset map (eq. 12, with the grip-slip friction of :mod:`~turtle_kick.model.ball.bounce`;
+in vacuum only). It applies the bounce law at every bounce rather than relying on the
 closed form's shortcuts, so it is both the list of bounce events a user sees and the reference
 the closed form (:mod:`turtle_kick.model.ball.trajectory`) is tested against.
 """
@@ -10,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.bounce import grip_bounce
+from turtle_kick.model.ball.bounce import friction_bounce
 from turtle_kick.model.ball.flight import propagate, time_to_floor
 
 
@@ -48,7 +49,7 @@ def simulate(q0, ball: Ball, max_bounces: int = 64, until: float = np.inf) -> Bo
         dt, _ = time_to_floor(q[active, 2], q[active, 5], ball.radius, ball.gravity)
         hit = propagate(q[active], dt, ball.gravity)
         hit[:, 2] = ball.radius                      # on the guard exactly
-        bounced = grip_bounce(hit, ball)
+        bounced = friction_bounce(hit, ball)
         lands = bounced[:, 5] < ball.rolling_speed
         bounced[lands, 5] = 0.0
         t_hit = t[active] + dt

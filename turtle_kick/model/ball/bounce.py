@@ -44,6 +44,42 @@ def grip_bounce(q, ball: Ball) -> np.ndarray:
     return out
 
 
+def friction_bounce_components(vx, vy, vz, wx, wy, ball: Ball, sqrt=np.sqrt, where=np.where):
+    """
+    Horizontal velocity and spin after a grip-slip bounce (Garwin 1969; Cross 2002).
+
+    Gripping needs the friction impulse J_grip = -m alpha / (1 + alpha) v_C against the contact
+    point's slip v_C = v_t - R (w x n) (it is what the grip bounce above applies). Friction
+    gives at most mu (1 + eps) m |v_z| (Coulomb over the whole contact). Where J_grip needs
+    more, the ball slides through the contact and gets exactly that impulse against v_C:
+    v_t+ = v_t + J / m, w+ = w - (n x J) / (alpha m R). Otherwise it grips (eq. 12-14, the
+    formulas of :func:`tangential_bounce`, so a large mu is the paper's bounce exactly). The two
+    agree on the boundary. Returns ``(vx+, vy+, wx+, wy+, slides)``; works on floats too.
+    """
+    a, r = ball.alpha, ball.radius
+    grip = tangential_bounce(vx, vy, wx, wy, ball)
+    slip_x, slip_y = vx - r * wy, vy + r * wx
+    slip = sqrt(slip_x * slip_x + slip_y * slip_y)
+    limit = ball.bounce_friction * (1.0 + ball.restitution) * abs(vz)
+    with np.errstate(invalid='ignore'):
+        slides = a / (1.0 + a) * slip > limit                  # False for mu = inf, v_z = 0
+    scale = limit / (slip + 1e-300) if ball.bounce_friction < np.inf else 0.0
+    jx, jy = -scale * slip_x, -scale * slip_y
+    slid = (vx + jx, vy + jy, wx + jy / (a * r), wy - jx / (a * r))
+    return tuple(where(slides, s, g) for s, g in zip(slid, grip)) + (slides,)
+
+
+def friction_bounce(q, ball: Ball) -> np.ndarray:
+    """State just after a grip-slip bounce from the state just before it. (..., 9)."""
+    q = np.asarray(q, dtype=float)
+    out = q.copy()
+    out[..., 3], out[..., 4], out[..., 6], out[..., 7], _ = friction_bounce_components(
+        q[..., 3], q[..., 4], q[..., 5], q[..., 6], q[..., 7], ball)
+    out[..., 5] = -ball.restitution * q[..., 5]
+    out[..., 8] = ball.spin_z_restitution * q[..., 8]
+    return out
+
+
 def bounce_matrix(ball: Ball) -> np.ndarray:
     """The 9x9 state transition B of eq. (13), so that q+ = B q- (eq. 12), in base_link."""
     return grip_bounce(np.eye(9), ball).T

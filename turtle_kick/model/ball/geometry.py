@@ -48,7 +48,10 @@ def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndar
     """
     First time the ball centre reaches the vertical plane through ``point`` with horizontal
     ``normal`` (pointing the way the ball travels), and the state then. ((...), (..., 9)).
+    An integrated path (air) answers it itself.
     """
+    if not isinstance(traj, Trajectory):
+        return traj.plane_crossing(point, normal)
     point = np.asarray(point, dtype=float)
     normal = np.asarray(normal, dtype=float)[..., 0:2]
     normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)

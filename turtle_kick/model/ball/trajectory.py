@@ -14,7 +14,8 @@ run has a closed form, derived here rather than copied from eq. (16-17), which a
   p_h(t) = p_h0 + v_h0 t before t_1, p_h(t_1) + v_h1 (t - t_1) after.
 * Zeno: the bounce times converge to t_1 + 2 s_1 eps / (g (1 - eps)). The first bounce whose
   rebound speed would fall below ``Ball.rolling_speed`` is the *landing*: from then on the ball
-  rolls at z = R with constant v_h1 (no rolling resistance yet).
+  rolls at z = R with v_h1, slowing at ``Ball.rolling_deceleration`` until it stops
+  (:mod:`~turtle_kick.model.ball.rolling`; 0 is the paper's endless roll).
 
 Arc 0 is the flight from the kick to bounce 1; arc k >= 1 follows bounce k. With K the index of
 the landing bounce, arcs 1 .. K-1 are flights and arc K is the roll.
@@ -25,6 +26,7 @@ import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
+from turtle_kick.model.ball.rolling import rolled
 
 
 def landing_bounce(impact_speed, ball: Ball) -> np.ndarray:
@@ -154,11 +156,19 @@ class Trajectory:
         t = t_k + tau
         base = np.where(kicked, self._kick_position[2], ball.radius)
         out = np.empty((9,) + shape)
+        if ball.rolling_deceleration > 0:                     # the roll slows (module doc)
+            roll_time, factor = rolled(np.hypot(*self._rolling_velocity),
+                                       ball.rolling_deceleration, tau)
+            t = np.where(rolling, t_k + roll_time, t)
+            factor = np.where(rolling, factor, 1.0)
+        else:
+            factor = 1.0
         for axis in (0, 1):
             out[3 + axis] = np.where(kicked, self._kick_velocity[axis], self._rolling_velocity[axis])
             out[axis] = (np.where(kicked, self._kick_position[axis], self._line_origin[axis])
                          + out[3 + axis] * t)
-            out[6 + axis] = np.where(kicked, self._kick_spin[axis], self._rolling_spin[axis])
+            out[3 + axis] *= factor
+            out[6 + axis] = np.where(kicked, self._kick_spin[axis], self._rolling_spin[axis] * factor)
         out[2] = np.where(rolling, ball.radius, base + (u - 0.5 * ball.gravity * tau) * tau)
         out[5] = np.where(rolling, 0.0, u - ball.gravity * tau)
         spin_z = ball.spin_z_restitution

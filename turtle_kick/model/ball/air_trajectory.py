@@ -1,0 +1,452 @@
+"""
+The bouncing ball in real air, integrated: flight with drag and lift, grip-slip bounces, roll.
+
+With air the closed form of :mod:`turtle_kick.model.ball.trajectory` is gone. The forces depend
+on the velocity and the spin only (:mod:`turtle_kick.model.ball.air`), so each arc integrates
+v' = a(v, t) with the 8th-order Dormand-Prince tableau (DOP853's, fixed steps) and the position
+by the same quadrature. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against an arc, so an
+arc takes equal steps of at most ``max_step`` (and at least ``min_steps``) over its vacuum
+duration, and more while the ball is still above the floor. The bounce is located exactly: the first step that ends below
+the floor brackets it, the quintic Hermite interpolant of (z, v_z, a_z) at the step's ends gives
+its time by Newton's method, and one more step of the scheme from the step's start to that time
+gives the state there, which the grip-slip bounce resets and the next arc starts from.
+
+Every row of a batch steps in lockstep with its own step size. A single state runs on floats
+(``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
+as far as the questions asked need it. Between the steps the path is the same quintic Hermite
+interpolant (dense output); the spin keeps its axis and decays exponentially on an arc.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import DOP853
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate, spin_decay
+from turtle_kick.model.ball.bounce import friction_bounce_components
+from turtle_kick.model.ball.flight import time_to_floor
+from turtle_kick.model.ball.rolling import rolled
+
+#: The explicit tableau: rows of (stage, [(earlier stage, a_ij)]), the nodes c_i, weights b_i.
+_TABLEAU_A = [[(j, float(a)) for j, a in enumerate(row) if a != 0] for row in DOP853.A]
+_TABLEAU_B = [(i, float(b)) for i, b in enumerate(DOP853.B) if b != 0]
+_TABLEAU_C = [float(c) for c in DOP853.C]
+#: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
+_MAX_STEPS_FACTOR = 6
+_NEWTON_ITERATIONS = 8
+
+
+class _Floats:
+    """The arithmetic back end of a single state: Python floats."""
+
+    exp, sqrt = staticmethod(math.exp), staticmethod(math.sqrt)
+
+    @staticmethod
+    def where(condition, a, b):
+        return a if condition else b
+
+    @staticmethod
+    def all(flags):
+        return bool(flags)
+
+
+class _Arrays:
+    """The arithmetic back end of a batch: numpy arrays of shape (N,)."""
+
+    exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
+
+    @staticmethod
+    def all(flags):
+        return bool(np.all(flags))
+
+
+def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
+    """
+    One step of the tableau: positions p and velocities v (3-tuples), the acceleration at the
+    step's start, step h. Returns (p, v) at t + h.
+    """
+    axis, rate = spin
+    vx, vy, vz = v
+    stages = [(vx, vy, vz, accel)]
+    for i in range(1, len(_TABLEAU_C)):
+        sx = sy = sz = 0.0
+        for j, a in _TABLEAU_A[i]:
+            kx, ky, kz = stages[j][3]
+            sx, sy, sz = sx + a * kx, sy + a * ky, sz + a * kz
+        wx, wy, wz = vx + h * sx, vy + h * sy, vz + h * sz
+        decay = spin_decay(t + _TABLEAU_C[i] * h - arc_start, ball, xp.exp)
+        stages.append((wx, wy, wz, acceleration(wx, wy, wz, axis, rate * decay, ball, xp.exp,
+                                                xp.sqrt)))
+    px = py = pz = ax = ay = az = 0.0
+    for i, b in _TABLEAU_B:
+        wx, wy, wz, (kx, ky, kz) = stages[i]
+        px, py, pz = px + b * wx, py + b * wy, pz + b * wz
+        ax, ay, az = ax + b * kx, ay + b * ky, az + b * kz
+    return ((p[0] + h * px, p[1] + h * py, p[2] + h * pz), (vx + h * ax, vy + h * ay, vz + h * az))
+
+
+def _quintic(p0, v0, a0, p1, v1, a1, h):
+    """Coefficients c0..c5 in theta in [0, 1] of the quintic Hermite interpolant."""
+    d, hv0, hv1, ha0, ha1 = p1 - p0, h * v0, h * v1, h * h * a0, h * h * a1
+    return (p0, hv0, 0.5 * ha0,
+            10 * d - 6 * hv0 - 4 * hv1 - 1.5 * ha0 + 0.5 * ha1,
+            -15 * d + 8 * hv0 + 7 * hv1 + 1.5 * ha0 - ha1,
+            6 * d - 3 * hv0 - 3 * hv1 - 0.5 * ha0 + 0.5 * ha1)
+
+
+def _polyval(c, theta):
+    """Value and theta-derivative of a polynomial with coefficients c (lowest first)."""
+    value, slope = c[-1], 0.0 * theta
+    for coefficient in reversed(c[:-1]):
+        slope = slope * theta + value
+        value = value * theta + coefficient
+    return value, slope
+
+
+def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
+    """
+    Nodes (t, p, v, a: lists over nodes) of one arc from (t0, p, v) with step h, stepped until
+    every row not ``done`` is below the floor.
+    """
+    axis, rate = spin
+    t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
+    nodes = ([t], [p], [v], [accel])
+    down = done
+    for _ in range(_MAX_STEPS_FACTOR * steps):
+        if xp.all(down):
+            break
+        p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
+        t = t + h
+        accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
+                             xp.exp, xp.sqrt)
+        for values, value in zip(nodes, (t, p, v, accel)):
+            values.append(value)
+        down = down | (p[2] < ball.radius)
+    return nodes
+
+
+def _bracket(heights, radius, xp):
+    """Index j of each row's first step that ends below the floor (its last step if none)."""
+    if xp is _Floats:
+        return next((j for j in range(len(heights) - 1) if heights[j + 1] < radius),
+                    len(heights) - 2)
+    below = np.stack(heights[1:]) < radius
+    return np.where(below.any(0), np.argmax(below, 0), len(heights) - 2)
+
+
+def _take(values, j, xp):
+    """Node j (per row for arrays) of a list over nodes of values or 3-tuples."""
+    if xp is _Floats:
+        return values[j]
+    if isinstance(values[0], tuple):
+        return tuple(_take([v[c] for v in values], j, xp) for c in range(3))
+    return np.take_along_axis(np.stack(values), j[None], 0)[0]
+
+
+def _impact(nodes, spin, ball: Ball, xp):
+    """Index j of the bracketing step, and time, position, velocity at z = R (module doc)."""
+    times, positions, velocities, accelerations = nodes
+    if len(times) < 2:
+        return 0 * times[0] - 1, times[0], positions[0], velocities[0]
+    j = _bracket([p[2] for p in positions], ball.radius, xp)
+    t0, p0, v0, a0 = (_take(x, j, xp) for x in nodes)
+    t1, p1, v1, a1 = (_take(x, j + 1, xp) for x in nodes)
+    h = t1 - t0
+    coefficients = _quintic(p0[2] - ball.radius, v0[2], a0[2], p1[2] - ball.radius, v1[2],
+                            a1[2], h)
+    theta = 1.0 + 0.0 * h
+    for _ in range(_NEWTON_ITERATIONS):            # from the step's end: monotone (z concave)
+        value, slope = _polyval(coefficients, theta)
+        theta = theta - value / xp.where(slope != 0, slope, 1.0)
+    # The re-start: one step of the scheme itself to the impact (the interpolant only times it).
+    p, v = _rk_step(t0, p0, v0, a0, theta * h, times[0], spin, ball, xp)
+    t = t0 + theta * h
+    # The interpolant's error left z a little off R: a second-order Taylor step onto the floor.
+    axis, rate = spin
+    a = acceleration(*v, axis, rate * spin_decay(t - times[0], ball, xp.exp), ball, xp.exp,
+                     xp.sqrt)
+    dt = -(p[2] - ball.radius) / xp.where(v[2] != 0, v[2], -1.0)
+    dt = -(p[2] - ball.radius) / xp.where(v[2] + a[2] * dt != 0, v[2] + 0.5 * a[2] * dt, -1.0)
+    p = tuple(p[c] + (v[c] + 0.5 * a[c] * dt) * dt for c in range(3))
+    v = tuple(v[c] + a[c] * dt for c in range(3))
+    return j, t + dt, (p[0], p[1], 0.0 * p[2] + ball.radius), v
+
+
+class AirTrajectory:
+    """
+    Integrated run of the ball in air for a batch of initial states (..., 9), extended lazily.
+
+    The same questions as :class:`~turtle_kick.model.ball.trajectory.Trajectory` answers in
+    closed form: states at times, bounce times, apexes; times are measured from the kick.
+    """
+
+    def __init__(self, q0, ball: Ball, max_step: float = 0.3, min_steps: int = 2):
+        self.q0 = np.asarray(q0, dtype=float)
+        if self.q0.shape[-1:] != (9,):
+            raise ValueError(f'a ball state has 9 components, got shape {self.q0.shape}')
+        if not np.all(np.isfinite(self.q0)):
+            raise ValueError('ball state is not finite')
+        self.ball, self.max_step, self.min_steps = ball, float(max_step), int(min_steps)
+        flat = self.q0.reshape(-1, 9)
+        time_to_floor(flat[:, 2], flat[:, 5], ball.radius, ball.gravity)   # rejects z < R
+        self._n = flat.shape[0]
+        self._xp = _Floats if self._n == 1 else _Arrays
+        pick = (lambda c: float(flat[0, c])) if self._n == 1 else (lambda c: flat[:, c].copy())
+        self._t = pick(0) * 0.0
+        self._p, self._v, self._w = (tuple(pick(c) for c in range(first, first + 3))
+                                     for first in (0, 3, 6))
+        self._landed = np.zeros(self._n, dtype=bool)
+        self.landing_time = np.full(self._n, np.inf)
+        self._landing_state = np.full((self._n, 9), np.nan)
+        self._landing_index = np.full(self._n, -1)
+        self._arcs, self._before, self._after, self._times = [], [], [], []
+        self._nodes = None
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return self.q0.shape[:-1]
+
+    # -- integration ---------------------------------------------------------------------
+
+    def _extend_arc(self) -> None:
+        """Integrate every row's next arc and apply the bounce at its end."""
+        xp, ball = self._xp, self.ball
+        done = bool(self._landed[0]) if xp is _Floats else self._landed.copy()
+        axis, rate = spin_axis_and_rate(*self._w, xp.sqrt)
+        t_est = (self._v[2] + xp.sqrt(self._v[2] ** 2 + 2 * ball.gravity
+                                      * xp.where(self._p[2] > ball.radius,
+                                                 self._p[2] - ball.radius, 0.0))) / ball.gravity
+        steps = np.maximum(self.min_steps, np.ceil(t_est / self.max_step))
+        h = xp.where(done, 0.0, t_est / steps)
+        nodes = _integrate_arc(self._t, self._p, self._v, (axis, rate), h, done, ball,
+                               int(np.max(steps)), xp)
+        j, t_hit, p_hit, v_hit = _impact(nodes, (axis, rate), ball, xp)
+        keep = spin_decay(t_hit - self._t, ball, xp.exp)
+        w_hit = tuple(w * keep for w in self._w)
+        vx, vy, wx, wy, _ = friction_bounce_components(v_hit[0], v_hit[1], v_hit[2], w_hit[0],
+                                                       w_hit[1], ball, xp.sqrt, xp.where)
+        vz = -ball.restitution * v_hit[2]
+        lands = (vz < ball.rolling_speed) & ~np.asarray(done)
+        vz = xp.where(vz < ball.rolling_speed, 0.0, vz)
+        after_v, after_w = (vx, vy, vz), (wx, wy, ball.spin_z_restitution * w_hit[2])
+        self._arcs.append((nodes, j, (t_hit, p_hit, v_hit, w_hit), axis, rate, self._w))
+        self._nodes = None
+        before = np.column_stack(np.broadcast_arrays(*p_hit, *v_hit, *w_hit))
+        after = np.column_stack(np.broadcast_arrays(*p_hit, *after_v, *after_w))
+        self._times.append(np.where(done, np.inf, np.reshape(t_hit, -1)))
+        self._before.append(before), self._after.append(after)
+        lands = np.reshape(lands, -1)
+        self.landing_time[lands] = np.reshape(t_hit, -1)[lands] if self._n > 1 else t_hit
+        self._landing_state[lands] = after[lands]
+        self._landing_index[lands] = len(self._times)
+        self._landed |= lands
+        self._t = t_hit
+        self._p, self._v, self._w = p_hit, after_v, after_w
+
+    def _block(self, nodes, j, impact, axis, rate, spin):
+        """One arc's nodes as (N, m) and (N, m, 3) arrays, the impact after step j."""
+        times, positions, velocities, accelerations = nodes
+        t_hit, p_hit, v_hit, w_hit = impact
+        a_hit = acceleration(*v_hit, axis, rate * spin_decay(t_hit - times[0], self.ball),
+                             self.ball)
+        count = len(times)
+        t = np.reshape(np.array(times, dtype=float).T, (self._n, count))
+        spin_keep = spin_decay(t - t[:, :1], self.ball)
+        block = [t]
+        for values, value_hit in zip((positions, velocities, accelerations),
+                                     (p_hit, v_hit, a_hit)):
+            block.append(np.reshape(np.moveaxis(np.array(values, dtype=float), 0, -1),
+                                    (3, self._n, count)).transpose(1, 2, 0))
+        w0 = np.column_stack(np.broadcast_arrays(*(np.reshape(w, -1) for w in spin)))
+        block.append(w0[:, None, :] * spin_keep[..., None])
+        after = np.arange(count)[None, :] > np.reshape(j, (-1, 1))
+        hit = [np.reshape(t_hit, (-1, 1))] + [
+            np.column_stack(np.broadcast_arrays(*(np.reshape(x, -1) for x in value)))[:, None]
+            for value in (p_hit, v_hit, a_hit, w_hit)]
+        return [np.where(after if b.ndim == 2 else after[..., None], hv, b)
+                for b, hv in zip(block, hit)]
+
+    def _extend_until(self, until) -> None:
+        """Integrate arcs until each row is past time ``until`` (N,) or has landed."""
+        until = np.broadcast_to(until, (self._n,))
+        for _ in range(1000):
+            end = self._times[-1] if self._times else np.zeros(self._n)
+            if np.all(self._landed | (end > until)):
+                return
+            self._extend_arc()
+        raise RuntimeError('the ball never came to rest')
+
+    def _extend_bounces(self, k: int) -> None:
+        while len(self._times) < k and not np.all(self._landed):
+            self._extend_arc()
+
+    def _all_nodes(self):
+        if self._nodes is None:
+            blocks = [self._block(*arc) for arc in self._arcs]
+            self._nodes = [np.concatenate(parts, axis=1) for parts in zip(*blocks)]
+        return self._nodes
+
+    # -- questions -------------------------------------------------------------------------
+
+    def _flat_times(self, t):
+        """Times as (N, Q) and the shape to give the answer."""
+        t = np.asarray(t, dtype=float)
+        if np.any(t < 0):
+            raise ValueError('times must be >= 0 (measured from the kick)')
+        shape = np.broadcast_shapes(self.batch_shape, t.shape)
+        return np.broadcast_to(t, shape).reshape(self._n, -1), shape
+
+    def _states(self, t) -> np.ndarray:
+        """States (N, Q, 9) at times t (N, Q)."""
+        self._extend_until(np.max(t, axis=1))
+        nt, npos, nvel, nacc, nspin = self._all_nodes()
+        span = max(float(np.max(nt[np.isfinite(nt)], initial=0.0)), float(t.max())) + 1.0
+        offset = np.arange(self._n)[:, None] * (2 * span)
+        count = nt.shape[1]
+        i = np.searchsorted((nt + offset).ravel(), (t + offset).ravel(), 'right').reshape(t.shape)
+        i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
+        rows = np.arange(self._n)[:, None]
+        t0 = nt[rows, i]
+        spin = nspin[rows, i]
+        axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
+        # The scheme's own step from the node before t (full order, unlike an interpolant).
+        p, v = _rk_step(t0, tuple(npos[rows, i, c] for c in range(3)),
+                        tuple(nvel[rows, i, c] for c in range(3)),
+                        tuple(nacc[rows, i, c] for c in range(3)), t - t0, t0, (axis, rate),
+                        self.ball, _Arrays)
+        out = np.empty(t.shape + (9,))
+        for c in range(3):
+            out[..., c], out[..., 3 + c] = p[c], v[c]
+        out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]
+        rolling = t >= self.landing_time[:, None]
+        if rolling.any():
+            out = np.where(rolling[..., None], self._rolling(t), out)
+        return out
+
+    def _rolling(self, t) -> np.ndarray:
+        """States (N, Q, 9) of the rolling ball (z = R, slowing to rest) at times t (N, Q)."""
+        start = self._landing_state[:, None, :]
+        tau = np.maximum(t - self.landing_time[:, None], 0.0)
+        speed = np.hypot(start[..., 3], start[..., 4])
+        effective, factor = rolled(speed, self.ball.rolling_deceleration, tau)
+        out = np.repeat(start, t.shape[1], axis=1)
+        out[..., 0:2] += start[..., 3:5] * effective[..., None]
+        out[..., 3:5] *= factor[..., None]
+        out[..., 2], out[..., 5] = self.ball.radius, 0.0
+        out[..., 6], out[..., 7] = -out[..., 4] / self.ball.radius, out[..., 3] / self.ball.radius
+        return out
+
+    def state_at(self, t) -> np.ndarray:
+        """State at time t >= 0 after the kick; t broadcasts against the batch shape. (..., 9)."""
+        flat, shape = self._flat_times(t)
+        return self._states(flat).reshape(shape + (9,))
+
+    def states_at(self, times) -> np.ndarray:
+        """States at each of the times (M,) for every state of the batch: (..., M, 9)."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if np.any(times < 0):
+            raise ValueError('times must be >= 0 (measured from the kick)')
+        flat = np.broadcast_to(times, (self._n, times.size))
+        return self._states(flat).reshape(self.batch_shape + (times.size, 9))
+
+    def bounce_time(self, k) -> np.ndarray:
+        """Time t_k of bounce k >= 1 (inf past the landing); 0 for k = 0."""
+        k = np.asarray(k)
+        self._extend_bounces(int(np.max(k, initial=0)))
+        table = np.column_stack([np.zeros(self._n)] + self._times + [np.full(self._n, np.inf)])
+        shape = np.broadcast_shapes(self.batch_shape, k.shape)
+        rows = np.broadcast_to(np.arange(self._n).reshape(self.batch_shape), shape)
+        return table[rows, np.minimum(np.broadcast_to(k, shape), table.shape[1] - 1)]
+
+    @property
+    def first_impact_time(self) -> np.ndarray:
+        return self.bounce_time(np.ones(self.batch_shape, dtype=int))
+
+    @property
+    def landing(self) -> np.ndarray:
+        """Index K of the landing bounce (integrates until every row has landed)."""
+        self._extend_until(np.inf)
+        return self._landing_index.reshape(self.batch_shape)
+
+    def arc_index(self, t) -> np.ndarray:
+        """Number of bounces at or before time t (the arc the ball is on), up to the landing."""
+        flat, shape = self._flat_times(t)
+        self._extend_until(np.max(flat, axis=1))
+        table = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
+        return np.sum(table[:, None, :] <= flat[..., None], -1).reshape(shape)
+
+    def apex(self, k) -> tuple[np.ndarray, np.ndarray]:
+        """Time and centre height of the highest point of arc k (its start if it only falls)."""
+        k = np.broadcast_to(np.asarray(k), self.batch_shape).reshape(self._n)
+        start, end = self.bounce_time(k), self.bounce_time(k + 1)
+        start = np.where(np.isfinite(start), start, self.landing_time)
+        end = np.where(np.isfinite(end), end, start)
+        t = self.first_time(lambda q: -q[..., 5], lambda q: -self._vertical_acceleration(q),
+                            start, end)
+        t = np.where(np.isfinite(t), t, start)
+        height = self._states(t[:, None])[:, 0, 2]
+        return t.reshape(self.batch_shape), height.reshape(self.batch_shape)
+
+    def _vertical_acceleration(self, q):
+        axis, rate = spin_axis_and_rate(q[..., 6], q[..., 7], q[..., 8])
+        return acceleration(q[..., 3], q[..., 4], q[..., 5], axis, rate, self.ball)[2]
+
+    def first_time(self, function, rate, start, end, iterations: int = 8) -> np.ndarray:
+        """
+        First time in [start, end] (N,) at which ``function`` (of states (..., 9)) rises
+        through 0, ``rate`` its time derivative; inf if it does not (Newton on the dense output,
+        bracketed by the nodes).
+        """
+        start = np.broadcast_to(np.asarray(start, dtype=float), (self._n,))
+        end = np.broadcast_to(np.asarray(end, dtype=float), (self._n,))
+        self._extend_until(np.where(np.isfinite(end), end, start))
+        nt = self._all_nodes()[0]
+        grid = np.concatenate([start[:, None], np.clip(nt, start[:, None], end[:, None]),
+                               end[:, None]], axis=1)
+        grid.sort(axis=1)
+        values = function(self._states(grid))
+        crossed = (values[:, 1:] >= 0) & (values[:, :-1] < 0)
+        first = np.argmax(crossed, axis=1)
+        rows = np.arange(self._n)
+        lo, hi = grid[rows, first], grid[rows, first + 1]
+        t = hi.copy()
+        for _ in range(iterations):
+            q = self._states(t[:, None])[:, 0]
+            slope = rate(q)
+            t = np.clip(t - function(q) / np.where(slope != 0, slope, 1.0), lo, hi)
+        already = values[:, 0] >= 0
+        return np.where(already, start, np.where(crossed.any(axis=1), t, np.inf))
+
+    def plane_crossing(self, point, normal) -> tuple[np.ndarray, np.ndarray]:
+        """First time the ball centre reaches a vertical plane, and the state then (geometry)."""
+        point = np.asarray(point, dtype=float)
+        normal = np.asarray(normal, dtype=float)[0:2]
+        normal = normal / np.linalg.norm(normal)
+        horizon = self._horizon()
+        t = self.first_time(lambda q: q[..., 0:2] @ normal - point[0:2] @ normal,
+                            lambda q: q[..., 3:5] @ normal, 0.0, horizon)
+        state = self._states(np.where(np.isfinite(t), t, 0.0)[:, None])[:, 0]
+        t = t.reshape(self.batch_shape)
+        return t, np.where(np.isfinite(t)[..., None], state.reshape(self.batch_shape + (9,)),
+                           np.nan)
+
+    def _horizon(self):
+        """A time by which every row has landed and stopped rolling (or landed, if it rolls on)."""
+        self._extend_until(np.inf)
+        a = self.ball.rolling_deceleration
+        speed = np.hypot(self._landing_state[:, 3], self._landing_state[:, 4])
+        roll = speed / a if a > 0 else 60.0
+        return self.landing_time + roll
+
+    def bounce_events(self, until: float = np.inf):
+        """The bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
+        from turtle_kick.model.ball.automaton import BounceEvents
+        self._extend_until(np.full(self._n, until))
+        times = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
+        keep = times <= until
+        count = keep.sum(1)
+        before = np.where(keep[..., None], np.stack(self._before, 1), np.nan)
+        after = np.where(keep[..., None], np.stack(self._after, 1), np.nan)
+        landed = (self._landing_index >= 1) & (self._landing_index <= count)
+        return BounceEvents(np.where(keep, times, np.nan), before, after, count, landed)
