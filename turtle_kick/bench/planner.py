@@ -13,12 +13,12 @@ from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fing
 SECTION = 'planner'
 
 
-def run(quick: bool) -> list[Measurement]:
-    static_map, robot = load_checked_map()
+def _plan_times(ball_file: str, count: int):
+    """Milliseconds per plan of fresh random targets (k = 0) with the ball of ``ball_file``."""
+    static_map, robot = load_checked_map(ball_file=ball_file)
     planner = Planner(static_map, robot)
     volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
     rng = np.random.default_rng(3)
-    count = 200 if quick else 2000
     targets = np.column_stack([rng.uniform(3.5, 7.0, count), rng.uniform(-0.5, 0.5, count),
                                rng.uniform(0.4, 1.6, count)])
     clock = iter(np.arange(count * 4) * 1e-3)
@@ -30,10 +30,18 @@ def run(quick: bool) -> list[Measurement]:
         planner.plan(next(target), 0, now)
 
     plan_fresh_target()                                    # builds the cached reduced map
-    times = np.array(per_call_times(plan_fresh_target, count - 1)) * 1e3
+    return np.array(per_call_times(plan_fresh_target, count - 1)) * 1e3, static_map, robot
+
+
+def run(quick: bool) -> list[Measurement]:
+    count = 200 if quick else 2000
+    times, static_map, robot = _plan_times('ball_paper.yaml', count)
+    air, _, _ = _plan_times('ball.yaml', max(count // 20, 20))
     results = [
         Measurement(SECTION, 'plan, fresh target: median', float(np.median(times)), 'ms', 0.3),
         Measurement(SECTION, 'plan, fresh target: 99th percentile', float(np.percentile(times, 99)), 'ms', 1.0),
+        Measurement(SECTION, 'plan with air (ball.yaml), fresh target: median',
+                    float(np.median(air)), 'ms', 0.3),
     ]
     if not quick:
         box = load_map_box()

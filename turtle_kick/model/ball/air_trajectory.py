@@ -392,11 +392,33 @@ class AirTrajectory:
         axis, rate = spin_axis_and_rate(q[..., 6], q[..., 7], q[..., 8])
         return acceleration(q[..., 3], q[..., 4], q[..., 5], axis, rate, self.ball)[2]
 
-    def first_time(self, function, rate, start, end, iterations: int = 8) -> np.ndarray:
+    def _dense(self, t) -> np.ndarray:
+        """States (N, 9) at times t (N,) from the quintic Hermite interpolant (cheap, ~1e-6 m)."""
+        nt, npos, nvel, nacc, nspin = self._all_nodes()
+        rows = np.arange(self._n)
+        i = np.clip(np.sum(nt <= t[:, None], axis=1) - 1, 0, nt.shape[1] - 2)
+        t0, t1 = nt[rows, i], nt[rows, i + 1]
+        h = t1 - t0
+        theta = np.where(h > 0, (t - t0) / np.where(h > 0, h, 1.0), 0.0)
+        out = np.empty((self._n, 9))
+        for c in range(3):
+            value, slope = _polyval(_quintic(npos[rows, i, c], nvel[rows, i, c], nacc[rows, i, c],
+                                             npos[rows, i + 1, c], nvel[rows, i + 1, c],
+                                             nacc[rows, i + 1, c], h), theta)
+            out[:, c] = value
+            out[:, 3 + c] = np.where(h > 0, slope / np.where(h > 0, h, 1.0), nvel[rows, i, c])
+        out[:, 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[:, None]
+        rolling = t >= self.landing_time
+        if rolling.any():
+            out = np.where(rolling[:, None], self._rolling(t[:, None])[:, 0], out)
+        return out
+
+    def first_time(self, function, rate, start, end, iterations: int = 6) -> np.ndarray:
         """
         First time in [start, end] (N,) at which ``function`` (of states (..., 9)) rises
-        through 0, ``rate`` its time derivative; inf if it does not (Newton on the dense output,
-        bracketed by the nodes).
+        through 0, ``rate`` its time derivative; inf if it does not. The nodes bracket it,
+        Newton's method on the dense output finds it, a final Newton step on the exact state
+        polishes it.
         """
         start = np.broadcast_to(np.asarray(start, dtype=float), (self._n,))
         end = np.broadcast_to(np.asarray(end, dtype=float), (self._n,))
@@ -405,14 +427,14 @@ class AirTrajectory:
         grid = np.concatenate([start[:, None], np.clip(nt, start[:, None], end[:, None]),
                                end[:, None]], axis=1)
         grid.sort(axis=1)
-        values = function(self._states(grid))
+        rows = np.arange(self._n)
+        values = np.stack([function(self._dense(grid[:, i])) for i in range(grid.shape[1])], 1)
         crossed = (values[:, 1:] >= 0) & (values[:, :-1] < 0)
         first = np.argmax(crossed, axis=1)
-        rows = np.arange(self._n)
         lo, hi = grid[rows, first], grid[rows, first + 1]
         t = hi.copy()
-        for _ in range(iterations):
-            q = self._states(t[:, None])[:, 0]
+        for exact in [False] * iterations + [True]:
+            q = self._states(t[:, None])[:, 0] if exact else self._dense(t)
             slope = rate(q)
             t = np.clip(t - function(q) / np.where(slope != 0, slope, 1.0), lo, hi)
         already = values[:, 0] >= 0

@@ -60,8 +60,8 @@ def friction_bounce_components(vx, vy, vz, wx, wy, ball: Ball, sqrt=np.sqrt, whe
     grip = tangential_bounce(vx, vy, wx, wy, ball)
     slip_x, slip_y = vx - r * wy, vy + r * wx
     slip = sqrt(slip_x * slip_x + slip_y * slip_y)
-    limit = ball.bounce_friction * (1.0 + ball.restitution) * abs(vz)
     with np.errstate(invalid='ignore'):
+        limit = ball.bounce_friction * (1.0 + ball.restitution) * abs(vz)
         slides = a / (1.0 + a) * slip > limit                  # False for mu = inf, v_z = 0
     scale = limit / (slip + 1e-300) if ball.bounce_friction < np.inf else 0.0
     jx, jy = -scale * slip_x, -scale * slip_y

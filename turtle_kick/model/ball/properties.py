@@ -1,7 +1,7 @@
 """Parameters of the free ball: mass, size, bounce, the air it flies in and the field it lands on."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 
@@ -79,3 +79,7 @@ class Ball:
     def air_constant(self) -> float:
         """k = rho A / (2 m) in 1/m: drag and lift accelerations are k C |v|^2."""
         return self.air_density * math.pi * self.radius ** 2 / (2 * self.mass)
+
+    def airless(self) -> Ball:
+        """The same ball and field without air (the paper's free flight)."""
+        return replace(self, air_density=0.0)

@@ -32,6 +32,7 @@ from turtle_kick.model.ball.aim import aim, AimLimits
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
+from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.static_map import ReducedMap
 
 ROUTES = ('direct', 'paper')
@@ -85,6 +86,8 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     components and only the arc asked for, with the closed form of
     :mod:`turtle_kick.model.ball.trajectory` (tested against it).
     """
+    if ball.in_air:                                   # no closed form: integrate (issue 10)
+        return air_path_at_range(q0, target, bounces, ball)
     q0 = np.asarray(q0, dtype=float)
     x, y, z, vx, vy, vz, wx, wy, _ = np.moveaxis(q0, -1, 0)
     g, eps = ball.gravity, ball.restitution
@@ -150,7 +153,9 @@ class Inverter:
         ball_range = np.hypot(*self.grid_states[0, 0:2])
         heading = np.arctan2(target[1], target[0])
         start = ball_range * np.array([np.cos(heading), np.sin(heading)])
-        return aim(np.asarray(target, dtype=float), self.ball, self.limits, bounces, start, spin)
+        # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
+        return aim(np.asarray(target, dtype=float), self.ball.airless(), self.limits, bounces,
+                   start, spin)
 
     def _paper_cost(self, desired):
         """L of eq. (23) over the grid: the horizontal and vertical launch speed errors."""
