@@ -26,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball import air_aim, Ball
 
 APEX = 'apex'
 FALLBACK_DESCENDING = 'fallback_speed_descending'
@@ -75,6 +75,15 @@ def _launch_state(ball_position, radius, v_h, v_z, spin):
     return q
 
 
+def _fallback(distance, h, g, v):
+    """The lower launch at speed v through (distance, h): (v_h, v_z, discriminant)."""
+    with np.errstate(divide='ignore', invalid='ignore'):
+        disc = v ** 4 - g * (g * distance * distance + 2 * v * v * h)
+        tan = (v * v - np.sqrt(np.maximum(disc, 0.0))) / (g * distance)
+        vh = v / np.sqrt(1.0 + tan * tan)
+    return vh, vh * tan, disc
+
+
 def _direct(offset, distance, h, ball: Ball, limits: AimLimits):
     """k = 0: apex shot, else the low fallback-speed shot. Returns (v_h, v_z, T, apex, ok)."""
     g, v = ball.gravity, limits.fallback_speed
@@ -82,11 +91,9 @@ def _direct(offset, distance, h, ball: Ball, limits: AimLimits):
         vz_apex = np.sqrt(np.maximum(2 * g * h, 0.0))
         vh_apex = g * distance / vz_apex
         apex = (h > 0) & (vh_apex * vh_apex + vz_apex * vz_apex <= limits.max_speed ** 2)
-        disc = v ** 4 - g * (g * distance * distance + 2 * v * v * h)
-        tan = (v * v - np.sqrt(np.maximum(disc, 0.0))) / (g * distance)
-        vh_fb = v / np.sqrt(1.0 + tan * tan)
+        vh_fb, vz_fb, disc = _fallback(distance, h, g, v)
         vh = np.where(apex, vh_apex, vh_fb)
-        vz = np.where(apex, vz_apex, vh_fb * tan)
+        vz = np.where(apex, vz_apex, vz_fb)
         v_h = offset * (vh / distance)[..., None]
         flight_time = distance / vh
     return v_h, vz, flight_time, apex, apex | (disc >= 0)
@@ -156,6 +163,8 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
     target = np.asarray(target, dtype=float)
     ball_position = np.asarray(ball_position, dtype=float)
     spin = np.asarray(spin, dtype=float)
+    if ball.in_air:
+        return _aim_in_air(target, ball, limits, bounces, ball_position, spin)
     if target.shape[-1:] != (3,) or ball_position.shape[-1:] != (2,) or spin.shape[-1:] != (3,):
         raise ValueError('target needs 3 coordinates, ball_position 2, spin 3')
     if not (np.isfinite(target).all() and np.isfinite(ball_position).all()
@@ -202,3 +211,65 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         reason = np.array(('',) + reasons, dtype=object)[code]
         strategy = np.where(reachable, np.array(strategies, dtype=object)[apex.astype(int)], '')
     return AimResult(state, np.where(reachable, t, np.nan), reachable, strategy, reason)
+
+
+def _aim_in_air(target, ball: Ball, limits: AimLimits, bounces, ball_position, spin) -> AimResult:
+    """:func:`aim` with the air on: the airless aim refined on the path in air (air_aim)."""
+    airless = ball.airless()
+    first = aim(target, airless, limits, bounces, ball_position, spin)
+    shape = first.reachable.shape
+    n = int(np.prod(shape))
+    target_flat = np.broadcast_to(target, shape + (3,)).reshape(n, 3)
+    start = np.broadcast_to(ball_position, shape + (2,)).reshape(n, 2)
+    spin_flat = np.broadcast_to(spin, shape + (3,)).reshape(n, 3)
+    offset = target_flat[:, 0:2] - start
+    distance = np.hypot(offset[:, 0], offset[:, 1])
+    normal = offset / np.maximum(distance, 1e-12)[:, None]
+    h = target_flat[:, 2] - ball.radius
+    reachable = first.reachable.reshape(n)
+    guess = first.ball_state.reshape(n, 9)
+    state = np.full((n, 9), np.nan)
+    is_apex = reachable & (np.asarray(first.strategy, dtype=object).reshape(n) == APEX)
+    if is_apex.any():
+        solved = air_aim.solve_apex(guess[is_apex], target_flat[is_apex], bounces, ball)
+        fast = np.linalg.norm(solved[:, 3:6], axis=1) <= limits.max_speed
+        state[np.flatnonzero(is_apex)[fast]] = solved[fast]
+    by_apex = np.all(np.isfinite(state), axis=1)
+    other = reachable & ~np.all(np.isfinite(state), axis=1)
+    if other.any():
+        rows = np.flatnonzero(other)
+        if bounces == 0:               # the airless fallback-speed shot as the first guess
+            v = limits.fallback_speed
+            vh, vz, _ = _fallback(distance[rows], h[rows], ball.gravity, v)
+            guess_rows = _launch_state(start[rows], ball.radius, normal[rows] * vh[:, None], vz,
+                                       spin_flat[rows])
+            solved = air_aim.solve_fixed_speed(guess_rows, target_flat[rows], normal[rows],
+                                               np.full(rows.size, v), 0, ball)
+        else:                          # the airless lowest-speed shot as the first guess
+            _, vz_low, rising = _lowest_speed(offset[rows], h[rows], bounces, spin_flat[rows],
+                                              airless, limits)
+            vh_low, _ = _after_bounces(offset[rows], h[rows], bounces, spin_flat[rows], airless,
+                                       vz_low, rising)
+            guess_rows = _launch_state(start[rows], ball.radius, vh_low, vz_low, spin_flat[rows])
+            solved = air_aim.solve_lowest_speed(guess_rows, target_flat[rows], normal[rows],
+                                                bounces, ball)
+        state[rows] = solved
+    speed = np.linalg.norm(state[:, 3:6], axis=1)
+    ok = np.all(np.isfinite(state), axis=1) & (speed <= limits.max_speed * (1 + 1e-9))
+    arrival = np.full(n, np.nan)
+    crossing = ok & ~by_apex
+    if crossing.any():
+        arrival[crossing] = air_aim.arrival_time(state[crossing], target_flat[crossing],
+                                                 normal[crossing], bounces, ball)
+    if (ok & by_apex).any():
+        arrival[ok & by_apex] = air_aim.apex_time(state[ok & by_apex], bounces, ball)
+    strategies = np.where(by_apex, APEX, FALLBACK_DESCENDING if bounces == 0 else LOWEST_SPEED)
+    too_fast = f'needs more than {limits.max_speed:g} m/s in air'
+    reason = np.where(reachable & ~ok, too_fast,
+                      np.asarray(first.reason, dtype=object).reshape(n)).astype(object)
+    strategy = np.where(ok, strategies, '').astype(object)
+    state = np.where(ok[:, None], state, np.nan)
+    if first.reachable.ndim == 0:
+        return AimResult(state[0], arrival[0], bool(ok[0]), str(strategy[0]), str(reason[0]))
+    return AimResult(state.reshape(shape + (9,)), arrival.reshape(shape), ok.reshape(shape),
+                     strategy.reshape(shape), reason.reshape(shape))
