@@ -6,6 +6,7 @@
   ros__parameters:
     map_file: ""              # empty: static_map.json in the config directory
     robot_file: robot.yaml    # the robot parameters the map must have been built from
+    ball_file: ball.yaml      # the ball, air and field the planner flies (ball_paper.yaml: paper)
     frame_id: base_link       # frame of targets (an empty frame id means this one)
     bounces: 0                # bounces before the target, 0..3
     route: direct             # direct | paper (turtle_kick.model.inversion)

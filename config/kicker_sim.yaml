@@ -4,6 +4,7 @@
 /**/kicker_sim:
   ros__parameters:
     robot_file: robot.yaml
+    ball_file: ball.yaml            # the world's ball, air and field (ball_paper.yaml: the paper's)
     frame_id: base_link
     lever_rate: 200.0               # Hz: kicker/lever_angle
     sensor_rate: 100.0              # Hz: potentiometers and capacitor voltage

@@ -45,6 +45,8 @@ PARAMETERS = (
     Param('map_file', '', 'static map file; empty: static_map.json in the config directory'),
     Param('robot_file', 'robot.yaml', 'robot parameter file (a path, or a name in the config '
           'directory) the map must have been built from'),
+    Param('ball_file', 'ball.yaml', 'ball, air and field parameter file of the model the '
+          'planner flies'),
     Param('frame_id', 'base_link', 'frame targets must be given in (an empty frame id means '
           'this one); also the frame of the published plan'),
     Param('bounces', 0, 'bounces before the ball reaches the target', '1', 0, 3),
@@ -79,7 +81,8 @@ class KickPlanner(Node):
         self.p = declare(self, PARAMETERS)
         if self.p['route'] not in ROUTES:
             raise NodeConfigError(f"parameter 'route' must be one of {', '.join(ROUTES)}")
-        static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'])
+        static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'],
+                                                  self.p['ball_file'])
         settings = PlannerSettings(max_sensor_age=self.p['max_sensor_age'],
                                    settle_tolerance=self.p['settle_tolerance'],
                                    settle_time=self.p['settle_time'], route=self.p['route'])

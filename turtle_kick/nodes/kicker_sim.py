@@ -33,7 +33,7 @@ import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick.model.ball.geometry import plane_crossing
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
@@ -45,6 +45,8 @@ from turtle_kick.robot_config import load_robot
 PARAMETERS = (
     Param('robot_file', 'robot.yaml', 'robot parameter file (a path, or a name in the config '
           'directory)'),
+    Param('ball_file', 'ball.yaml', 'ball, air and field parameter file of the simulated world '
+          '(it may differ from the model the planner flies)'),
     Param('frame_id', 'base_link', 'frame of targets (empty means this one) and of the output'),
     Param('lever_rate', 200.0, 'rate of the lever angle measurement', 'Hz', 1.0, 2000.0),
     Param('sensor_rate', 100.0, 'rate of the potentiometer and capacitor voltage measurements',
@@ -81,7 +83,7 @@ class KickerSim(Node):
     def __init__(self):
         super().__init__('kicker_sim')
         self.p = declare(self, PARAMETERS)
-        self.robot = load_robot(self.p['robot_file'])
+        self.robot = load_robot(self.p['robot_file'], self.p['ball_file'])
         offset = (self.p['ball_offset_x'], self.p['ball_offset_y'])
         try:
             self.robot.inputs.check(ball_offset_x=offset[0], ball_offset_y=offset[1])
@@ -202,7 +204,7 @@ class KickerSim(Node):
     def _publish_shot(self, q0) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.p['frame_id'])
         self.pub[topics.BALL_VELOCITY].publish(messages.twist_stamped(q0, header))
-        trajectory = Trajectory(q0, self.robot.ball)
+        trajectory = ball_path(q0, self.robot.ball)
         crossing = math.inf
         if self.plate is not None:
             normal = np.array([self.plate[0], self.plate[1], 0.0])

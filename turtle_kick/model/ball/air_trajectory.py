@@ -6,7 +6,8 @@ on the velocity and the spin only (:mod:`turtle_kick.model.ball.air`), so each a
 v' = a(v, t) with the 8th-order Dormand-Prince tableau (DOP853's, fixed steps) and the position
 by the same quadrature. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against an arc, so an
 arc takes equal steps of at most ``max_step`` (and at least ``min_steps``) over its vacuum
-duration, and more while the ball is still above the floor. The bounce is located exactly: the first step that ends below
+duration, and more while the ball is still above the floor; a slow lob takes shorter steps,
+since |v| has complex-time branch points |v_h| / g from the apex. The bounce is located exactly: the first step that ends below
 the floor brackets it, the quintic Hermite interpolant of (z, v_z, a_z) at the step's ends gives
 its time by Newton's method, and one more step of the scheme from the step's start to that time
 gives the state there, which the grip-slip bounce resets and the next arc starts from.
@@ -35,6 +36,8 @@ _TABLEAU_C = [float(c) for c in DOP853.C]
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
+#: Shortest step [s]: where the horizontal speed vanishes (a vertical lob) |v| has a kink.
+_SHORTEST_STEP = 0.05
 
 
 class _Floats:
@@ -107,7 +110,8 @@ def _polyval(c, theta):
 def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     """
     Nodes (t, p, v, a: lists over nodes) of one arc from (t0, p, v) with step h, stepped until
-    every row not ``done`` is below the floor.
+    every row not ``done`` is below the floor. A row that is down repeats its last node (a
+    step of length 0) while the others go on; only the rows still up are stepped.
     """
     axis, rate = spin
     t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
@@ -116,14 +120,38 @@ def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     for _ in range(_MAX_STEPS_FACTOR * steps):
         if xp.all(down):
             break
-        p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
-        t = t + h
-        accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
-                             xp.exp, xp.sqrt)
+        if xp is _Floats:
+            p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
+            t = t + h
+            accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
+                                 xp.exp, xp.sqrt)
+        else:
+            up = np.flatnonzero(~down)
+            t, p, v, accel = (_advance(t, p, v, accel, h, t0, axis, rate, up, ball))
         for values, value in zip(nodes, (t, p, v, accel)):
             values.append(value)
         down = down | (p[2] < ball.radius)
     return nodes
+
+
+def _advance(t, p, v, accel, h, t0, axis, rate, up, ball):
+    """One step of the rows ``up`` of a batch; the other rows keep their values."""
+    def sub(x):
+        return tuple(c[up] for c in x)
+    t_up, h_up, t0_up = t[up], h[up], np.broadcast_to(t0, t.shape)[up]
+    p_up, v_up = _rk_step(t_up, sub(p), sub(v), sub(accel), h_up, t0_up,
+                          (sub(axis), rate[up]), ball, _Arrays)
+    t_up = t_up + h_up
+    a_up = acceleration(*v_up, sub(axis), rate[up] * spin_decay(t_up - t0_up, ball), ball)
+    t = t.copy()
+    t[up] = t_up
+    out = [t]
+    for old, new in ((p, p_up), (v, v_up), (accel, a_up)):
+        merged = tuple(c.copy() for c in old)
+        for c, n in zip(merged, new):
+            c[up] = n
+        out.append(merged)
+    return out
 
 
 def _bracket(heights, radius, xp):
@@ -217,7 +245,12 @@ class AirTrajectory:
         t_est = (self._v[2] + xp.sqrt(self._v[2] ** 2 + 2 * ball.gravity
                                       * xp.where(self._p[2] > ball.radius,
                                                  self._p[2] - ball.radius, 0.0))) / ball.gravity
-        steps = np.maximum(self.min_steps, np.ceil(t_est / self.max_step))
+        # |v| has branch points at the apex +- i |v_h| / g (complex time): steps of a few
+        # |v_h| / g at most keep a slow lob as accurate as a fast kick.
+        speed_h = xp.sqrt(self._v[0] ** 2 + self._v[1] ** 2)
+        longest = np.minimum(self.max_step, np.maximum(2.5 * speed_h / ball.gravity,
+                                                       _SHORTEST_STEP))
+        steps = np.maximum(self.min_steps, np.ceil(t_est / longest))
         h = xp.where(done, 0.0, t_est / steps)
         nodes = _integrate_arc(self._t, self._p, self._v, (axis, rate), h, done, ball,
                                int(np.max(steps)), xp)
@@ -308,18 +341,18 @@ class AirTrajectory:
         i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
         rows = np.arange(self._n)[:, None]
         t0 = nt[rows, i]
+        rolling = t >= self.landing_time[:, None]
         spin = nspin[rows, i]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         # The scheme's own step from the node before t (full order, unlike an interpolant).
         p, v = _rk_step(t0, tuple(npos[rows, i, c] for c in range(3)),
                         tuple(nvel[rows, i, c] for c in range(3)),
-                        tuple(nacc[rows, i, c] for c in range(3)), t - t0, t0, (axis, rate),
-                        self.ball, _Arrays)
+                        tuple(nacc[rows, i, c] for c in range(3)),
+                        np.where(rolling, 0.0, t - t0), t0, (axis, rate), self.ball, _Arrays)
         out = np.empty(t.shape + (9,))
         for c in range(3):
             out[..., c], out[..., 3 + c] = p[c], v[c]
         out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]
-        rolling = t >= self.landing_time[:, None]
         if rolling.any():
             out = np.where(rolling[..., None], self._rolling(t), out)
         return out

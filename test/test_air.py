@@ -1,0 +1,216 @@
+"""
+The ball in real air and on a real field (issue 10): limits, invariants and signs of the air
+model, the grip-slip bounce, the roll, and the integrated path against scipy's solve_ivp.
+"""
+import dataclasses
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from turtle_kick.config import load_section
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air import acceleration, mechanical_energy, spin_axis_and_rate
+from turtle_kick.model.ball.air_trajectory import AirTrajectory
+from turtle_kick.model.ball.bounce import (
+    contact_angular_momentum,
+    friction_bounce,
+    friction_bounce_components,
+    grip_bounce,
+)
+from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.ball.trajectory import Trajectory
+
+PAPER = Ball()
+AIR = load_section(Ball, 'ball', 'ball.yaml')                 # real air on FIFA turf
+R = PAPER.radius
+
+
+def kick(speed, elevation, heading=0.0, spin=(0.0, 0.0, 0.0)):
+    v = speed * np.array([np.cos(elevation) * np.cos(heading),
+                          np.cos(elevation) * np.sin(heading), np.sin(elevation)])
+    return np.array([0.25, 0.0, R, *v, *spin])
+
+
+STATES = np.array([kick(6, 0.6, 0.1, (0, -20, 3)), kick(11, 0.3, -0.2, (5, 30, -10)),
+                   kick(3, 1.1, 0.0, (0, 0, 0)), [1.0, 0.5, 0.8, 2.0, -1.0, -3.0, 4.0, 2.0, 1.0]])
+TIMES = np.linspace(0.0, 4.0, 41)
+
+
+def test_no_air_and_grip_is_the_closed_form_exactly():
+    paper_file = load_section(Ball, 'ball', 'ball_paper.yaml')
+    path = ball_path(STATES, paper_file)
+    assert isinstance(path, Trajectory)
+    np.testing.assert_allclose(path.states_at(TIMES), Trajectory(STATES, PAPER).states_at(TIMES),
+                               rtol=0, atol=1e-12)
+
+
+def test_integrated_path_without_air_matches_the_closed_form():
+    integrated = AirTrajectory(STATES, PAPER).states_at(TIMES)
+    np.testing.assert_allclose(integrated, Trajectory(STATES, PAPER).states_at(TIMES),
+                               rtol=0, atol=1e-9)
+    single = AirTrajectory(STATES[0], PAPER)
+    np.testing.assert_allclose(single.bounce_time(np.arange(1, 4)),
+                               Trajectory(STATES[0], PAPER).bounce_time(np.arange(1, 4)),
+                               rtol=0, atol=1e-12)
+
+
+def test_the_air_path_is_the_entry_point_with_air():
+    assert isinstance(ball_path(STATES, AIR), AirTrajectory)
+
+
+def test_energy_falls_monotonically_in_flight_with_drag():
+    ball = dataclasses.replace(AIR, lift_coefficient_max=0.0)
+    for q in STATES[:3]:
+        path = AirTrajectory(q, ball)
+        t = np.linspace(0.0, float(path.first_impact_time) * 0.999, 60)
+        energy = mechanical_energy(path.states_at(t), ball)
+        assert np.all(np.diff(energy) < 0)
+
+
+def test_lift_does_no_work_so_spin_only_loses_energy():
+    path = AirTrajectory(kick(9, 0.5, 0.0, (0, -40, 20)), AIR)
+    t = np.linspace(0.0, float(path.first_impact_time) * 0.999, 60)
+    assert np.all(np.diff(mechanical_energy(path.states_at(t), AIR)) < 0)
+
+
+def test_drag_alone_never_curves_the_path_sideways():
+    ball = dataclasses.replace(AIR, lift_coefficient_max=0.0)
+    q = kick(10, 0.4, 0.3, (0, 0, 0))
+    path = AirTrajectory(q, ball)
+    p = path.states_at(np.linspace(0, float(path.first_impact_time), 30))[:, 0:2] - q[0:2]
+    sideways = p[:, 0] * q[4] - p[:, 1] * q[3]
+    np.testing.assert_allclose(sideways, 0.0, atol=1e-12)
+
+
+def _apex_height(spin):
+    return float(AirTrajectory(kick(8, 0.6, 0.0, spin), AIR).apex(0)[1])
+
+
+def test_backspin_lifts_and_topspin_dips():
+    # Flying along +x, backspin is w_y < 0 (w x v points up), topspin w_y > 0.
+    none = _apex_height((0, 0, 0))
+    assert _apex_height((0, -30, 0)) > none + 0.01
+    assert _apex_height((0, 30, 0)) < none - 0.01
+
+
+def test_spin_about_z_curves_a_ball_flying_along_x_to_the_left():
+    # w x v = (0, 0, w) x (v, 0, 0) = (0, w v, 0): towards +y (right-hand rule).
+    axis, rate = spin_axis_and_rate(0.0, 0.0, 30.0)
+    ax, ay, az = acceleration(10.0, 0.0, 0.0, axis, rate, AIR)
+    assert ay > 0 and ax < 0 and az == pytest.approx(-AIR.gravity)
+    path = AirTrajectory(kick(10, 0.3, 0.0, (0, 0, 30)), AIR)
+    y = path.states_at(np.linspace(0.1, float(path.first_impact_time), 10))[:, 1]
+    assert np.all(y > 0) and np.all(np.diff(y) > 0)
+
+
+def _slip(q):
+    return np.array([q[3] - R * q[7], q[4] + R * q[6]])
+
+
+def _impact(vx, wy, vz=-4.0):
+    return np.array([0.0, 0.0, R, vx, 0.5, vz, 1.0, wy, 3.0])
+
+
+def test_large_friction_is_the_grip_bounce_exactly():
+    q = _impact(6.0, 40.0)
+    np.testing.assert_array_equal(friction_bounce(q, dataclasses.replace(PAPER, bounce_friction=1e6)),
+                                  grip_bounce(q, PAPER))
+    np.testing.assert_array_equal(friction_bounce(q, PAPER), grip_bounce(q, PAPER))
+
+
+def test_low_friction_slides_and_the_contact_point_still_slips():
+    ball = dataclasses.replace(AIR, bounce_friction=0.1)
+    q = _impact(6.0, -40.0)
+    after = friction_bounce(q, ball)
+    assert friction_bounce_components(*q[[3, 4, 5, 6, 7]], ball)[-1]
+    before_slip, after_slip = _slip(q), _slip(after)
+    assert np.linalg.norm(after_slip) > 0.1
+    # Friction opposes the slip and only reduces it: same direction, smaller.
+    assert np.dot(after_slip, before_slip) > 0
+    assert np.linalg.norm(after_slip) < np.linalg.norm(before_slip)
+    # The impulse is exactly mu (1 + eps) m |v_z|.
+    dv = np.linalg.norm(after[3:5] - q[3:5])
+    assert dv == pytest.approx(0.1 * (1 + ball.restitution) * 4.0, rel=1e-12)
+    # Both regimes conserve the angular momentum about the contact point (tangential part).
+    for b in (ball, AIR, PAPER):
+        np.testing.assert_allclose(contact_angular_momentum(friction_bounce(q, b), b)[0:2],
+                                   contact_angular_momentum(q, b)[0:2], rtol=1e-12, atol=1e-12)
+
+
+def test_high_friction_grips_and_the_contact_point_rolls():
+    q = _impact(3.0, 10.0)
+    after = friction_bounce(q, AIR)
+    assert not friction_bounce_components(*q[[3, 4, 5, 6, 7]], AIR)[-1]
+    np.testing.assert_allclose(_slip(after), 0.0, atol=1e-12)
+    np.testing.assert_array_equal(after, grip_bounce(q, AIR))
+
+
+def test_the_grip_slip_boundary_is_continuous():
+    q = _impact(6.0, -40.0)
+    a = AIR.alpha
+    need = a / (1 + a) * np.linalg.norm(_slip(q)) / ((1 + AIR.restitution) * 4.0)
+    below = friction_bounce(q, dataclasses.replace(AIR, bounce_friction=need * (1 - 1e-9)))
+    above = friction_bounce(q, dataclasses.replace(AIR, bounce_friction=need * (1 + 1e-9)))
+    np.testing.assert_allclose(below, above, atol=1e-7)
+
+
+@pytest.mark.parametrize('ball', [dataclasses.replace(PAPER, rolling_deceleration=0.77), AIR])
+def test_a_rolling_ball_stops_after_v2_over_2a_at_v_over_a(ball):
+    v, a = 3.0, ball.rolling_deceleration
+    q = np.array([0.0, 0.0, R, v * 0.8, v * 0.6, 0.0, -v * 0.6 / R, v * 0.8 / R, 0.0])
+    path = ball_path(q, ball)
+    stop = v / a
+    rolled = path.state_at(np.array([stop, stop + 5.0]))
+    np.testing.assert_allclose(np.linalg.norm(rolled[:, 0:2], axis=1), v * v / (2 * a), rtol=1e-12)
+    np.testing.assert_allclose(rolled[:, 3:6], 0.0, atol=1e-12)
+    moving = path.state_at(0.99 * stop)
+    assert np.linalg.norm(moving[3:5]) == pytest.approx(0.01 * v, rel=1e-9)
+
+
+def _reference_events(q, ball, bounces):
+    """Bounce times and states before each bounce, by solve_ivp (DOP853, tight, events)."""
+    t, q, out = 0.0, np.array(q, float), []
+
+    def rhs(time, y, start, spin0):
+        axis, rate = spin_axis_and_rate(*spin0)
+        decay = np.exp(-(time - start) / ball.spin_decay_time)
+        return np.concatenate([y[3:6], acceleration(*y[3:6], axis, rate * decay, ball)])
+
+    def floor(time, y, *args):
+        return y[2] - ball.radius
+    floor.terminal, floor.direction = True, -1
+    for _ in range(bounces):
+        run = solve_ivp(rhs, (t, t + 30.0), q[0:6], method='DOP853', rtol=1e-13, atol=1e-13,
+                        events=floor, args=(t, q[6:9].copy()), dense_output=True)
+        t_hit = run.t_events[0][0]
+        before = np.concatenate([run.y_events[0][0], q[6:9] * np.exp(-(t_hit - t)
+                                                                      / ball.spin_decay_time)])
+        before[2] = ball.radius
+        out.append((t, t_hit, before, run.sol))
+        q, t = friction_bounce(before, ball), t_hit
+        if q[5] < ball.rolling_speed:
+            break
+    return out
+
+
+@settings(max_examples=12, deadline=None)
+@given(speed=st.floats(1.0, 12.0), elevation=st.floats(0.1, 1.2), heading=st.floats(-0.5, 0.5),
+       spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), height=st.floats(0.0, 1.0),
+       friction=st.sampled_from([0.05, 0.6, 1e6]))
+def test_integrated_path_matches_solve_ivp_over_3_bounces(speed, elevation, heading, spin,
+                                                          height, friction):
+    ball = dataclasses.replace(AIR, bounce_friction=friction)
+    q = kick(speed, elevation, heading, spin)
+    q[2] += height
+    events = _reference_events(q, ball, 3)
+    for batch in (q, np.stack([q, q])):                     # the float and the array path
+        path = AirTrajectory(batch, ball)
+        for k, (start, t_hit, before, solution) in enumerate(events):
+            # The bounce within 1e-6 m: its time to 1e-6 m / impact speed.
+            late = np.max(np.abs(path.bounce_time(k + 1) - t_hit))
+            assert late * np.linalg.norm(before[3:6]) < 1e-6
+            times = np.linspace(start, t_hit, 7)[1:-1]
+            states = path.states_at(times).reshape(-1, times.size, 9)[0]
+            assert np.max(np.abs(states[:, 0:3] - solution(times)[0:3].T)) < 1e-6
