@@ -76,8 +76,18 @@ SETTINGS = {
                      'voltage, as the paper did', PAPER_ERRORS, {'compensate': False}),
     'paper-compensated': Setting('the same errors; the planner re-solves the duty cycle for the '
                                  'measured lever angle and capacitor voltage', PAPER_ERRORS),
+    # Issue 10: the world is a ball in real air on FIFA turf (ball.yaml) in both; the planner
+    # flies the paper's model (no air, concrete) or the air model.
+    'paper-model-on-turf': Setting('kicker_sim flies a ball in real air on FIFA turf '
+                                   '(ball.yaml); the planner flies the model of the paper (no '
+                                   'air, concrete: ball_paper.yaml)', {'ball_file': 'ball.yaml'},
+                                   {'ball_file': 'ball_paper.yaml'}),
+    'air-model-on-turf': Setting('the same world; the planner flies the air model (ball.yaml)',
+                                 {'ball_file': 'ball.yaml'}, {'ball_file': 'ball.yaml'}),
 }
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
+#: The settings that compare the paper's model with the air model (issue 10).
+AIR_SETTINGS = ('paper-model-on-turf', 'air-model-on-turf')
 DEFAULT_OUTPUT = Path('turtle_kick_demo')
 
 

@@ -1,0 +1,46 @@
+"""
+Issue 10 over real DDS: kicker_sim's world is a ball in real air on FIFA turf (ball.yaml).
+A planner that flies the air model hits the paper's 12 targets within 2 cm (accuracy against
+that world, which here is also the planner's model: consistency of the air path end to end);
+one that flies the paper's model (no air, concrete) misses the far ones by decimetres.
+"""
+import numpy as np
+import pytest
+from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all
+from turtle_kick.nodes import topics
+
+WORLD = {**FAST_SIM, 'ball_file': 'ball.yaml'}
+PLANNERS = {'/air_model': {**FAST_PLANNER, 'ball_file': 'ball.yaml'},
+            '/paper_model': {**FAST_PLANNER, 'ball_file': 'ball_paper.yaml'}}
+
+
+@pytest.fixture(scope='module')
+def robots():
+    """A kicker_sim in air on turf and a kick_planner per model, one namespace each."""
+    processes = [start(node, namespace, **parameters) for namespace, planner in PLANNERS.items()
+                 for node, parameters in (('kick_planner', planner), ('kicker_sim', WORLD))]
+    ros = RosTestNode('air_closed_loop_test')
+    try:
+        for process in processes:
+            process.wait_ready()
+        for namespace in PLANNERS:
+            ros.record(namespace, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT)
+            ros.handshake(namespace, sensors=True)
+            ros.wait_for_publishers(namespace, topics.IMPACT)
+            ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
+        yield ros
+    finally:
+        ros.close()
+        codes = stop_all(processes)
+    assert set(codes.values()) == {0}, codes
+
+
+def test_planner_with_the_air_model_hits_the_paper_targets_in_air_on_turf(robots):
+    closed_loop(robots, '/air_model', 0.02)
+
+
+def test_planner_with_the_papers_model_lands_low_and_short_in_air(robots):
+    target = np.array((6.5, 0.0, 1.008))
+    impact = shoot(robots, '/paper_model', tuple(target))
+    assert isinstance(impact, np.ndarray), impact
+    assert impact[2] < target[2] - 0.1, impact              # drag: ~30 cm low at 6.5 m
