@@ -3,7 +3,11 @@ import json
 
 import numpy as np
 import pytest
+from turtle_kick.config import config_dir
 from turtle_kick.model.map import static_map as sm
+from turtle_kick.model.map.static_map import StaticMapError
+from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fingerprint
+import yaml
 
 LOWER = np.array([0.15, -0.4, 0.0, -0.02, 340.0])
 UPPER = np.array([1.0, 0.5, 0.03, 0.02, 420.0])
@@ -94,3 +98,25 @@ def test_bad_map_files_are_refused(tmp_path, fitted, change, message):
     path.write_text('{not json')
     with pytest.raises(sm.StaticMapError, match='cannot read'):
         sm.load(path)
+
+
+@pytest.mark.parametrize('ball_file', ['ball.yaml', 'ball_paper.yaml', 'ball_concrete.yaml'])
+def test_the_shipped_map_holds_whatever_the_air_and_the_field(ball_file):
+    static_map, robot = load_checked_map(ball_file=ball_file)
+    assert static_map.fingerprint == map_fingerprint(robot, load_map_box(), static_map.form)
+
+
+@pytest.mark.parametrize('entry, value, still_valid', [
+    ('air_density', 0.9, True), ('bounce_friction', 0.3, True), ('restitution', 0.7, True),
+    ('rolling_deceleration', 2.0, True), ('drag_crisis_speed', 20.0, True),
+    ('mass', 0.45, False), ('radius', 0.11, False), ('alpha', 0.7, False)])
+def test_only_what_shapes_q0_invalidates_a_map(tmp_path, entry, value, still_valid):
+    data = yaml.safe_load((config_dir() / 'ball.yaml').read_text())
+    data['ball'][entry]['value'] = value
+    path = tmp_path / 'ball.yaml'
+    path.write_text(yaml.safe_dump(data))
+    if still_valid:
+        load_checked_map(ball_file=path)
+    else:
+        with pytest.raises(StaticMapError, match='rebuild'):
+            load_checked_map(ball_file=path)

@@ -6,7 +6,9 @@ import statistics
 import numpy as np
 from turtle_kick.bench import best_time, Measurement, per_call_times
 from turtle_kick.model.ball import Ball
+from turtle_kick.config import load_section
 from turtle_kick.model.ball.aim import aim
+from turtle_kick.model.ball.air_trajectory import AirTrajectory
 from turtle_kick.model.ball.trajectory import Trajectory
 
 SECTION = 'free ball'
@@ -27,6 +29,14 @@ def random_kicks(n: int, ball: Ball, rng: np.random.Generator) -> np.ndarray:
     return q
 
 
+def _air_states(q, ball: Ball, rng: np.random.Generator) -> np.ndarray:
+    """States of kicks q (N, 9) in air, each at a random time before its third bounce."""
+    path = AirTrajectory(q, ball)
+    horizon = path.bounce_time(3)
+    horizon = np.where(np.isfinite(horizon), horizon, path.landing_time)
+    return path.state_at(rng.uniform(0.0, 1.0, q.shape[0]) * horizon)
+
+
 def run(quick: bool) -> list[Measurement]:
     ball = Ball()
     rng = np.random.default_rng(1)
@@ -45,7 +55,22 @@ def run(quick: bool) -> list[Measurement]:
     targets = np.column_stack([rng.uniform(3, 8, n // 10), rng.uniform(-1, 1, n // 10),
                                rng.uniform(0.2, 2.0, n // 10)])
     aim_batch = best_time(lambda: aim(targets, ball, ball_position=(0.25, 0.0)), 3)
+    air = load_section(Ball, 'ball', 'ball.yaml')          # real air on FIFA turf
+    air_kicks = q[:n // 10] if quick else q
+    single = air_kicks[0]
+    air_batch = best_time(lambda: _air_states(air_kicks, air, rng), 1)
+    air_single = per_call_times(lambda: AirTrajectory(single, air).bounce_time(3),
+                                20 if quick else 200)
+    air_aim = per_call_times(lambda: aim(target, air, bounces=0, ball_position=(0.25, 0.0)),
+                             3 if quick else 20)
     return [
+        Measurement(SECTION, f'predict with air: states per second (batch of '
+                             f'{air_kicks.shape[0]:,}, a time within 3 bounces)',
+                    air_kicks.shape[0] / air_batch, 'states/s', 1e6, 'higher'),
+        Measurement(SECTION, 'predict with air: one trajectory of 3 bounces, median',
+                    statistics.median(air_single) * 1e3, 'ms', 1.0),
+        Measurement(SECTION, 'aim k=0 with air: one call, median',
+                    statistics.median(air_aim) * 1e3, 'ms'),
         Measurement(SECTION, 'predict: states per second (batch of 100,000, <= 5 bounces)',
                     n / predict, 'states/s', 5e6, 'higher'),
         Measurement(SECTION, 'aim k=0: one call, median', statistics.median(aim0) * 1e6, 'us', 50.0),
