@@ -1,7 +1,7 @@
 """The planner and the inversion of the static map, checked against the full interaction model."""
 import numpy as np
 import pytest
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import path_at_range, rotate
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
@@ -26,6 +26,13 @@ OFFSET = (0.01, 0.0)
 
 @pytest.fixture(scope='module')
 def shipped():
+    """The shipped map with the paper's ball (no air, concrete: the targets below fit it)."""
+    return load_checked_map(ball_file='ball_paper.yaml')
+
+
+@pytest.fixture(scope='module')
+def in_air():
+    """The shipped map with the shipped ball: real air on FIFA turf."""
     return load_checked_map()
 
 
@@ -55,8 +62,9 @@ def true_miss(robot, plan, lever_angle, offset=OFFSET, voltage=None):
     return float(np.hypot(error, lateral))
 
 
-def test_path_at_range_agrees_with_the_trajectory(shipped):
-    robot = shipped[1]
+@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-9), ('ball.yaml', 1e-6)])
+def test_path_at_range_agrees_with_the_trajectory(ball_file, tolerance):
+    robot = load_checked_map(ball_file=ball_file)[1]
     rng = np.random.default_rng(0)
     q0 = np.zeros((200, 9))
     q0[:, 0], q0[:, 2] = 0.3, robot.ball.radius
@@ -65,10 +73,11 @@ def test_path_at_range_agrees_with_the_trajectory(shipped):
     target = np.array([6.0, 0.5, 0.7])
     for bounces in (0, 1, 2):
         error, yaw, t, valid = path_at_range(q0, target, bounces, robot.ball)
-        trajectory = Trajectory(q0[valid], robot.ball)
+        trajectory = ball_path(q0[valid], robot.ball)
         state = trajectory.state_at(t[valid])
-        np.testing.assert_allclose(np.hypot(state[:, 0], state[:, 1]), np.hypot(6.0, 0.5), atol=1e-9)
-        np.testing.assert_allclose(state[:, 2] - 0.7, error[valid], atol=1e-9)
+        np.testing.assert_allclose(np.hypot(state[:, 0], state[:, 1]), np.hypot(6.0, 0.5),
+                                   atol=tolerance)
+        np.testing.assert_allclose(state[:, 2] - 0.7, error[valid], atol=tolerance)
         np.testing.assert_array_equal(trajectory.arc_index(t[valid]), bounces)
         assert valid.sum() > 10
 
@@ -83,6 +92,18 @@ def test_paper_targets_hit_within_2_cm_with_the_full_model(shipped, target):
     assert fired.status == OK
     assert fired.predicted_miss < 1e-3
     assert true_miss(shipped[1], fired, fired.lever_angle) < 0.02
+
+
+@pytest.mark.parametrize('target, bounces', [(t, 0) for t in PAPER_TARGETS[1::3]]
+                         + [((4.0, 0.0, 0.3), 1), ((5.0, 0.3, 0.25), 1)])
+def test_targets_in_air_on_turf_hit_within_2_cm(in_air, target, bounces):
+    planner = ready_planner(in_air)
+    plan = planner.plan(target, bounces, NOW)
+    assert plan.status == OK, plan.reason
+    settle(planner, plan.lever_angle)
+    fired = planner.refine(plan, NOW)
+    assert fired.status == OK and fired.predicted_miss < 0.01
+    assert true_miss(in_air[1], fired, fired.lever_angle) < 0.02
 
 
 @pytest.mark.parametrize('target, bounces', BOUNCE_TARGETS)

@@ -448,20 +448,28 @@ class AirTrajectory:
 
     def first_time(self, function, rate, start, end, iterations: int = 6) -> np.ndarray:
         """
-        First time in [start, end] (N,) at which ``function`` (of states (..., 9)) rises
-        through 0, ``rate`` its time derivative; inf if it does not. The nodes bracket it,
+        First time in [start, end] (N,) at which ``function`` (of states (N, 9), or (M, N, 9)
+        for M states of each row) rises through 0, ``rate`` its time derivative; inf if it
+        does not. The nodes bracket it,
         Newton's method on the dense output finds it, a final Newton step on the exact state
         polishes it.
         """
         start = np.broadcast_to(np.asarray(start, dtype=float), (self._n,))
         end = np.broadcast_to(np.asarray(end, dtype=float), (self._n,))
         self._extend_until(np.where(np.isfinite(end), end, start))
-        nt = self._all_nodes()[0]
-        grid = np.concatenate([start[:, None], np.clip(nt, start[:, None], end[:, None]),
+        nt, npos, nvel, _, nspin = self._all_nodes()
+        inside = (nt > start[:, None]) & (nt < end[:, None])
+        nodes = np.concatenate([npos, nvel, nspin], axis=-1)
+        grid = np.concatenate([start[:, None], np.where(inside, nt, start[:, None]),
                                end[:, None]], axis=1)
-        grid.sort(axis=1)
         rows = np.arange(self._n)
-        values = np.stack([function(self._dense(grid[:, i])) for i in range(grid.shape[1])], 1)
+        values = np.concatenate([function(self._dense(start))[:, None],
+                                 np.where(inside, function(nodes.transpose(1, 0, 2)).T,
+                                          -np.inf),
+                                 function(self._dense(end))[:, None]], axis=1)
+        # Nodes outside [start, end] sit at start with value -inf: never a crossing's end.
+        order = np.argsort(grid, axis=1, kind='stable')
+        grid, values = np.take_along_axis(grid, order, 1), np.take_along_axis(values, order, 1)
         crossed = (values[:, 1:] >= 0) & (values[:, :-1] < 0)
         first = np.argmax(crossed, axis=1)
         lo, hi = grid[rows, first], grid[rows, first + 1]
