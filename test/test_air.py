@@ -1,6 +1,8 @@
 """
-The ball in real air and on a real field (issue 10): limits, invariants and signs of the air
-model, the grip-slip bounce, the roll, and the integrated path against scipy's solve_ivp.
+The ball in real air and on a real field (issue 10).
+
+Limits, invariants and signs of the air model, the grip-slip bounce, the roll, and the
+integrated path against scipy's solve_ivp.
 """
 import dataclasses
 
@@ -115,8 +117,8 @@ def _impact(vx, wy, vz=-4.0):
 
 def test_large_friction_is_the_grip_bounce_exactly():
     q = _impact(6.0, 40.0)
-    np.testing.assert_array_equal(friction_bounce(q, dataclasses.replace(PAPER, bounce_friction=1e6)),
-                                  grip_bounce(q, PAPER))
+    gripping = dataclasses.replace(PAPER, bounce_friction=1e6)
+    np.testing.assert_array_equal(friction_bounce(q, gripping), grip_bounce(q, PAPER))
     np.testing.assert_array_equal(friction_bounce(q, PAPER), grip_bounce(q, PAPER))
 
 
@@ -185,8 +187,8 @@ def _reference_events(q, ball, bounces):
         run = solve_ivp(rhs, (t, t + 30.0), q[0:6], method='DOP853', rtol=1e-13, atol=1e-13,
                         events=floor, args=(t, q[6:9].copy()), dense_output=True)
         t_hit = run.t_events[0][0]
-        before = np.concatenate([run.y_events[0][0], q[6:9] * np.exp(-(t_hit - t)
-                                                                      / ball.spin_decay_time)])
+        kept = np.exp(-(t_hit - t) / ball.spin_decay_time)
+        before = np.concatenate([run.y_events[0][0], q[6:9] * kept])
         before[2] = ball.radius
         out.append((t, t_hit, before, run.sol))
         q, t = friction_bounce(before, ball), t_hit

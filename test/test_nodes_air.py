@@ -1,5 +1,6 @@
 """
 Issue 10 over real DDS: kicker_sim's world is a ball in real air on FIFA turf (ball.yaml).
+
 A planner that flies the air model hits the paper's 12 targets within 2 cm (accuracy against
 that world, which here is also the planner's model: consistency of the air path end to end);
 one that flies the paper's model (no air, concrete) misses the far ones by decimetres.
@@ -16,7 +17,7 @@ PLANNERS = {'/air_model': {**FAST_PLANNER, 'ball_file': 'ball.yaml'},
 
 @pytest.fixture(scope='module')
 def robots():
-    """A kicker_sim in air on turf and a kick_planner per model, one namespace each."""
+    """Start a kicker_sim in air on turf and a kick_planner per model, one namespace each."""
     processes = [start(node, namespace, **parameters) for namespace, planner in PLANNERS.items()
                  for node, parameters in (('kick_planner', planner), ('kicker_sim', WORLD))]
     ros = RosTestNode('air_closed_loop_test')

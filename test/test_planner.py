@@ -26,13 +26,13 @@ OFFSET = (0.01, 0.0)
 
 @pytest.fixture(scope='module')
 def shipped():
-    """The shipped map with the paper's ball (no air, concrete: the targets below fit it)."""
+    """Load the shipped map with the paper's ball (no air, concrete: the targets below fit it)."""
     return load_checked_map(ball_file='ball_paper.yaml')
 
 
 @pytest.fixture(scope='module')
 def in_air():
-    """The shipped map with the shipped ball: real air on FIFA turf."""
+    """Load the shipped map with the shipped ball: real air on FIFA turf."""
     return load_checked_map()
 
 

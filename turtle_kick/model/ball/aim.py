@@ -76,7 +76,7 @@ def _launch_state(ball_position, radius, v_h, v_z, spin):
 
 
 def _fallback(distance, h, g, v):
-    """The lower launch at speed v through (distance, h): (v_h, v_z, discriminant)."""
+    """Return the lower launch at speed v through (distance, h): (v_h, v_z, discriminant)."""
     with np.errstate(divide='ignore', invalid='ignore'):
         disc = v ** 4 - g * (g * distance * distance + 2 * v * v * h)
         tan = (v * v - np.sqrt(np.maximum(disc, 0.0))) / (g * distance)

@@ -16,8 +16,6 @@ on floats, where numpy's per-call cost would dominate, and batches run on arrays
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from turtle_kick.model.ball import Ball
 
@@ -36,8 +34,10 @@ def lift_coefficient(spin_ratio, ball: Ball, exp=np.exp):
 
 def acceleration(vx, vy, vz, spin_axis, spin_rate, ball: Ball, exp=np.exp, sqrt=np.sqrt):
     """
-    Acceleration (ax, ay, az) of a ball at velocity v with spin ``spin_rate`` |w| about the
-    unit ``spin_axis`` (ex, ey, ez): gravity, drag and Magnus lift.
+    Compute the ball's acceleration from gravity, drag and Magnus lift: (ax, ay, az).
+
+    The ball moves at velocity v and spins at ``spin_rate`` |w| about the unit ``spin_axis``
+    (ex, ey, ez).
     """
     k, g = ball.air_constant, ball.gravity
     speed = sqrt(vx * vx + vy * vy + vz * vz)
@@ -50,7 +50,7 @@ def acceleration(vx, vy, vz, spin_axis, spin_rate, ball: Ball, exp=np.exp, sqrt=
 
 
 def spin_axis_and_rate(wx, wy, wz, sqrt=np.sqrt):
-    """Unit spin axis (zero for no spin) and spin rate |w| of spins given by components."""
+    """Return the unit spin axis (zero for no spin) and the spin rate |w| of spins."""
     rate = sqrt(wx * wx + wy * wy + wz * wz)
     scale = 1.0 / (rate + 1e-300)
     return (wx * scale, wy * scale, wz * scale), rate
@@ -69,6 +69,3 @@ def mechanical_energy(q, ball: Ball) -> np.ndarray:
     kinetic = 0.5 * ball.mass * np.sum(q[..., 3:6] ** 2, -1)
     spin = 0.5 * ball.inertia * np.sum(q[..., 6:9] ** 2, -1)
     return kinetic + spin + ball.mass * ball.gravity * q[..., 2]
-
-
-MATH = {'exp': math.exp, 'sqrt': math.sqrt}

@@ -43,8 +43,10 @@ def apex_residual(q, target, bounces: int, ball: Ball):
 
 def crossing_residual(q, target, normal, bounces: int, ball: Ball):
     """
-    (lateral miss, height miss) where states (N, 9) cross the target's vertical plane with
-    horizontal unit ``normal`` (N, 2); NaN where that is not on arc k.
+    Return the (lateral, height) miss where states (N, 9) cross the target's vertical plane.
+
+    The plane has the horizontal unit ``normal`` (N, 2); NaN where the crossing is not on arc
+    k. Also returns the time of the crossing.
     """
     path = AirTrajectory(q, ball)
     start, end = _arc_window(path, bounces)
@@ -127,7 +129,7 @@ def solve_fixed_vz(q, target, normal, bounces, ball):
 
 
 def solve_lowest_speed(q, target, normal, bounces, ball, iterations: int = 12):
-    """The lowest-speed states through the target on arc k near guesses q (N, 9)."""
+    """Find the lowest-speed states through the target on arc k near guesses q (N, 9)."""
     def speed_at(vz, guess):
         trial = guess.copy()
         trial[:, 5] = vz

@@ -7,10 +7,11 @@ v' = a(v, t) with the 8th-order Dormand-Prince tableau (DOP853's, fixed steps) a
 by the same quadrature. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against an arc, so an
 arc takes equal steps of at most ``max_step`` (and at least ``min_steps``) over its vacuum
 duration, and more while the ball is still above the floor; a slow lob takes shorter steps,
-since |v| has complex-time branch points |v_h| / g from the apex. The bounce is located exactly: the first step that ends below
-the floor brackets it, the quintic Hermite interpolant of (z, v_z, a_z) at the step's ends gives
-its time by Newton's method, and one more step of the scheme from the step's start to that time
-gives the state there, which the grip-slip bounce resets and the next arc starts from.
+since |v| has complex-time branch points |v_h| / g from the apex. The bounce is located
+exactly: the first step that ends below the floor brackets it, the quintic Hermite
+interpolant of (z, v_z, a_z) at the step's ends gives its time by Newton's method, one more
+step of the scheme from the step's start to that time gives the state there, a second-order
+Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for the next arc.
 
 Every row of a batch steps in lockstep with its own step size. A single state runs on floats
 (``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
@@ -50,7 +51,7 @@ class _Floats:
         return a if condition else b
 
     @staticmethod
-    def all(flags):
+    def every(flags):
         return bool(flags)
 
 
@@ -60,14 +61,16 @@ class _Arrays:
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
 
     @staticmethod
-    def all(flags):
+    def every(flags):
         return bool(np.all(flags))
 
 
 def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
     """
-    One step of the tableau: positions p and velocities v (3-tuples), the acceleration at the
-    step's start, step h. Returns (p, v) at t + h.
+    Take one step of the tableau; return (p, v) at t + h.
+
+    p and v are positions and velocities (3-tuples), ``accel`` the acceleration at the step's
+    start.
     """
     axis, rate = spin
     vx, vy, vz = v
@@ -109,16 +112,17 @@ def _polyval(c, theta):
 
 def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     """
-    Nodes (t, p, v, a: lists over nodes) of one arc from (t0, p, v) with step h, stepped until
-    every row not ``done`` is below the floor. A row that is down repeats its last node (a
-    step of length 0) while the others go on; only the rows still up are stepped.
+    Integrate one arc from (t0, p, v); return its nodes (t, p, v, a: lists over nodes).
+
+    Steps h until every row not ``done`` is below the floor. A row that is down repeats its
+    last node (a step of length 0) while the others go on; only the rows still up are stepped.
     """
     axis, rate = spin
     t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
     nodes = ([t], [p], [v], [accel])
     down = done
     for _ in range(_MAX_STEPS_FACTOR * steps):
-        if xp.all(down):
+        if xp.every(down):
             break
         if xp is _Floats:
             p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
@@ -323,7 +327,7 @@ class AirTrajectory:
     # -- questions -------------------------------------------------------------------------
 
     def _flat_times(self, t):
-        """Times as (N, Q) and the shape to give the answer."""
+        """Return the times as (N, Q) and the shape to give the answer."""
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
@@ -403,7 +407,7 @@ class AirTrajectory:
         return self._landing_index.reshape(self.batch_shape)
 
     def arc_index(self, t) -> np.ndarray:
-        """Number of bounces at or before time t (the arc the ball is on), up to the landing."""
+        """Count the bounces at or before time t (the arc the ball is on), up to the landing."""
         flat, shape = self._flat_times(t)
         self._extend_until(np.max(flat, axis=1))
         table = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
@@ -448,9 +452,10 @@ class AirTrajectory:
 
     def first_time(self, function, rate, start, end, iterations: int = 6) -> np.ndarray:
         """
-        First time in [start, end] (N,) at which ``function`` (of states (N, 9), or (M, N, 9)
-        for M states of each row) rises through 0, ``rate`` its time derivative; inf if it
-        does not. The nodes bracket it,
+        Find the first time in [start, end] (N,) at which ``function`` rises through 0.
+
+        ``function`` takes states (N, 9), or (M, N, 9) for M states of each row; ``rate`` is its
+        time derivative; inf where it does not rise through 0. The nodes bracket the time,
         Newton's method on the dense output finds it, a final Newton step on the exact state
         polishes it.
         """
@@ -495,7 +500,7 @@ class AirTrajectory:
                            np.nan)
 
     def _horizon(self):
-        """A time by which every row has landed and stopped rolling (or landed, if it rolls on)."""
+        """Return a time by which every row has stopped rolling (has landed, if it rolls on)."""
         self._extend_until(np.inf)
         a = self.ball.rolling_deceleration
         speed = np.hypot(self._landing_state[:, 3], self._landing_state[:, 4])
@@ -503,7 +508,7 @@ class AirTrajectory:
         return self.landing_time + roll
 
     def bounce_events(self, until: float = np.inf):
-        """The bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
+        """Return the bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
         from turtle_kick.model.ball.automaton import BounceEvents
         self._extend_until(np.full(self._n, until))
         times = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))

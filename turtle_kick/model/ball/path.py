@@ -36,14 +36,14 @@ def closed_form_holds(q0, ball: Ball) -> bool:
 
 
 def ball_path(q0, ball: Ball):
-    """The path of the ball kicked into states q0 (..., 9): closed form or integrated."""
+    """Return the path of the ball kicked into states q0 (..., 9): closed form or integrated."""
     if closed_form_holds(q0, ball):
         return Trajectory(q0, ball)
     return AirTrajectory(q0, ball)
 
 
 def bounce_events(path, until: float) -> automaton.BounceEvents:
-    """The bounces of a path (of one or more states) up to time ``until``, and the landing."""
+    """Return the bounces of a path (of one or more states) up to ``until``, and the landing."""
     if isinstance(path, Trajectory):
         return automaton.simulate(path.q0, path.ball, until=until)
     return path.bounce_events(until)

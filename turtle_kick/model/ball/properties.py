@@ -1,4 +1,4 @@
-"""Parameters of the free ball: mass, size, bounce, the air it flies in and the field it lands on."""
+"""Parameters of the free ball: mass, size, bounce, the air it flies in, the field it lands on."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -57,7 +57,8 @@ class Ball:
         if not 0 < self.restitution < 1:
             raise ValueError(f'restitution must be in (0, 1), got {self.restitution!r}')
         if not 0 <= self.spin_z_restitution <= 1:
-            raise ValueError(f'spin_z_restitution must be in [0, 1], got {self.spin_z_restitution!r}')
+            raise ValueError('spin_z_restitution must be in [0, 1], got '
+                             f'{self.spin_z_restitution!r}')
         non_negative = ('air_density', 'drag_coefficient_subcritical',
                         'drag_coefficient_supercritical', 'lift_coefficient_max',
                         'bounce_friction', 'rolling_deceleration')
@@ -77,9 +78,9 @@ class Ball:
 
     @property
     def air_constant(self) -> float:
-        """k = rho A / (2 m) in 1/m: drag and lift accelerations are k C |v|^2."""
+        """Return k = rho A / (2 m) in 1/m: drag and lift accelerations are k C |v|^2."""
         return self.air_density * math.pi * self.radius ** 2 / (2 * self.mass)
 
     def airless(self) -> Ball:
-        """The same ball and field without air (the paper's free flight)."""
+        """Return the same ball and field without air (the paper's free flight)."""
         return replace(self, air_density=0.0)

@@ -168,7 +168,8 @@ class Trajectory:
             out[axis] = (np.where(kicked, self._kick_position[axis], self._line_origin[axis])
                          + out[3 + axis] * t)
             out[3 + axis] *= factor
-            out[6 + axis] = np.where(kicked, self._kick_spin[axis], self._rolling_spin[axis] * factor)
+            out[6 + axis] = np.where(kicked, self._kick_spin[axis],
+                                     self._rolling_spin[axis] * factor)
         out[2] = np.where(rolling, ball.radius, base + (u - 0.5 * ball.gravity * tau) * tau)
         out[5] = np.where(rolling, 0.0, u - ball.gravity * tau)
         spin_z = ball.spin_z_restitution
