@@ -450,7 +450,7 @@ class AirTrajectory:
             out = np.where(rolling[:, None], self._rolling(t[:, None])[:, 0], out)
         return out
 
-    def first_time(self, function, rate, start, end, iterations: int = 6) -> np.ndarray:
+    def first_time(self, function, rate, start, end, iterations: int = 4) -> np.ndarray:
         """
         Find the first time in [start, end] (N,) at which ``function`` rises through 0.
 
