@@ -29,12 +29,20 @@ def random_kicks(n: int, ball: Ball, rng: np.random.Generator) -> np.ndarray:
     return q
 
 
+#: Rows per integration of a batch in air: larger ones fall out of the cache.
+AIR_CHUNK = 8192
+
+
 def _air_states(q, ball: Ball, rng: np.random.Generator) -> np.ndarray:
-    """States of kicks q (N, 9) in air, each at a random time before its third bounce."""
-    path = AirTrajectory(q, ball)
-    horizon = path.bounce_time(3)
-    horizon = np.where(np.isfinite(horizon), horizon, path.landing_time)
-    return path.state_at(rng.uniform(0.0, 1.0, q.shape[0]) * horizon)
+    """Return kicks q (N, 9) in air, each at a random time before its third bounce."""
+    out = np.empty_like(q)
+    for start in range(0, q.shape[0], AIR_CHUNK):
+        path = AirTrajectory(q[start:start + AIR_CHUNK], ball)
+        horizon = path.bounce_time(3)
+        horizon = np.where(np.isfinite(horizon), horizon, path.landing_time)
+        out[start:start + AIR_CHUNK] = path.state_at(rng.uniform(0.0, 1.0, horizon.shape)
+                                                     * horizon)
+    return out
 
 
 def run(quick: bool) -> list[Measurement]:
@@ -65,7 +73,8 @@ def run(quick: bool) -> list[Measurement]:
                              3 if quick else 20)
     return [
         Measurement(SECTION, f'predict with air: states per second (batch of '
-                             f'{air_kicks.shape[0]:,}, a time within 3 bounces)',
+                             f'{air_kicks.shape[0]:,} in chunks of {AIR_CHUNK}, a time within '
+                             '3 bounces)',
                     air_kicks.shape[0] / air_batch, 'states/s', 1e6, 'higher'),
         Measurement(SECTION, 'predict with air: one trajectory of 3 bounces, median',
                     statistics.median(air_single) * 1e3, 'ms', 1.0),
