@@ -58,6 +58,9 @@ PAPER_ERRORS = {'lever_error': -math.radians(2.0), 'capacitor_voltage_error': -0
 #: so that a shot takes ~0.1 s instead of the real ~2 s.
 FAST_SIM = {'lever_time_constant': 0.0, 'recharge_time_constant': 0.002}
 FAST_PLANNER = {'cooldown': 0.05, 'settle_time': 0.02, 'check_rate': 500.0}
+#: The paper's experiment runs in the paper's world and model (no air, concrete: the targets
+#: after bounces are laid out for its eps_z); the air settings below override it.
+PAPER_BALL = {'ball_file': 'ball_paper.yaml'}
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,9 @@ def isolate_dds() -> Path | None:
 def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
-    return {'kick_planner': {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces},
-            'kicker_sim': {**FAST_SIM, **setting.sim, 'seed': options.seed}}
+    return {'kick_planner': {**PAPER_BALL, **FAST_PLANNER, **setting.planner,
+                             'bounces': options.bounces},
+            'kicker_sim': {**PAPER_BALL, **FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 
 def _check_parameters(node: str, declared, overrides: dict) -> None:
