@@ -294,7 +294,9 @@ def test_fixed_step_scheme_agrees_with_solve_ivp(inputs):
 # ---------------------------------------------------------------- configuration
 
 def test_config_file_matches_the_defaults():
-    assert load_robot() == Robot()
+    # The model's default ball is the paper's (ball_paper.yaml; 1e6 grips as inf does).
+    paper = load_robot(ball_file='ball_paper.yaml')
+    assert paper == Robot(ball=replace(Robot().ball, bounce_friction=1e6))
 
 
 def write_modified(tmp_path, section, name, entry):

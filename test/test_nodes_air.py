@@ -11,8 +11,11 @@ from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot,
 from turtle_kick.nodes import topics
 
 WORLD = {**FAST_SIM, 'ball_file': 'ball.yaml'}
-PLANNERS = {'/air_model': {**FAST_PLANNER, 'ball_file': 'ball.yaml'},
-            '/paper_model': {**FAST_PLANNER, 'ball_file': 'ball_paper.yaml'}}
+#: A plan with air takes ~0.1 s (several times that on a loaded machine) and blocks the node
+#: meanwhile: sensor readings and the lever's settling get the time that takes.
+SLOW_PLANS = {'max_sensor_age': 2.0, 'settle_timeout': 5.0}
+PLANNERS = {'/air_model': {**FAST_PLANNER, **SLOW_PLANS, 'ball_file': 'ball.yaml'},
+            '/paper_model': {**FAST_PLANNER, **SLOW_PLANS, 'ball_file': 'ball_paper.yaml'}}
 
 
 @pytest.fixture(scope='module')
