@@ -65,7 +65,8 @@ def run(quick: bool) -> list[Measurement]:
     targets = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
     count, idle_seconds = (100, 2.0) if quick else (1000, 5.0)
 
-    planner = start_node('kick_planner', NAMESPACE)
+    # The paper's ball: this measures the ROS path, not a plan with air (see the planner rows).
+    planner = start_node('kick_planner', NAMESPACE, parameters={'ball_file': 'ball_paper.yaml'})
     context = Context()
     rclpy.init(context=context)
     node = Node('bench_nodes', namespace=NAMESPACE, context=context)
