@@ -13,6 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from turtle_kick.config import load_section
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.aim import aim, APEX
 from turtle_kick.model.ball.air import acceleration, mechanical_energy, spin_axis_and_rate
 from turtle_kick.model.ball.air_trajectory import AirTrajectory
 from turtle_kick.model.ball.bounce import (
@@ -216,3 +217,18 @@ def test_integrated_path_matches_solve_ivp_over_3_bounces(speed, elevation, head
             times = np.linspace(start, t_hit, 7)[1:-1]
             states = path.states_at(times).reshape(-1, times.size, 9)[0]
             assert np.max(np.abs(states[:, 0:3] - solution(times)[0:3].T)) < 1e-6
+
+
+@pytest.mark.parametrize('bounces', [0, 1, 2, 3])
+def test_aim_in_air_round_trip_within_1_mm(bounces):
+    targets = np.array([[4.0, 0.2, 0.3], [6.0, -0.3, 0.25], [5.0, 0.0, 0.2], [3.0, 0.5, 1.5]])
+    result = aim(targets, AIR, bounces=bounces, ball_position=(0.25, 0.0), spin=(0, -20, 0))
+    assert result.reachable[:3].all(), result.reason
+    for i in np.flatnonzero(result.reachable):
+        path = ball_path(result.ball_state[i], AIR)
+        state = path.state_at(result.time_of_arrival[i])
+        assert np.max(np.abs(state[0:3] - targets[i])) < 1e-3
+        assert int(path.arc_index(result.time_of_arrival[i])) == bounces
+        assert np.linalg.norm(result.ball_state[i, 3:6]) <= 12.0 + 1e-9
+        if result.strategy[i] == APEX:                      # the real apex: v_z = 0 there
+            assert abs(state[5]) < 1e-6
