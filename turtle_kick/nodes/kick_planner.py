@@ -53,6 +53,8 @@ PARAMETERS = (
     Param('map_file', '', 'static map file; empty: static_map.json in the config directory'),
     Param('robot_file', 'robot.yaml', 'robot parameter file (a path, or a name in the config '
           'directory) the map must have been built from'),
+    Param('ball_file', 'ball.yaml', 'ball, air and field parameter file of the model the '
+          'planner flies'),
     Param('frame_id', 'base_link', 'frame targets must be given in (an empty frame id means '
           'this one); also the frame of the published plan'),
     Param('bounces', 0, 'bounces before the ball reaches the target', '1', 0, 3),
@@ -93,7 +95,8 @@ class KickPlanner(Node):
         inconsistent = check_planner(self.p)
         if inconsistent:
             raise NodeConfigError(inconsistent)
-        static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'])
+        static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'],
+                                                  self.p['ball_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
         RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner,
                           lambda names: setattr(self.planner, 'settings', self._settings()))
