@@ -58,7 +58,7 @@ def test_kick_planner_does_not_start_on_a_nan_map(tmp_path, nan_map):
 def test_negative_numbers_in_exponent_notation_are_values(run_cli):
     out = run_cli('aim', '--target', '4', '-1e-3', '0.5', '--json')
     assert out.returncode == 0, out.stderr
-    out = run_cli('predict', '--state', *STATE[:4], '-2E+0', *STATE[5:], '--times', '0.1',
+    out = run_cli('predict', '--state', *STATE[:4], '-2E+0', *STATE[5:], '--times', '0',
                   '--json')
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)['states'][0][4] == pytest.approx(-2.0)

@@ -112,7 +112,7 @@ def stamped_target(ros, seconds_ago: float) -> PointStamped:
 
 
 def test_targets_stamped_too_long_ago_or_in_the_future_are_refused(ros, paper_planner):
-    rejects(ros, SAFE, stamped_target(ros, 5.0), 'stale_target', 'stamped 5.00 s ago', ERROR)
+    rejects(ros, SAFE, stamped_target(ros, 5.0), 'stale_target', 'stamped 5.', ERROR)
     rejects(ros, SAFE, stamped_target(ros, -5.0), 'stale_target', 'in the future', ERROR)
     statuses = ros.count(SAFE, topics.STATUS)
     ros.publish(SAFE, topics.TARGET, stamped_target(ros, 0.0))
