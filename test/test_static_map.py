@@ -94,3 +94,14 @@ def test_bad_map_files_are_refused(tmp_path, fitted, change, message):
     path.write_text('{not json')
     with pytest.raises(sm.StaticMapError, match='cannot read'):
         sm.load(path)
+
+
+def test_reduced_point_is_predict_and_jacobian_in_floats(fitted):
+    reduced = fitted.reduce(0.004, 0.011, 361.0)
+    rng = np.random.default_rng(5)
+    for duty, lever in rng.random((40, 2)) * (UPPER[:2] - LOWER[:2]) + LOWER[:2]:
+        table = reduced.point(float(duty), float(lever))
+        np.testing.assert_allclose(table[0], reduced.predict([duty, lever]), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_allclose(table[1:].T, reduced.jacobian([duty, lever]), rtol=1e-12,
+                                   atol=1e-12)

@@ -25,6 +25,7 @@ flag a solution that sits on a bound of U.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from turtle_kick.model.ball import Ball
@@ -32,6 +33,8 @@ from turtle_kick.model.ball.aim import aim, AimLimits
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
+from turtle_kick.model.map.grid_paths import GridPaths
+from turtle_kick.model.map.path_gradient import closed_form, path_point, PathPoint
 from turtle_kick.model.map.static_map import ReducedMap
 
 ROUTES = ('direct', 'paper')
@@ -113,6 +116,37 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     return height - target[2], (yaw + np.pi) % (2 * np.pi) - np.pi, t, valid
 
 
+def finite_difference_point(q0, target, bounces: int, ball: Ball) -> PathPoint:
+    """
+    Return :func:`~turtle_kick.model.map.path_gradient.path_point` for any ball.
+
+    For the balls only ``path_at_range`` knows (air): the gradient by forward differences,
+    all ten paths in one vectorised call.
+    """
+    q0 = np.asarray(q0, dtype=float)
+    error, yaw, t, valid = path_at_range(np.vstack([q0, q0 + np.diag(_Q_STEPS)]), target,
+                                         bounces, ball)
+    if not valid[0]:
+        return PathPoint(math.nan, math.nan, float(t[0]), False, (0.0,) * 9)
+    gradient = ((error[1:] - error[0]) / _Q_STEPS).tolist()
+    return PathPoint(float(error[0]), float(yaw[0]), float(t[0]), True, tuple(gradient))
+
+
+def _solve_2x2(rows, r):
+    """Return the step -rows^-1 r of a 2x2 Newton system (least squares if singular)."""
+    (a, b), (c, d) = rows
+    det = a * d - b * c
+    if abs(det) > 1e-12 * max(abs(a), abs(b), abs(c), abs(d)) ** 2:
+        return ((-r[0] * d + r[1] * b) / det, (r[0] * c - r[1] * a) / det)
+    return tuple(np.linalg.lstsq(np.array(rows), -np.array(r), rcond=None)[0].tolist())
+
+
+def _shortest_step(row, r):
+    """Return the shortest step that zeroes a linear function of gradient ``row``, value r."""
+    norm_sq = row[0] * row[0] + row[1] * row[1]
+    return (0.0, 0.0) if norm_sq == 0 else (-r * row[0] / norm_sq, -r * row[1] / norm_sq)
+
+
 class Inverter:
     """Eq. (23) for one reduced map: target -> (duty cycle, lever angle, yaw)."""
 
@@ -132,6 +166,13 @@ class Inverter:
         self.grid_states = reduced.predict(self.grid_inputs)
         self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
         self._span = reduced.upper - reduced.lower
+        low, high = self._first_step_box
+        self._inside_first_step = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
+        # The inner loop: closed-form paths with analytic gradients for the paper's ball;
+        # finite differences of path_at_range for any other.
+        fast = closed_form(ball)
+        self._path_point = path_point if fast else finite_difference_point
+        self._grid_paths = GridPaths(self.grid_states, ball) if fast else None
 
     @staticmethod
     def _clip(u, box):
@@ -171,22 +212,31 @@ class Inverter:
                 break
         return u
 
-    def _error_and_gradient(self, u, target, bounces):
+    def _point(self, u, target, bounces):
         """
-        e(u), de/du (chain rule: finite differences of the path in q0, the map's analytic
-        Jacobian) and the map's q0 and Jacobian; None if the path misses arc k.
+        Return e(u), de/du, q0(u) and d v_z0 / du at one input, in floats.
+
+        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
+        the path misses arc k.
         """
-        q, jac = self.reduced.predict(u), self.reduced.jacobian(u)
-        error, _, _, valid = path_at_range(np.vstack([q, q + np.diag(_Q_STEPS)]), target,
-                                           bounces, self.ball)
-        if not valid[0]:
+        q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
+        found = self._path_point(q, target, bounces, self.ball)
+        if not found.valid:
             return None
-        return error[0], (error[1:] - error[0]) / _Q_STEPS @ jac, q, jac
+        gradient = found.gradient
+        return (found.height_error,
+                (math.fsum(g * d for g, d in zip(gradient, d_duty)),
+                 math.fsum(g * d for g, d in zip(gradient, d_lever))),
+                q, (d_duty[5], d_lever[5]))
 
     def _start(self, desired, target, bounces, box):
-        """The grid point nearest to solving the direct route's equations, on arc k."""
-        error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
-        inside = np.all((self.grid_inputs >= box[0]) & (self.grid_inputs <= box[1]), axis=1)
+        """Return the grid point nearest to solving the direct route's equations, on arc k."""
+        if self._grid_paths is not None:
+            error, valid = self._grid_paths.height_error(target, bounces)
+        else:
+            error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
+        inside = (self._inside_first_step if box is self._first_step_box else
+                  np.all((self.grid_inputs >= box[0]) & (self.grid_inputs <= box[1]), axis=1))
         valid = valid & inside
         if not valid.any():
             return None
@@ -195,71 +245,85 @@ class Inverter:
 
     def _direct_solve(self, u, target, bounces: int, want_z: float, box):
         """
-        Newton on r(u) = [e(u), T (v_z0(u) - v_z0*)], T = 0.1 s, with a backtracking line
-        search that keeps the path on arc k; where it runs into a bound of U, Newton on e alone
-        along the input that is still free. Returns u or None.
+        Solve r(u) = [e(u), T (v_z0(u) - v_z0*)] = 0, T = 0.1 s, by Newton in floats.
+
+        A backtracking line search keeps the path on arc k; where it runs into a bound of U,
+        Newton on e alone along the input that is still free. Returns u or None.
         """
+        lower, upper = (tuple(float(v) for v in side) for side in box)
+        span = self._span.tolist()
         free = None                                          # both inputs free
 
-        def residual(found, u):
-            error, gradient, q, jac = found
-            if free is None:
-                return (np.array([error, _VZ_WEIGHT * (q[5] - want_z)]),
-                        np.stack([gradient, _VZ_WEIGHT * jac[5]]))
-            return np.array([error]), gradient[None, free:free + 1]
+        def clip(u):
+            return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
 
-        found = self._error_and_gradient(u, target, bounces)
+        def residual(found):
+            error, gradient, q, d_vz = found
+            if free is None:
+                return ((error, _VZ_WEIGHT * (q[5] - want_z)),
+                        (gradient, (_VZ_WEIGHT * d_vz[0], _VZ_WEIGHT * d_vz[1])))
+            return (error,), ((gradient[free],),)
+
+        u = clip(float(v) for v in u)
+        found = self._point(u, target, bounces)
         if found is None:
             return None
         for _ in range(20):
-            r, rows = residual(found, u)
+            r, rows = residual(found)
             # Only the miss matters for accuracy; v_z0 just picks the arc: 5 cm/s moves its
             # apex by about 2 cm.
             if abs(r[0]) < _HIT and (free is not None or abs(r[1]) < _VZ_WEIGHT * 0.05):
-                return u
-            step = np.linalg.lstsq(rows, -r, rcond=None)[0]
+                return np.array(u)
             if free is not None:
-                step = np.eye(2)[free] * step[0]
-            elif np.max(np.abs(step) / self._span) > _MAX_STEP:
-                # The two conditions are nearly parallel here: a full step would throw u across
-                # the box to move v_z0 a little. Hit first: the shortest step that zeroes e.
-                step = np.linalg.lstsq(rows[:1], -r[:1], rcond=None)[0]
-            target_step = u + step
-            if free is None and np.any(self._clip(target_step, box) != target_step):
-                free = int(np.argmin(self._clip(target_step, box) != target_step))
+                slope = rows[0][0]
+                step = [0.0, 0.0]
+                step[free] = -r[0] / slope if slope != 0 else 0.0
+            else:
+                step = _solve_2x2(rows, r)
+                if max(abs(v) / w for v, w in zip(step, span)) > _MAX_STEP:
+                    # The two conditions are nearly parallel here: a full step would throw u
+                    # across the box to move v_z0 a little. Hit first: the shortest step that
+                    # zeroes e.
+                    step = _shortest_step(rows[0], r[0])
+            wanted = (u[0] + step[0], u[1] + step[1])
+            clipped = clip(wanted)
+            if free is None and clipped != wanted:
+                free = 0 if clipped[0] == wanted[0] else 1   # the first input still inside
                 continue
+            size = math.hypot(*r)
             for _ in range(8):                               # backtracking
-                trial = self._clip(u + step, box)
-                trial_found = self._error_and_gradient(trial, target, bounces)
-                if trial_found is not None and np.linalg.norm(residual(trial_found, trial)[0]) < np.linalg.norm(r):
+                trial = clip((u[0] + step[0], u[1] + step[1]))
+                trial_found = self._point(trial, target, bounces)
+                if trial_found is not None and math.hypot(*residual(trial_found)[0]) < size:
                     u, found = trial, trial_found
                     break
-                step = step / 2
+                step = (step[0] / 2, step[1] / 2)
             else:
-                return u
-        return u
+                return np.array(u)
+        return np.array(u)
 
     def solve_duty(self, lever_angle: float, target, bounces: int, duty_cycle: float):
         """
         The second step of a shot: the duty cycle for a lever angle that is now fixed, over
         the whole box.
         """
-        box = self._full_box
-        u = self._clip(np.array([duty_cycle, lever_angle]), box)
+        lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
+        lever = min(max(float(lever_angle), lower[1]), upper[1])
+        duty = min(max(float(duty_cycle), lower[0]), upper[0])
         for _ in range(10):                                  # Newton on e(d)
-            found = self._error_and_gradient(u, target, bounces)
+            found = self._point((duty, lever), target, bounces)
             if found is None or abs(found[0]) < _HIT or found[1][0] == 0:
                 break
-            u = self._clip(np.array([u[0] - found[0] / found[1][0], u[1]]), box)
-        return self.evaluate(u, target, bounces, 'direct')
+            duty = min(max(duty - found[0] / found[1][0], lower[0]), upper[0])
+        return self.evaluate(np.array([duty, lever]), target, bounces, 'direct')
 
     def evaluate(self, u, target, bounces: int, route: str, box=None) -> Solution | None:
         """
         What inputs u do to the ball; None if the path never reaches the target on arc k.
         ``box`` is the one u was solved in (default: the whole map), for ``on_bound``.
         """
-        q = self.reduced.predict(u)
-        error, yaw, t, valid = path_at_range(q, target, bounces, self.ball)
+        q = self.reduced.point(float(u[0]), float(u[1]))[0]
+        error, yaw, t, valid, _ = self._path_point(q, target, bounces, self.ball)
         if not valid:
             return None
         return Solution(float(u[0]), float(u[1]), float(yaw), rotate(q, yaw), float(t),

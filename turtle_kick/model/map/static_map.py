@@ -187,6 +187,35 @@ class ReducedMap:
         return np.stack([d_duty @ self.coefficients * scale[0],
                          d_lever @ self.coefficients * scale[1]], axis=-1)
 
+    @cached_property
+    def _point_tables(self):
+        """Per-map constants of :meth:`point`: exponents as ints, the box as floats."""
+        duty_powers, lever_powers = self.powers[:, 0].tolist(), self.powers[:, 1].tolist()
+        slopes = (2.0 / (self.upper - self.lower)).tolist()
+        middles = ((self.upper + self.lower) / 2.0).tolist()
+        return duty_powers, lever_powers, int(self.powers.max()), slopes, middles
+
+    def point(self, duty_cycle: float, lever_angle: float):
+        """
+        Return q0 and its derivatives in the duty cycle and the lever angle at one input.
+
+        The same numbers as :meth:`predict` and :meth:`jacobian` for one (duty cycle, lever
+        angle), for the planner's inner loop: the monomials in plain floats and one (3, T)
+        by (T, 9) product. Returns a (3, 9) array: q0, d q0 / d duty, d q0 / d lever.
+        """
+        duty_powers, lever_powers, top, slopes, middles = self._point_tables
+        s, t = (duty_cycle - middles[0]) * slopes[0], (lever_angle - middles[1]) * slopes[1]
+        ps, pt = [1.0], [1.0]
+        for _ in range(top):
+            ps.append(ps[-1] * s)
+            pt.append(pt[-1] * t)
+        value = [ps[p] * pt[q] for p, q in zip(duty_powers, lever_powers)]
+        d_duty = [p * ps[p - 1] * pt[q] * slopes[0] if p else 0.0
+                  for p, q in zip(duty_powers, lever_powers)]
+        d_lever = [q * ps[p] * pt[q - 1] * slopes[1] if q else 0.0
+                   for p, q in zip(duty_powers, lever_powers)]
+        return np.array((value, d_duty, d_lever)) @ self.coefficients
+
 
 def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:
     """Least-squares fit of the product basis to model shots: inputs (N, 5), states (N, 9)."""
