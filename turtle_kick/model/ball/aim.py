@@ -175,13 +175,15 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         apex_vz = np.sqrt(2 * ball.gravity * np.maximum(h, 0.0)) / ball.restitution ** bounces
         v_h, t = _after_bounces(offset, h, bounces, spin, ball, apex_vz, True)
         apex = (h > 0) & (np.hypot(np.linalg.norm(v_h, axis=-1), apex_vz) <= limits.max_speed)
-        speed, vz_low, rising = _lowest_speed(offset, h, bounces, spin, ball, limits)
-        vh_low, t_low = _after_bounces(offset, h, bounces, spin, ball, vz_low, rising)
-        vz = np.where(apex, apex_vz, vz_low)
-        v_h = np.where(apex[..., None], v_h, vh_low)
-        t = np.where(apex, t, t_low)
+        vz, ok = apex_vz, apex
+        if not np.all(apex):                  # the search, only when some target needs it
+            speed, vz_low, rising = _lowest_speed(offset, h, bounces, spin, ball, limits)
+            vh_low, t_low = _after_bounces(offset, h, bounces, spin, ball, vz_low, rising)
+            vz = np.where(apex, apex_vz, vz_low)
+            v_h = np.where(apex[..., None], v_h, vh_low)
+            t = np.where(apex, t, t_low)
+            ok = apex | (speed <= limits.max_speed * (1 + 1e-9))
         strategies = (LOWEST_SPEED, APEX)
-        ok = apex | (speed <= limits.max_speed * (1 + 1e-9))
         too_fast = f'needs more than {limits.max_speed:g} m/s for {bounces} bounce(s)'
 
     reasons = (f'below the floor: the ball centre cannot go under {ball.radius:g} m',

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import operator
 
 import numpy as np
 from turtle_kick.model.ball import Ball
@@ -71,10 +72,10 @@ class Solution:
 def rotate(q, yaw):
     """States (..., 9) turned by ``yaw`` about the z axis through the robot centre."""
     c, s = np.cos(yaw), np.sin(yaw)
-    out = np.array(q, dtype=float, copy=True)
-    for first in (0, 3, 6):
-        x, y = out[..., first].copy(), out[..., first + 1].copy()
-        out[..., first], out[..., first + 1] = c * x - s * y, s * x + c * y
+    q = np.asarray(q, dtype=float)
+    out = q.copy()
+    x, y = q[..., 0::3], q[..., 1::3]                    # (x, vx, wx) and (y, vy, wy)
+    out[..., 0::3], out[..., 1::3] = c * x - s * y, s * x + c * y
     return out
 
 
@@ -173,6 +174,8 @@ class Inverter:
         fast = closed_form(ball)
         self._path_point = path_point if fast else finite_difference_point
         self._grid_paths = GridPaths(self.grid_states, ball) if fast else None
+        self._last_point = (None, None)                      # (key, _point's answer)
+        self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
 
     @staticmethod
     def _clip(u, box):
@@ -181,16 +184,13 @@ class Inverter:
     @staticmethod
     def _on_bound(u, box) -> tuple[str, ...]:
         names = ('duty_cycle', 'lever_angle')
-        lower, upper = box
-        span = upper - lower
-        at = (np.abs(u - lower) < 1e-6 * span) | (np.abs(u - upper) < 1e-6 * span)
-        return tuple(name for name, flag in zip(names, at) if flag)
+        return tuple(name for name, v, lo, hi in zip(names, u, *(side.tolist() for side in box))
+                     if abs(v - lo) < 1e-6 * (hi - lo) or abs(v - hi) < 1e-6 * (hi - lo))
 
     def desired_state(self, target, bounces: int, spin=(0.0, 0.0, 0.0)):
         """q0* of the paper's route: :func:`aim` from the ball's position turned to face the target."""
-        ball_range = np.hypot(*self.grid_states[0, 0:2])
-        heading = np.arctan2(target[1], target[0])
-        start = ball_range * np.array([np.cos(heading), np.sin(heading)])
+        heading = math.atan2(target[1], target[0])
+        start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
         return aim(np.asarray(target, dtype=float), self.ball, self.limits, bounces, start, spin)
 
     def _paper_cost(self, desired):
@@ -219,15 +219,20 @@ class Inverter:
         The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
         the path misses arc k.
         """
+        key = (u[0], u[1], bounces, *target)
+        if self._last_point[0] == key:
+            return self._last_point[1]
         q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
-        found = self._path_point(q, target, bounces, self.ball)
-        if not found.valid:
-            return None
-        gradient = found.gradient
-        return (found.height_error,
-                (math.fsum(g * d for g, d in zip(gradient, d_duty)),
-                 math.fsum(g * d for g, d in zip(gradient, d_lever))),
-                q, (d_duty[5], d_lever[5]))
+        path = self._path_point(q, target, bounces, self.ball)
+        found = None
+        if path.valid:
+            gradient = path.gradient
+            found = (path.height_error,
+                     (sum(map(operator.mul, gradient, d_duty)),
+                      sum(map(operator.mul, gradient, d_lever))),
+                     q, (d_duty[5], d_lever[5]), path)
+        self._last_point = (key, found)
+        return found
 
     def _start(self, desired, target, bounces, box):
         """Return the grid point nearest to solving the direct route's equations, on arc k."""
@@ -258,7 +263,7 @@ class Inverter:
             return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
 
         def residual(found):
-            error, gradient, q, d_vz = found
+            error, gradient, q, d_vz, _ = found
             if free is None:
                 return ((error, _VZ_WEIGHT * (q[5] - want_z)),
                         (gradient, (_VZ_WEIGHT * d_vz[0], _VZ_WEIGHT * d_vz[1])))
@@ -308,6 +313,7 @@ class Inverter:
         the whole box.
         """
         lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
+        target = tuple(float(v) for v in target)
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
         for _ in range(10):                                  # Newton on e(d)
@@ -315,19 +321,20 @@ class Inverter:
             if found is None or abs(found[0]) < _HIT or found[1][0] == 0:
                 break
             duty = min(max(duty - found[0] / found[1][0], lower[0]), upper[0])
-        return self.evaluate(np.array([duty, lever]), target, bounces, 'direct')
+        return self.evaluate((duty, lever), target, bounces, 'direct')
 
     def evaluate(self, u, target, bounces: int, route: str, box=None) -> Solution | None:
         """
         What inputs u do to the ball; None if the path never reaches the target on arc k.
         ``box`` is the one u was solved in (default: the whole map), for ``on_bound``.
         """
-        q = self.reduced.point(float(u[0]), float(u[1]))[0]
-        error, yaw, t, valid, _ = self._path_point(q, target, bounces, self.ball)
-        if not valid:
+        u, target = (float(u[0]), float(u[1])), tuple(float(v) for v in target)
+        found = self._point(u, target, bounces)
+        if found is None:
             return None
-        return Solution(float(u[0]), float(u[1]), float(yaw), rotate(q, yaw), float(t),
-                        float(abs(error)), self._on_bound(u, self._full_box if box is None else box), route)
+        error, yaw, t, _, _ = found[4]
+        return Solution(u[0], u[1], yaw, rotate(found[2], yaw), t, abs(error),
+                        self._on_bound(u, self._full_box if box is None else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
         """
@@ -341,6 +348,7 @@ class Inverter:
         box = self._first_step_box
         target = np.asarray(target, dtype=float)
         desired = self.desired_state(target, bounces, spin)
+        target = tuple(target.tolist())
         if not desired.reachable:
             return None, desired.reason
         if route == 'paper':

@@ -189,32 +189,40 @@ class ReducedMap:
 
     @cached_property
     def _point_tables(self):
-        """Per-map constants of :meth:`point`: exponents as ints, the box as floats."""
-        duty_powers, lever_powers = self.powers[:, 0].tolist(), self.powers[:, 1].tolist()
+        """
+        Return the per-map constants of :meth:`point`.
+
+        Where the monomials and their derivatives are in the flat list [1, s, .., s^P,
+        0, 1, 2 s, .., P s^(P-1), 1, t, .., t^P, 0, 1, .., P t^(P-1)] of :meth:`point`, as the
+        two factors of each of the (3, T) products.
+        """
+        top = int(self.powers.max())
+        width = top + 1
+        p, q = self.powers[:, 0], self.powers[:, 1]
+        first = np.stack([p, width + p, p])                       # s^p, d s^p, s^p
+        second = np.stack([2 * width + q, 2 * width + q, 3 * width + q])   # t^q, t^q, d t^q
         slopes = (2.0 / (self.upper - self.lower)).tolist()
         middles = ((self.upper + self.lower) / 2.0).tolist()
-        return duty_powers, lever_powers, int(self.powers.max()), slopes, middles
+        return top, first, second, slopes, middles
 
-    def point(self, duty_cycle: float, lever_angle: float):
+    def point(self, duty_cycle: float, lever_angle: float) -> np.ndarray:
         """
         Return q0 and its derivatives in the duty cycle and the lever angle at one input.
 
         The same numbers as :meth:`predict` and :meth:`jacobian` for one (duty cycle, lever
-        angle), for the planner's inner loop: the monomials in plain floats and one (3, T)
-        by (T, 9) product. Returns a (3, 9) array: q0, d q0 / d duty, d q0 / d lever.
+        angle), for the planner's inner loop: the powers in plain floats and one (3, T) by
+        (T, 9) product. Returns a (3, 9) array: q0, d q0 / d duty, d q0 / d lever.
         """
-        duty_powers, lever_powers, top, slopes, middles = self._point_tables
-        s, t = (duty_cycle - middles[0]) * slopes[0], (lever_angle - middles[1]) * slopes[1]
+        top, first, second, (slope_s, slope_t), (middle_s, middle_t) = self._point_tables
+        s, t = (duty_cycle - middle_s) * slope_s, (lever_angle - middle_t) * slope_t
         ps, pt = [1.0], [1.0]
         for _ in range(top):
             ps.append(ps[-1] * s)
             pt.append(pt[-1] * t)
-        value = [ps[p] * pt[q] for p, q in zip(duty_powers, lever_powers)]
-        d_duty = [p * ps[p - 1] * pt[q] * slopes[0] if p else 0.0
-                  for p, q in zip(duty_powers, lever_powers)]
-        d_lever = [q * ps[p] * pt[q - 1] * slopes[1] if q else 0.0
-                   for p, q in zip(duty_powers, lever_powers)]
-        return np.array((value, d_duty, d_lever)) @ self.coefficients
+        d_ps = [0.0] + [n * slope_s * v for n, v in enumerate(ps[:-1], 1)]
+        d_pt = [0.0] + [n * slope_t * v for n, v in enumerate(pt[:-1], 1)]
+        powers = np.array(ps + d_ps + pt + d_pt)
+        return (powers[first] * powers[second]) @ self.coefficients
 
 
 def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:
