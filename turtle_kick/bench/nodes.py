@@ -6,6 +6,9 @@ Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
   after a gap of :data:`GAP`.
   The measured lever angle is held far from every command, so no shot fires and each target
   replaces the pending one (the planner's full step 1 runs every time).
+* The same round trip through a bare rclpy node that echoes a Float64
+  (:mod:`turtle_kick.bench.echo`), measured in turn with the targets: the node latency is also
+  given as a ratio to it, a figure that travels between machines.
 * The planner's CPU use while idle with the sensors streaming at 100 Hz (its utime + stime from
   /proc over a few seconds, in % of one core).
 
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import os
 import statistics
+import sys
 import tempfile
 import time
 
@@ -53,7 +57,9 @@ def run(quick: bool) -> list[Measurement]:
     from std_msgs.msg import Header
     from turtle_kick.model.robot.handling import potentiometers_from_offset
     from turtle_kick.nodes import messages, topics
-    from turtle_kick.nodes.processes import start_node
+    from std_msgs.msg import Float64
+    from turtle_kick.bench.echo import PING, PONG
+    from turtle_kick.nodes.processes import NodeProcess, ros_arguments, start_node
     from turtle_kick.robot_config import load_robot
 
     robot = load_robot()
@@ -66,6 +72,7 @@ def run(quick: bool) -> list[Measurement]:
     count, idle_seconds = (100, 2.0) if quick else (1000, 5.0)
 
     planner = start_node('kick_planner', NAMESPACE)
+    echo = NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(NAMESPACE)])
     context = Context()
     rclpy.init(context=context)
     node = Node('bench_nodes', namespace=NAMESPACE, context=context)
@@ -76,14 +83,18 @@ def run(quick: bool) -> list[Measurement]:
         node.create_timer(0.01, lambda: [publishers[name].publish(messages.float64(value))
                                          for name, value in sensors])
         target_publisher = topics.publisher(node, topics.TARGET)
-        received = []
+        received, echoed = [], []
         topics.subscription(node, topics.LEVER_ANGLE_CMD,
                             lambda _: received.append(time.perf_counter()))
-        try:
-            planner.wait_ready()
-        except RuntimeError:
-            raise ConfigError('kick_planner did not start: '
-                              + planner.log().strip().splitlines()[-1]) from None
+        ping = node.create_publisher(Float64, PING, topics.COMMAND)
+        node.create_subscription(Float64, PONG, lambda _: echoed.append(time.perf_counter()),
+                                 topics.COMMAND)
+        for process in (planner, echo):
+            try:
+                process.wait_ready()
+            except RuntimeError:
+                raise ConfigError(f'{process.command[0]} did not start: '
+                                  + process.log().strip().splitlines()[-1]) from None
 
         def spin_until(condition, timeout: float) -> None:
             deadline = time.monotonic() + timeout
@@ -92,23 +103,32 @@ def run(quick: bool) -> list[Measurement]:
                     raise RuntimeError(f'kick_planner did not answer:\n{planner.log()[-2000:]}')
                 executor.spin_once(timeout_sec=0.05)       # returns as soon as a message is in
 
-        def latency(xyz) -> float:
+        def round_trip(publisher, message, answers) -> float:
             pause = time.monotonic() + GAP              # the planner finishes the last plan
             spin_until(lambda: time.monotonic() > pause, 1.0)
-            before = len(received)
-            message = messages.point_stamped(xyz, Header(frame_id='base_link'))
+            before = len(answers)
             sent = time.perf_counter()
-            target_publisher.publish(message)
-            spin_until(lambda: len(received) > before, 20.0)
-            return received[before] - sent
+            publisher.publish(message)
+            spin_until(lambda: len(answers) > before, 20.0)
+            return answers[before] - sent
+
+        def latency(xyz) -> float:
+            message = messages.point_stamped(xyz, Header(frame_id='base_link'))
+            return round_trip(target_publisher, message, received)
+
+        def echo_latency() -> float:
+            return round_trip(ping, messages.float64(1.0), echoed)
 
         spin_until(lambda: target_publisher.get_subscription_count() > 0, 30.0)
+        spin_until(lambda: ping.get_subscription_count() > 0, 30.0)
         spin_until(lambda: node.count_subscribers(topics.LEVER_ANGLE) > 0, 30.0)
         end = time.monotonic() + 1.0                       # sensors flowing, planner warm
         spin_until(lambda: time.monotonic() > end, 5.0)
         for xyz in targets:
             latency(xyz)
-        times = np.array([latency(targets[i % len(targets)]) for i in range(count)]) * 1e3
+            echo_latency()
+        pairs = [(latency(targets[i % len(targets)]), echo_latency()) for i in range(count)]
+        times, echo_times = (np.array(column) * 1e3 for column in zip(*pairs))
         end = time.monotonic() + 1.5                       # the last shot times out: idle
         spin_until(lambda: time.monotonic() > end, 5.0)
         start_cpu, start_wall = _cpu_seconds(planner.pid), time.monotonic()
@@ -120,11 +140,19 @@ def run(quick: bool) -> list[Measurement]:
         node.destroy_node()
         context.try_shutdown()
         planner.stop()
+        echo.stop()
+    ratio = statistics.median(times) / statistics.median(echo_times)
     return [
         Measurement(SECTION, f'target -> lever-angle command latency, median of {count}',
                     statistics.median(times), 'ms', 2.0),
         Measurement(SECTION, f'target -> lever-angle command latency, p99 of {count}',
                     float(np.percentile(times, 99)), 'ms', 5.0),
+        Measurement(SECTION, f'bare rclpy Float64 echo round trip, median of {count}',
+                    statistics.median(echo_times), 'ms'),
+        Measurement(SECTION, f'bare rclpy Float64 echo round trip, p99 of {count}',
+                    float(np.percentile(echo_times, 99)), 'ms'),
+        Measurement(SECTION, 'target -> lever-angle command latency / echo round trip, medians',
+                    ratio, 'x'),
         Measurement(SECTION, 'kick_planner CPU while idle, sensors at 100 Hz', cpu,
                     '% of a core'),
     ]

@@ -1,6 +1,8 @@
 """Benchmark of the static map and the planner (issue: the static map and the shot planner)."""
 from __future__ import annotations
 
+import math
+import statistics
 import time
 
 import numpy as np
@@ -13,6 +15,38 @@ from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fing
 SECTION = 'planner'
 
 
+def reference_workload() -> float:
+    """
+    Run a fixed CPU workload of the plan's kind and return the result (to keep it computed).
+
+    2,000 scalar multiply-adds and square roots in plain Python and 100 numpy calls on arrays
+    of ten elements: a yardstick the plan time is divided by, so that it travels between
+    machines (its own time is printed next to it).
+    """
+    total = 0.0
+    for i in range(2000):
+        x = i * 1e-3
+        total += math.sqrt(x * x + 1.0) * 0.5 - x
+    small = np.linspace(0.0, 1.0, 10)
+    for _ in range(25):
+        total += float(np.sqrt(small * small + 1.0).sum()) + float(np.hypot(small, total).max())
+    return total
+
+
+def _plan_times(planner, volts, targets, bounces: int) -> np.ndarray:
+    """Wall-clock ms of planning each target fresh, sensors updated before each plan."""
+    clock = iter(np.arange(len(targets) * 4) * 1e-3)
+
+    def plan_fresh_target(target=iter(targets)):
+        now = next(clock)
+        planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
+        planner.set_capacitor_voltage(400.0, now)
+        planner.plan(next(target), bounces, now)
+
+    plan_fresh_target()                                    # builds the cached reduced map
+    return np.array(per_call_times(plan_fresh_target, len(targets) - 1)) * 1e3
+
+
 def run(quick: bool) -> list[Measurement]:
     static_map, robot = load_checked_map()
     planner = Planner(static_map, robot)
@@ -21,19 +55,26 @@ def run(quick: bool) -> list[Measurement]:
     count = 200 if quick else 2000
     targets = np.column_stack([rng.uniform(3.5, 7.0, count), rng.uniform(-0.5, 0.5, count),
                                rng.uniform(0.4, 1.6, count)])
-    clock = iter(np.arange(count * 4) * 1e-3)
-
-    def plan_fresh_target(target=iter(targets)):
-        now = next(clock)
-        planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
-        planner.set_capacitor_voltage(400.0, now)
-        planner.plan(next(target), 0, now)
-
-    plan_fresh_target()                                    # builds the cached reduced map
-    times = np.array(per_call_times(plan_fresh_target, count - 1)) * 1e3
+    times = _plan_times(planner, volts, targets, 0)
+    # After one bounce: further and lower (the bounce targets of test_planner's kind).
+    bounce_targets = np.column_stack([rng.uniform(4.5, 8.0, count // 4),
+                                      rng.uniform(-0.5, 0.5, count // 4),
+                                      rng.uniform(0.2, 0.6, count // 4)])
+    bounce_times = _plan_times(planner, volts, bounce_targets, 1)
+    reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
+    median = float(np.median(times))
     results = [
-        Measurement(SECTION, 'plan, fresh target: median', float(np.median(times)), 'ms', 0.3),
-        Measurement(SECTION, 'plan, fresh target: 99th percentile', float(np.percentile(times, 99)), 'ms', 1.0),
+        Measurement(SECTION, 'plan, fresh target: median', median, 'ms', 0.3),
+        Measurement(SECTION, 'plan, fresh target: 99th percentile',
+                    float(np.percentile(times, 99)), 'ms', 1.0),
+        Measurement(SECTION, 'plan, fresh target after 1 bounce: median',
+                    float(np.median(bounce_times)), 'ms'),
+        Measurement(SECTION, 'plan, fresh target after 1 bounce: 99th percentile',
+                    float(np.percentile(bounce_times, 99)), 'ms'),
+        Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
+                    'median', reference, 'ms'),
+        Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',
+                    median / reference, 'x'),
     ]
     if not quick:
         box = load_map_box()
