@@ -70,18 +70,19 @@ def test_grid_paths_agree_with_path_at_range(bounces):
         np.testing.assert_allclose(found[valid], error[valid], rtol=0, atol=1e-9)
 
 
-def test_closed_form_is_the_papers_ball_only():
+def test_closed_form_is_the_ball_without_air_only():
     assert closed_form(BALL)
 
-    class Airy:
-        air_density = 1.2
+    class InAir:
+        in_air = True
 
-    assert not closed_form(Airy())
+    assert not closed_form(InAir())
 
 
 @pytest.fixture(scope='module')
 def inverters():
     static_map, robot = load_checked_map()
+    assert closed_form(robot.ball)
     reduced = static_map.reduce(0.01, 0.0, 400.0)
     fast = Inverter(reduced, robot.ball, reserve=(0.08, 0.05))
     slow = Inverter(reduced, robot.ball, reserve=(0.08, 0.05))

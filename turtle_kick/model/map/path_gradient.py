@@ -40,14 +40,12 @@ class PathPoint(NamedTuple):
 
 def closed_form(ball: Ball) -> bool:
     """
-    Whether :func:`path_point` describes this ball: the paper's, in vacuum with a grip bounce.
+    Return whether :func:`path_point` describes this ball: the paper's, without air.
 
-    A ball with air or a bounce that can slip (the ``air_density`` and ``bounce_friction`` of
-    the air model, where present) needs its own path; the inverter then differentiates the
-    vectorised ``path_at_range`` instead.
+    The same condition on which ``path_at_range`` takes its closed form; a ball in air needs
+    integrated paths, and the inverter then differentiates ``path_at_range`` instead.
     """
-    return (getattr(ball, 'air_density', 0.0) == 0.0
-            and getattr(ball, 'bounce_friction', math.inf) == math.inf)
+    return not getattr(ball, 'in_air', False)           # the air model's flag (issue 10)
 
 
 def _first_root_after_zero(a: float, b: float, c: float) -> float:
