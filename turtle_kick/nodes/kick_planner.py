@@ -90,13 +90,11 @@ class KickPlanner(Node):
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.AIM_YAW,
             topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH, topics.MARKERS, topics.STATUS)}
-        # The target first: rclpy's executor serves ready subscriptions in creation order, so a
-        # target that arrives with sensor samples is planned before they are taken.
-        topics.subscription(self, topics.TARGET, self.on_target)
         topics.subscription(self, topics.LEFT_POTENTIOMETER, lambda m: self.on_potentiometer(0, m))
         topics.subscription(self, topics.RIGHT_POTENTIOMETER, lambda m: self.on_potentiometer(1, m))
         topics.subscription(self, topics.LEVER_ANGLE, self.on_lever_angle)
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
+        topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
