@@ -41,13 +41,19 @@ def best_time(function: Callable[[], object], repeats: int) -> float:
     return best
 
 
-def per_call_times(function: Callable[[], object], calls: int) -> list[float]:
-    """Wall-clock seconds of each of ``calls`` runs of ``function``."""
+def per_call_times(function: Callable[[], object], calls: int,
+                   clock: Callable[[], float] = time.perf_counter) -> list[float]:
+    """
+    Seconds of each of ``calls`` runs of ``function`` on ``clock`` (default: wall clock).
+
+    With ``time.process_time`` the CPU time of this process: what the call costs, without the
+    time other processes took the core (on a shared machine the wall clock's tail is theirs).
+    """
     times = []
     for _ in range(calls):
-        start = time.perf_counter()
+        start = clock()
         function()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return times
 
 

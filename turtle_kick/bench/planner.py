@@ -33,18 +33,18 @@ def reference_workload() -> float:
     return total
 
 
-def _plan_times(planner, volts, targets, bounces: int) -> np.ndarray:
-    """Wall-clock ms of planning each target fresh, sensors updated before each plan."""
-    clock = iter(np.arange(len(targets) * 4) * 1e-3)
+def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter) -> np.ndarray:
+    """Milliseconds of planning each target fresh on ``clock``, sensors updated before each."""
+    stamps = iter(np.arange(len(targets) * 4) * 1e-3)
 
     def plan_fresh_target(target=iter(targets)):
-        now = next(clock)
+        now = next(stamps)
         planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
         planner.set_capacitor_voltage(400.0, now)
         planner.plan(next(target), bounces, now)
 
     plan_fresh_target()                                    # builds the cached reduced map
-    return np.array(per_call_times(plan_fresh_target, len(targets) - 1)) * 1e3
+    return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock)) * 1e3
 
 
 def run(quick: bool) -> list[Measurement]:
@@ -61,12 +61,17 @@ def run(quick: bool) -> list[Measurement]:
                                       rng.uniform(-0.5, 0.5, count // 4),
                                       rng.uniform(0.2, 0.6, count // 4)])
     bounce_times = _plan_times(planner, volts, bounce_targets, 1)
+    cpu_times = _plan_times(planner, volts, targets, 0, time.process_time)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
         Measurement(SECTION, 'plan, fresh target: median', median, 'ms', 0.3),
         Measurement(SECTION, 'plan, fresh target: 99th percentile',
                     float(np.percentile(times, 99)), 'ms', 1.0),
+        Measurement(SECTION, 'plan, fresh target, CPU time of this process: median',
+                    float(np.median(cpu_times)), 'ms', 0.3),
+        Measurement(SECTION, 'plan, fresh target, CPU time of this process: 99th percentile',
+                    float(np.percentile(cpu_times, 99)), 'ms', 1.0),
         Measurement(SECTION, 'plan, fresh target after 1 bounce: median',
                     float(np.median(bounce_times)), 'ms'),
         Measurement(SECTION, 'plan, fresh target after 1 bounce: 99th percentile',
