@@ -81,7 +81,7 @@ def test_closed_form_is_the_ball_without_air_only():
 
 @pytest.fixture(scope='module')
 def inverters():
-    static_map, robot = load_checked_map()
+    static_map, robot = load_checked_map(ball_file='ball_paper.yaml')   # no air: closed form
     assert closed_form(robot.ball)
     reduced = static_map.reduce(0.01, 0.0, 400.0)
     fast = Inverter(reduced, robot.ball, reserve=(0.08, 0.05))

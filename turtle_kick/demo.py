@@ -58,6 +58,9 @@ PAPER_ERRORS = {'lever_error': -math.radians(2.0), 'capacitor_voltage_error': -0
 #: so that a shot takes ~0.1 s instead of the real ~2 s.
 FAST_SIM = {'lever_time_constant': 0.0, 'recharge_time_constant': 0.002}
 FAST_PLANNER = {'cooldown': 0.05, 'settle_time': 0.02, 'check_rate': 500.0}
+#: The paper's experiment runs in the paper's world and model (no air, concrete: the targets
+#: after bounces are laid out for its eps_z); the air settings below override it.
+PAPER_BALL = {'ball_file': 'ball_paper.yaml'}
 
 
 @dataclass(frozen=True)
@@ -76,8 +79,18 @@ SETTINGS = {
                      'voltage, as the paper did', PAPER_ERRORS, {'compensate': False}),
     'paper-compensated': Setting('the same errors; the planner re-solves the duty cycle for the '
                                  'measured lever angle and capacitor voltage', PAPER_ERRORS),
+    # Issue 10: the world is a ball in real air on FIFA turf (ball.yaml) in both; the planner
+    # flies the paper's model (no air, concrete) or the air model.
+    'paper-model-on-turf': Setting('kicker_sim flies a ball in real air on FIFA turf '
+                                   '(ball.yaml); the planner flies the model of the paper (no '
+                                   'air, concrete: ball_paper.yaml)', {'ball_file': 'ball.yaml'},
+                                   {'ball_file': 'ball_paper.yaml'}),
+    'air-model-on-turf': Setting('the same world; the planner flies the air model (ball.yaml)',
+                                 {'ball_file': 'ball.yaml'}, {'ball_file': 'ball.yaml'}),
 }
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
+#: The settings that compare the paper's model with the air model (issue 10).
+AIR_SETTINGS = ('paper-model-on-turf', 'air-model-on-turf')
 DEFAULT_OUTPUT = Path('turtle_kick_demo')
 
 
@@ -119,8 +132,9 @@ def isolate_dds() -> Path | None:
 def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
-    return {'kick_planner': {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces},
-            'kicker_sim': {**FAST_SIM, **setting.sim, 'seed': options.seed}}
+    return {'kick_planner': {**PAPER_BALL, **FAST_PLANNER, **setting.planner,
+                             'bounces': options.bounces},
+            'kicker_sim': {**PAPER_BALL, **FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 
 def _check_parameters(node: str, declared, overrides: dict) -> None:

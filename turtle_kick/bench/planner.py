@@ -47,35 +47,46 @@ def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter) 
     return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock)) * 1e3
 
 
+def _targets(count: int, bounces: int, rng: np.random.Generator) -> np.ndarray:
+    """
+    Return ``count`` random targets for plans after ``bounces`` bounces.
+
+    k = 0: 3.5-7 m away, 0.4-1.6 m high; k >= 1 further and lower, 4.5-8 m and 0.2-0.6 m (the
+    bounce targets of test_planner's kind).
+    """
+    near, height = ((3.5, 7.0), (0.4, 1.6)) if bounces == 0 else ((4.5, 8.0), (0.2, 0.6))
+    return np.column_stack([rng.uniform(*near, count), rng.uniform(-0.5, 0.5, count),
+                            rng.uniform(*height, count)])
+
+
+def _rows(label: str, times, goals=(None, None)) -> list[Measurement]:
+    return [Measurement(SECTION, f'{label}: median', float(np.median(times)), 'ms', goals[0]),
+            Measurement(SECTION, f'{label}: 99th percentile', float(np.percentile(times, 99)),
+                        'ms', goals[1])]
+
+
 def run(quick: bool) -> list[Measurement]:
-    static_map, robot = load_checked_map()
+    count = 200 if quick else 2000
+    rng = np.random.default_rng(3)
+    static_map, robot = load_checked_map(ball_file='ball_paper.yaml')
     planner = Planner(static_map, robot)
     volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
-    rng = np.random.default_rng(3)
-    count = 200 if quick else 2000
-    targets = np.column_stack([rng.uniform(3.5, 7.0, count), rng.uniform(-0.5, 0.5, count),
-                               rng.uniform(0.4, 1.6, count)])
+    targets = _targets(count, 0, rng)
     times = _plan_times(planner, volts, targets, 0)
-    # After one bounce: further and lower (the bounce targets of test_planner's kind).
-    bounce_targets = np.column_stack([rng.uniform(4.5, 8.0, count // 4),
-                                      rng.uniform(-0.5, 0.5, count // 4),
-                                      rng.uniform(0.2, 0.6, count // 4)])
-    bounce_times = _plan_times(planner, volts, bounce_targets, 1)
     cpu_times = _plan_times(planner, volts, targets, 0, time.process_time)
+    bounce_times = _plan_times(planner, volts, _targets(count // 4, 1, rng), 1)
+    air_map, air_robot = load_checked_map()                  # ball.yaml: real air on turf
+    air_planner = Planner(air_map, air_robot)
+    air_times = _plan_times(air_planner, volts, _targets(max(count // 20, 20), 0, rng), 0)
+    air_bounce = _plan_times(air_planner, volts, _targets(max(count // 40, 20), 1, rng), 1)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
-        Measurement(SECTION, 'plan, fresh target: median', median, 'ms', 0.3),
-        Measurement(SECTION, 'plan, fresh target: 99th percentile',
-                    float(np.percentile(times, 99)), 'ms', 1.0),
-        Measurement(SECTION, 'plan, fresh target, CPU time of this process: median',
-                    float(np.median(cpu_times)), 'ms', 0.3),
-        Measurement(SECTION, 'plan, fresh target, CPU time of this process: 99th percentile',
-                    float(np.percentile(cpu_times, 99)), 'ms', 1.0),
-        Measurement(SECTION, 'plan, fresh target after 1 bounce: median',
-                    float(np.median(bounce_times)), 'ms'),
-        Measurement(SECTION, 'plan, fresh target after 1 bounce: 99th percentile',
-                    float(np.percentile(bounce_times, 99)), 'ms'),
+        *_rows('plan, fresh target', times, (0.3, 1.0)),
+        *_rows('plan, fresh target, CPU time of this process', cpu_times, (0.3, 1.0)),
+        *_rows('plan, fresh target after 1 bounce', bounce_times),
+        *_rows('plan with air (ball.yaml), fresh target', air_times, (0.3, 1.0)),
+        *_rows('plan with air (ball.yaml), fresh target after 1 bounce', air_bounce),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',

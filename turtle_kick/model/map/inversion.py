@@ -34,6 +34,7 @@ from turtle_kick.model.ball.aim import aim, AimLimits
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
+from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
 from turtle_kick.model.map.path_gradient import closed_form, path_point, PathPoint
 from turtle_kick.model.map.static_map import ReducedMap
@@ -89,6 +90,8 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     components and only the arc asked for, with the closed form of
     :mod:`turtle_kick.model.ball.trajectory` (tested against it).
     """
+    if ball.in_air:                                   # no closed form: integrate (issue 10)
+        return air_path_at_range(q0, target, bounces, ball)
     q0 = np.asarray(q0, dtype=float)
     x, y, z, vx, vy, vz, wx, wy, _ = np.moveaxis(q0, -1, 0)
     g, eps = ball.gravity, ball.restitution
@@ -176,6 +179,7 @@ class Inverter:
         self._grid_paths = GridPaths(self.grid_states, ball) if fast else None
         self._last_point = (None, None)                      # (key, _point's answer)
         self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
+        self._airless_ball = ball.airless()
 
     @staticmethod
     def _clip(u, box):
@@ -191,7 +195,9 @@ class Inverter:
         """q0* of the paper's route: :func:`aim` from the ball's position turned to face the target."""
         heading = math.atan2(target[1], target[0])
         start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
-        return aim(np.asarray(target, dtype=float), self.ball, self.limits, bounces, start, spin)
+        # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
+        return aim(np.asarray(target, dtype=float), self._airless_ball, self.limits, bounces,
+                   start, spin)
 
     def _paper_cost(self, desired):
         """L of eq. (23) over the grid: the horizontal and vertical launch speed errors."""
