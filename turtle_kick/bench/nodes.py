@@ -71,7 +71,8 @@ def run(quick: bool) -> list[Measurement]:
     targets = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
     count, idle_seconds = (100, 2.0) if quick else (1000, 5.0)
 
-    planner = start_node('kick_planner', NAMESPACE)
+    # The paper's ball (no air): with air a plan integrates paths for ~0.1 s (README, Speed).
+    planner = start_node('kick_planner', NAMESPACE, parameters={'ball_file': 'ball_paper.yaml'})
     echo = NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(NAMESPACE)])
     context = Context()
     rclpy.init(context=context)
