@@ -104,6 +104,17 @@ def test_bad_map_files_are_refused(tmp_path, fitted, change, message):
         sm.load(path)
 
 
+def test_reduced_point_is_predict_and_jacobian_in_floats(fitted):
+    reduced = fitted.reduce(0.004, 0.011, 361.0)
+    rng = np.random.default_rng(5)
+    for duty, lever in rng.random((40, 2)) * (UPPER[:2] - LOWER[:2]) + LOWER[:2]:
+        table = reduced.point(float(duty), float(lever))
+        np.testing.assert_allclose(table[0], reduced.predict([duty, lever]), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_allclose(table[1:].T, reduced.jacobian([duty, lever]), rtol=1e-12,
+                                   atol=1e-12)
+
+
 @pytest.mark.parametrize('ball_file', ['ball.yaml', 'ball_paper.yaml', 'ball_concrete.yaml'])
 def test_the_shipped_map_holds_whatever_the_air_and_the_field(ball_file):
     static_map, robot = load_checked_map(ball_file=ball_file)

@@ -1,6 +1,8 @@
 """Benchmark of the static map and the planner (issue: the static map and the shot planner)."""
 from __future__ import annotations
 
+import math
+import statistics
 import time
 
 import numpy as np
@@ -13,36 +15,82 @@ from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fing
 SECTION = 'planner'
 
 
-def _plan_times(ball_file: str, count: int):
-    """Milliseconds per plan of fresh random targets (k = 0) with the ball of ``ball_file``."""
-    static_map, robot = load_checked_map(ball_file=ball_file)
-    planner = Planner(static_map, robot)
-    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
-    rng = np.random.default_rng(3)
-    targets = np.column_stack([rng.uniform(3.5, 7.0, count), rng.uniform(-0.5, 0.5, count),
-                               rng.uniform(0.4, 1.6, count)])
-    clock = iter(np.arange(count * 4) * 1e-3)
+def reference_workload() -> float:
+    """
+    Run a fixed CPU workload of the plan's kind and return the result (to keep it computed).
+
+    2,000 scalar multiply-adds and square roots in plain Python and 100 numpy calls on arrays
+    of ten elements: a yardstick the plan time is divided by, so that it travels between
+    machines (its own time is printed next to it).
+    """
+    total = 0.0
+    for i in range(2000):
+        x = i * 1e-3
+        total += math.sqrt(x * x + 1.0) * 0.5 - x
+    small = np.linspace(0.0, 1.0, 10)
+    for _ in range(25):
+        total += float(np.sqrt(small * small + 1.0).sum()) + float(np.hypot(small, total).max())
+    return total
+
+
+def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter) -> np.ndarray:
+    """Milliseconds of planning each target fresh on ``clock``, sensors updated before each."""
+    stamps = iter(np.arange(len(targets) * 4) * 1e-3)
 
     def plan_fresh_target(target=iter(targets)):
-        now = next(clock)
+        now = next(stamps)
         planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
         planner.set_capacitor_voltage(400.0, now)
-        planner.plan(next(target), 0, now)
+        planner.plan(next(target), bounces, now)
 
     plan_fresh_target()                                    # builds the cached reduced map
-    return np.array(per_call_times(plan_fresh_target, count - 1)) * 1e3, static_map, robot
+    return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock)) * 1e3
+
+
+def _targets(count: int, bounces: int, rng: np.random.Generator) -> np.ndarray:
+    """
+    Return ``count`` random targets for plans after ``bounces`` bounces.
+
+    k = 0: 3.5-7 m away, 0.4-1.6 m high; k >= 1 further and lower, 4.5-8 m and 0.2-0.6 m (the
+    bounce targets of test_planner's kind).
+    """
+    near, height = ((3.5, 7.0), (0.4, 1.6)) if bounces == 0 else ((4.5, 8.0), (0.2, 0.6))
+    return np.column_stack([rng.uniform(*near, count), rng.uniform(-0.5, 0.5, count),
+                            rng.uniform(*height, count)])
+
+
+def _rows(label: str, times, goals=(None, None)) -> list[Measurement]:
+    return [Measurement(SECTION, f'{label}: median', float(np.median(times)), 'ms', goals[0]),
+            Measurement(SECTION, f'{label}: 99th percentile', float(np.percentile(times, 99)),
+                        'ms', goals[1])]
 
 
 def run(quick: bool) -> list[Measurement]:
     count = 200 if quick else 2000
-    times, static_map, robot = _plan_times('ball_paper.yaml', count)
-    air, _, _ = _plan_times('ball.yaml', max(count // 20, 20))
+    rng = np.random.default_rng(3)
+    static_map, robot = load_checked_map(ball_file='ball_paper.yaml')
+    planner = Planner(static_map, robot)
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
+    targets = _targets(count, 0, rng)
+    times = _plan_times(planner, volts, targets, 0)
+    cpu_times = _plan_times(planner, volts, targets, 0, time.process_time)
+    bounce_times = _plan_times(planner, volts, _targets(count // 4, 1, rng), 1)
+    air_map, air_robot = load_checked_map()                  # ball.yaml: real air on turf
+    air_planner = Planner(air_map, air_robot)
+    air_times = _plan_times(air_planner, volts, _targets(max(count // 20, 20), 0, rng), 0)
+    air_bounce = _plan_times(air_planner, volts, _targets(max(count // 40, 20), 1, rng), 1)
+    reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
+    median = float(np.median(times))
     results = [
-        Measurement(SECTION, 'plan, fresh target: median', float(np.median(times)), 'ms', 0.3),
-        Measurement(SECTION, 'plan, fresh target: 99th percentile',
-                    float(np.percentile(times, 99)), 'ms', 1.0),
-        Measurement(SECTION, 'plan with air (ball.yaml), fresh target: median',
-                    float(np.median(air)), 'ms', 0.3),
+        *_rows('plan, fresh target', times, (0.3, 1.0)),
+        *_rows('plan, fresh target, CPU time of this process', cpu_times, (0.3, 1.0)),
+        *_rows('plan, fresh target after 1 bounce', bounce_times),
+        *_rows('plan with air (ball.yaml), fresh target', air_times, (0.3, 1.0)),
+        *_rows('plan with air (ball.yaml), fresh target after 1 bounce', air_bounce),
+        Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
+                    'median', reference, 'ms'),
+        Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',
+                    median / reference, 'x'),
     ]
     if not quick:
         box = load_map_box()
