@@ -1,0 +1,318 @@
+"""
+The ball state at the first observation of a seen track, by robust least squares (section II).
+
+A track is M observation times t_i and noisy ball-centre positions p_i (base_link). The estimate
+is the state q at t_0, the time of the first inlier, that minimises
+
+    sum_i rho(|p_i - P(q, t_i - t_0)|^2 / sigma^2)
+
+where P is the free-ball model the given :class:`~turtle_kick.model.ball.Ball` flies (flight,
+eq. 1, and grip bounces, eq. 12, in the closed form of
+:class:`~turtle_kick.model.ball.trajectory.Trajectory`), so one fit runs across every bounce in
+the track. How:
+
+1. *Start*: a robust straight-gravity fit (x = x_0 + v t, z - g t^2 / 2 linear) on the first
+   0.1 s of the track.
+2. *Continuation*: the full model fitted (``scipy.optimize.least_squares``, trust-region
+   reflective, soft-L1 loss with scale sigma, z >= R_b) on windows that double from 0.1 s to the
+   whole track, each from the previous optimum: a bounce enters the fit only once the arc before
+   it is known, so the bounce time is never far off.
+3. *What is fitted*: position and velocity always; a spin component (and a requested ball field)
+   only where the track can see it, i.e. where a typical value of it (20 rad/s) moves the
+   predicted track by more than sigma in total. In the airless model only a bounce shows the
+   spin w_x, w_y (eq. 12) and nothing shows w_z; the rest keeps ``spin`` (default 0) with an
+   infinite variance.
+4. *Outliers*: a point whose residual is more than ``max_outlier_sigma`` times the noise scale
+   (the larger of ``noise`` and the residuals' robust spread) from the robust fit is an outlier.
+5. *Final fit*: plain least squares on the inliers from t_0 = the first inlier's time; the
+   covariance is s^2 (J^T J)^-1 with J the Jacobian at the optimum and s^2 the residuals'
+   variance per coordinate (sum r^2 / (3 n - p)).
+
+A track that cannot determine the state raises :class:`EstimationError` saying why: too few
+points, times that do not increase, too few points agreeing with one flight, no flight (the ball
+stays on the floor: no curvature), or fitted quantities the track cannot tell apart.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from scipy.optimize import least_squares
+from turtle_kick.model.ball import automaton, Ball
+from turtle_kick.model.ball.trajectory import Trajectory
+
+MIN_POINTS = 5
+START_WINDOW = 0.1          # s of track for the straight-gravity start and the first fit
+SPIN_SCALE = 20.0           # rad/s, a typical kick spin: the scale of the visibility test
+BALL_SCALE = 0.1            # typical change of a fitted ball field (relative, of its value)
+MAX_VELOCITY_SD = 1.0       # m/s: a velocity less certain than this is not determined
+MAX_CONDITION = 1e10        # of the column-normalised J^T J: beyond it, parameters are tied
+BALL_BOUNDS = {'restitution': (0.05, 0.99), 'alpha': (0.05, 5.0),
+               'spin_z_restitution': (0.0, 1.0)}
+STATE_NAMES = ('x', 'y', 'z', 'vx', 'vy', 'vz', 'wx', 'wy', 'wz')
+
+
+class EstimationError(ValueError):
+    """A track that cannot determine the state: the message says why."""
+
+
+@dataclass(frozen=True)
+class FlightEstimate:
+    """
+    The estimated ball state at ``time`` and how well the track determines it.
+
+    ``state`` (9,) at ``time`` (the first inlier's time, the track's clock); ``covariance``
+    (9, 9) of ``state`` (a component the track cannot see keeps its prior value with an infinite
+    variance and no correlation); ``residual_rms`` [m] per coordinate over the inliers;
+    ``outliers`` indices into the input track; ``bounces`` inside the track, each
+    ``{'time', 'position': [3], 'before': [9], 'after': [9]}``; ``ball`` the ball the fit ended
+    with; ``parameters`` fitted ball field -> (value, standard deviation); ``used`` the number of
+    inliers.
+    """
+
+    state: np.ndarray
+    time: float
+    covariance: np.ndarray
+    residual_rms: float
+    outliers: tuple[int, ...]
+    bounces: tuple[dict, ...]
+    ball: Ball
+    parameters: dict
+    used: int
+
+    @property
+    def standard_deviation(self) -> np.ndarray:
+        """Return the standard deviation of each state component (inf: not seen)."""
+        return np.sqrt(np.diag(self.covariance))
+
+
+class _Model:
+    """The track's positions as a function of the fitted parameters (free state + ball fields)."""
+
+    def __init__(self, dt, ball: Ball, prior, free_state, ball_fields):
+        self.dt = dt
+        self.ball = ball
+        self.prior = np.array(prior, dtype=float)
+        self.free = np.array(free_state, dtype=int)
+        self.fields = tuple(ball_fields)
+
+    def start(self) -> np.ndarray:
+        return np.concatenate([self.prior[self.free],
+                               [getattr(self.ball, name) for name in self.fields]])
+
+    def bounds(self):
+        low = np.full(self.free.size + len(self.fields), -np.inf)
+        high = np.full_like(low, np.inf)
+        low[np.flatnonzero(self.free == 2)] = self.ball.radius
+        for i, name in enumerate(self.fields):
+            low[self.free.size + i], high[self.free.size + i] = BALL_BOUNDS.get(name, (0, np.inf))
+        return low, high
+
+    def unpack(self, p):
+        q = self.prior.copy()
+        q[self.free] = p[:self.free.size]
+        q[2] = max(q[2], self.ball.radius)
+        ball = replace(self.ball, **dict(zip(self.fields, map(float, p[self.free.size:]))))
+        return q, ball
+
+    def positions(self, p) -> np.ndarray:
+        q, ball = self.unpack(p)
+        return Trajectory(q, ball).state_at(self.dt)[:, 0:3]
+
+    def jacobian(self, p) -> np.ndarray:
+        """Forward differences, the state columns in one batch. (3 M, P)."""
+        q, ball = self.unpack(p)
+        steps = 1e-7 * np.maximum(1.0, np.abs(p))
+        batch = np.repeat(q[None], self.free.size + 1, axis=0)
+        batch[np.arange(1, self.free.size + 1), self.free] += steps[:self.free.size]
+        moved = Trajectory(batch[:, None, :], ball).state_at(self.dt)[..., 0:3]
+        columns = [(moved[j + 1] - moved[0]).ravel() / steps[j] for j in range(self.free.size)]
+        for i, name in enumerate(self.fields):
+            j = self.free.size + i
+            shifted = replace(ball, **{name: getattr(ball, name) + steps[j]})
+            columns.append((Trajectory(q, shifted).state_at(self.dt)[:, 0:3]
+                            - moved[0]).ravel() / steps[j])
+        return np.stack(columns, axis=-1)
+
+
+def _check_track(times, positions):
+    times = np.asarray(times, dtype=float)
+    positions = np.asarray(positions, dtype=float)
+    if times.ndim != 1 or positions.shape != (times.size, 3):
+        raise EstimationError(f'a track is M times and M x 3 positions, got shapes {times.shape} '
+                              f'and {positions.shape}')
+    if not (np.isfinite(times).all() and np.isfinite(positions).all()):
+        raise EstimationError('the track holds non-finite times or positions')
+    if times.size < MIN_POINTS:
+        raise EstimationError(f'too few points: {times.size} (a flight needs at least '
+                              f'{MIN_POINTS})')
+    if np.any(np.diff(times) <= 0):
+        raise EstimationError('the track times must increase strictly')
+    return times, positions
+
+
+def _straight_gravity_start(dt, positions, ball: Ball, noise: float) -> np.ndarray:
+    """State at dt = 0 from a robust fit of x = x0 + v t, z = z0 + v_z t - g t^2 / 2."""
+    window = max(np.searchsorted(dt, START_WINDOW, side='right'), MIN_POINTS)
+    t, p = dt[:window], positions[:window].copy()
+    p[:, 2] += 0.5 * ball.gravity * t * t
+    design = np.stack([np.ones_like(t), t], axis=-1)
+    coefficients = np.linalg.lstsq(design, p, rcond=None)[0]
+
+    def residual(c):
+        return (design @ c.reshape(2, 3) - p).ravel()
+
+    c = least_squares(residual, coefficients.ravel(), loss='soft_l1', f_scale=noise).x
+    c = c.reshape(2, 3)
+    q = np.zeros(9)
+    q[0:3], q[3:6] = c[0], c[1]
+    q[2] = max(q[2], ball.radius)
+    return q
+
+
+def _visible(model: _Model, p, noise: float) -> np.ndarray:
+    """Whether a typical value of each state component and ball field shows in the track."""
+    q, ball = model.unpack(p)
+    full = _Model(model.dt, ball, q, np.arange(9), model.fields)
+    jac = full.jacobian(full.start())
+    scale = np.concatenate([np.full(6, np.inf), np.full(3, SPIN_SCALE),
+                            [BALL_SCALE * max(abs(getattr(ball, n)), 1e-3) for n in model.fields]])
+    return np.linalg.norm(jac, axis=0) * scale > noise
+
+
+def _fit(model: _Model, positions, noise: float, loss: str):
+    target = positions.ravel()
+    low, high = model.bounds()
+    start = np.clip(model.start(), low, high)
+    return least_squares(lambda p: model.positions(p).ravel() - target, start,
+                         jac=lambda p: model.jacobian(p), bounds=(low, high), loss=loss,
+                         f_scale=noise, x_scale='jac', method='trf', max_nfev=200)
+
+
+def _select(dt, ball, q, fit_ball, fixed_spin, noise):
+    """Build a model fitting position, velocity, the visible spin and the requested ball fields."""
+    probe = _Model(dt, ball, q, np.arange(9), fit_ball)
+    visible = _visible(probe, probe.start(), noise)
+    free = [i for i in range(9) if i < 6 or (not fixed_spin and visible[i])]
+    return _Model(dt, ball, q, free, fit_ball), visible[9:]
+
+
+def _fit_windows(dt, positions, ball, q, fit_ball, fixed_spin, noise):
+    """Step 2 of the module docstring: fits on doubling windows, robust loss. -> (q, ball)."""
+    window = START_WINDOW
+    while True:
+        inside = dt <= window
+        if inside.sum() < MIN_POINTS:
+            inside[:MIN_POINTS] = True
+        last = bool(inside.all())
+        model, _ = _select(dt[inside], ball, q, fit_ball if last else (), fixed_spin, noise)
+        q, ball = model.unpack(_fit(model, positions[inside], noise, 'soft_l1').x)
+        if last:
+            return q, ball
+        window *= 2.0
+
+
+def _covariance(model: _Model, result, used: int):
+    """s^2 (J^T J)^-1 for the fitted parameters, and s^2 (step 5 of the module docstring)."""
+    jac = result.jac
+    dof = max(jac.shape[0] - jac.shape[1], 1)
+    s2 = float(result.fun @ result.fun) / dof
+    norms = np.linalg.norm(jac, axis=0)
+    if np.any(norms == 0):
+        raise EstimationError('the track does not depend on '
+                              f'{_names(model)[int(np.argmin(norms))]}')
+    normalised = jac / norms
+    information = normalised.T @ normalised
+    if np.linalg.cond(information) > MAX_CONDITION:
+        weakest = np.linalg.eigh(information)[1][:, 0]
+        tied = [_names(model)[i] for i in np.flatnonzero(np.abs(weakest) > 0.3)]
+        raise EstimationError(f'the track cannot tell {" and ".join(tied)} apart '
+                              '(hold some of them fixed)')
+    inverse = np.linalg.inv(information) / np.outer(norms, norms)
+    return s2 * inverse
+
+
+def _names(model: _Model):
+    return [STATE_NAMES[i] for i in model.free] + list(model.fields)
+
+
+def _bounces(q, ball, t0, span) -> tuple[dict, ...]:
+    events = automaton.simulate(q, ball, until=span)
+    return tuple({'time': t0 + float(events.time[0, i]), 'position': events.before[0, i, 0:3],
+                  'before': events.before[0, i], 'after': events.after[0, i]}
+                 for i in range(int(events.count[0])))
+
+
+def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] = (),
+                    noise: float = 0.015, max_outlier_sigma: float = 5.0,
+                    spin=None) -> FlightEstimate:
+    """
+    Estimate q0 at the first inlier's time from a track (M,), (M, 3) (module docstring).
+
+    ``ball`` is the free-ball model to fly; ``fit_ball`` names its fields to fit as well (e.g.
+    'restitution', 'alpha'); ``noise`` [m] is the observation noise per coordinate; ``spin``
+    (3,) holds the spin fixed at that value instead of fitting what the track shows of it (the
+    launch spin and alpha only show together, in the velocity after the first bounce: fitting
+    alpha needs a known spin). Raises :class:`EstimationError` for a track that cannot determine
+    the state.
+    """
+    times, positions = _check_track(times, positions)
+    if not noise > 0 or not max_outlier_sigma > 0:
+        raise ValueError('noise and max_outlier_sigma must be > 0')
+    known = {f.name for f in fields(Ball)}
+    unknown = [name for name in fit_ball if name not in known]
+    if unknown:
+        raise ValueError(f'unknown ball field(s) to fit: {", ".join(unknown)}')
+    fit_ball = tuple(fit_ball)
+    dt = times - times[0]
+    q = _straight_gravity_start(dt, positions, ball, noise)
+    if spin is not None:
+        q[6:9] = np.asarray(spin, dtype=float)
+    q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, spin is not None, noise)
+
+    # Step 4: outliers of the robust fit.
+    residual = np.linalg.norm(Trajectory(q, fitted_ball).state_at(dt)[:, 0:3] - positions, axis=1)
+    spread = 1.4826 * np.median(residual) / np.sqrt(1.5)   # median |r| of 3-D Gaussian ~ 1.54 s
+    threshold = max_outlier_sigma * max(noise, spread)
+    inlier = residual <= threshold
+    used = int(inlier.sum())
+    if used < max(MIN_POINTS, 0.5 * times.size):
+        raise EstimationError(f'only {used} of {times.size} points agree with one free ball '
+                              f'flight within {threshold:.3g} m (a track with no gravity '
+                              'curvature, or not one ball?)')
+    first = int(np.argmax(inlier))
+    t0 = float(times[first])
+    q = Trajectory(q, fitted_ball).state_at(t0 - times[0])
+    kept_dt = times[inlier] - t0
+    kept = positions[inlier]
+    if np.ptp(kept[:, 2]) < 2 * noise and np.max(kept[:, 2]) - ball.radius < 2 * noise:
+        raise EstimationError('the track shows no flight (the ball stays on the floor, no '
+                              'curvature): its velocity and spin cannot be told apart')
+
+    # Step 5: plain least squares on the inliers, covariance from the Jacobian.
+    model, shown = _select(kept_dt, fitted_ball, q, fit_ball, spin is not None, noise)
+    hidden = [name for name, seen in zip(fit_ball, shown) if not seen]
+    if hidden:
+        raise EstimationError(f'the track cannot determine {", ".join(hidden)} (the positions '
+                              'hardly depend on it: no bounce in the track?)')
+    result = _fit(model, kept, noise, 'linear')
+    q, fitted_ball = model.unpack(result.x)
+    cov_p = _covariance(model, result, used)
+    covariance = np.zeros((9, 9))
+    covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
+    fixed = np.setdiff1d(np.arange(9), model.free)
+    covariance[fixed, fixed] = np.inf
+    velocity_sd = np.sqrt(np.diag(covariance)[3:6])
+    if np.any(velocity_sd > MAX_VELOCITY_SD):
+        raise EstimationError(f'the track (spanning {times[-1] - times[0]:.3g} s) is too short '
+                              f'to determine the velocity (standard deviation up to '
+                              f'{velocity_sd.max():.2g} m/s)')
+    sd = np.sqrt(np.diag(cov_p))
+    parameters = {name: (getattr(fitted_ball, name), float(sd[model.free.size + i]))
+                  for i, name in enumerate(fit_ball)}
+    rms = float(np.sqrt(np.mean(result.fun ** 2)))
+    return FlightEstimate(
+        state=q, time=t0, covariance=covariance, residual_rms=rms,
+        outliers=tuple(int(i) for i in np.flatnonzero(~inlier)),
+        bounces=_bounces(q, fitted_ball, t0, float(kept_dt[-1])), ball=fitted_ball,
+        parameters=parameters, used=used)
