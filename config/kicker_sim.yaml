@@ -18,3 +18,13 @@
     capacitor_spread: 0.0           # relative standard deviation per recharge
     recharge_time_constant: 0.5     # s (assumed; 2 s cooldown = 4 time constants, 98 %)
     seed: 0
+    # The camera: kick/ball_observations after each kick (turtle_kick/nodes/observation_publisher.py).
+    observation_rate: 50.0          # Hz (0: no camera)
+    observation_noise: 0.015        # m, RMS per coordinate (1.06 cm across the ray, 2.12 along)
+    observation_ray_ratio: 2.0      # noise along the viewing ray / across it
+    observation_latency: 0.03       # s from capture to publication (stamps = capture times)
+    observation_dropout: 0.0        # probability a frame sees no ball
+    observation_outliers: 0.0       # probability a seen ball is a misdetection 1-4 m away
+    observation_duration: 1.5       # s after the kick
+    observation_blind_time: 0.0     # s after the kick before the camera sees the ball
+    camera_height: 0.75             # m above the robot centre

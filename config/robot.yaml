@@ -17,6 +17,7 @@ handler:
   retracted_angle: {value: 0.0, unit: rad, range: [-1.5708, 1.5708], source: "assumed (both levers with a centred, fully retracted ball: the nominal ball position)"}
   gain: {value: [0.26, -0.24], unit: rad/V, range: [-10.0, 10.0], source: "assumed (left, right potentiometer slope; Fig. 16 is linear, the right pot turns the other way)"}
   offset: {value: [-0.60, 0.35], unit: rad, range: [-10.0, 10.0], source: "assumed (left, right angle at 0 V; Fig. 16's two levers have different ranges)"}
+  side_push: {value: 0.0, unit: m/s, range: [-1.0, 1.0], source: "assumed (sideways velocity the handler wheels give a kicked ball, + = left; 0 as in the paper, which neglects the handler during the shot)"}
 
 solenoid:
   capacitance: {value: 0.0047, unit: F, range: [0.0001, 0.1], source: "assumed (typical MSL kicker bank, 4.7 mF)"}
@@ -38,6 +39,7 @@ lever:
   lever_mass: {value: 0.25, unit: kg, range: [0.01, 5.0], source: "assumed (aluminium lever, point mass m_l of Fig. 6)"}
   lever_mass_distance: {value: 0.12, unit: m, range: [0.001, 1.0], source: "assumed (l_l of Fig. 6, hinge 2 to the lever's centre of mass)"}
   lever_inertia: {value: 0.0005, unit: kg m^2, range: [0.0, 1.0], source: "assumed (I_l of Fig. 6, about the centre of mass)"}
+  angle_offset: {value: 0.0, unit: rad, range: [-0.2, 0.2], source: "assumed (true height-arm angle minus the measured one; 0 = a perfectly calibrated lever potentiometer)"}
 
 contact:
   pressure: {value: 58839.9, unit: Pa, range: [0.0, 200000.0], source: "paper Table II (0.6 kg/cm^2 overpressure)"}

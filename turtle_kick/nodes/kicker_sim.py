@@ -19,11 +19,13 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
   ``kick/ball_velocity`` (the true initial state) and ``kick/ball_path``; ``kick/impact`` is
   where the ball centre crosses the vertical plate through the latest ``kick/target``, facing
   the robot (the paper's experiment). Without a target, or if the ball never reaches the
-  plate, nothing is published on ``kick/impact`` and a warning is logged.
+  plate, nothing is published on ``kick/impact`` and a warning is logged;
+* the camera: ``kick/ball_observations`` of the true flight, stamped with the capture times
+  (:mod:`turtle_kick.nodes.observation_publisher`: rate, noise, latency, dropouts, outliers).
 
-Noise and errors are off by default; ``seed`` makes a noisy run repeatable (each noise source
-draws from its own stream: the n-th lever sample and the n-th charge level do not depend on
-timing).
+Noise and errors are off by default, except the camera's (1.5 cm, as a robot's vision sees);
+``seed`` makes a noisy run repeatable (each noise source draws from its own stream: the n-th
+lever sample and the n-th charge level do not depend on timing).
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ from turtle_kick.model.ball.trajectory import Trajectory
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
-from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes import messages, observation_publisher, topics
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.robot_config import load_robot
@@ -68,7 +70,7 @@ PARAMETERS = (
     Param('recharge_time_constant', 0.5, 'time constant of the capacitor recharge', 's',
           0.001, 60.0),
     Param('seed', 0, 'seed of the noise and spread', '1', 0, 2 ** 31 - 1),
-)
+) + observation_publisher.PARAMETERS
 NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread')
 PATH_SAMPLES = 100
 PATH_AFTER_IMPACT = 0.3   # s of path shown beyond the plate
@@ -100,6 +102,8 @@ class KickerSim(Node):
         self.kicked_at = None                 # a kick empties the capacitor
         self.updated = self.now()
         self.aim_yaw, self.plate = 0.0, None
+        self.camera = observation_publisher.ObservationPublisher(self, self.p, self.p['frame_id'],
+                                                                 self.p['seed'])
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE, topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER,
             topics.CAPACITOR_VOLTAGE, topics.BALL_VELOCITY, topics.BALL_PATH, topics.IMPACT)}
@@ -200,9 +204,11 @@ class KickerSim(Node):
         self._publish_shot(q0)
 
     def _publish_shot(self, q0) -> None:
-        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.p['frame_id'])
+        kicked = self.get_clock().now()
+        header = Header(stamp=kicked.to_msg(), frame_id=self.p['frame_id'])
         self.pub[topics.BALL_VELOCITY].publish(messages.twist_stamped(q0, header))
         trajectory = Trajectory(q0, self.robot.ball)
+        self.camera.on_shot(trajectory, kicked.nanoseconds)
         crossing = math.inf
         if self.plate is not None:
             normal = np.array([self.plate[0], self.plate[1], 0.0])

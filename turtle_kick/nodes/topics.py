@@ -22,6 +22,10 @@ QoS, by the role of the topic:
 ``LATCHED`` (reliable, keep last 1, transient local)
     What RViz shows (markers, predicted and true paths): the newest one, also for a viewer that
     joins later. Compatible with RViz's default (reliable, volatile) subscription.
+``OBSERVATION`` (reliable, keep last 100, volatile)
+    ``kick/ball_observations``: every point of a seen track counts for the flight estimate (a
+    lost one is a gap in the fit), and 100 = 2 s at 50 Hz buffers a whole track for a slow
+    subscriber. A best-effort subscriber (a vision bridge's usual choice) matches it too.
 
 rclpy's default QoS-event handlers (a warning for an incompatible QoS or type) are kept on the
 reliable subscriptions, the side that would get no data, and left off the publishers and the
@@ -47,6 +51,8 @@ EVENT = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy
                    depth=50, durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+OBSERVATION = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                         depth=100, durability=DurabilityPolicy.VOLATILE)
 
 LEFT_POTENTIOMETER = 'ball_handler/left_potentiometer'
 RIGHT_POTENTIOMETER = 'ball_handler/right_potentiometer'
@@ -63,6 +69,7 @@ STATUS = 'kick/status'
 BALL_VELOCITY = 'kick/ball_velocity'
 BALL_PATH = 'kick/ball_path'
 IMPACT = 'kick/impact'
+BALL_OBSERVATIONS = 'kick/ball_observations'
 
 #: topic -> (message type, QoS profile)
 TOPICS = {
@@ -81,6 +88,7 @@ TOPICS = {
     BALL_VELOCITY: (TwistStamped, EVENT),
     BALL_PATH: (Path, LATCHED),
     IMPACT: (PointStamped, EVENT),
+    BALL_OBSERVATIONS: (PointStamped, OBSERVATION),
 }
 
 

@@ -44,7 +44,9 @@ class BallHandler:
     below ``no_ball_angle`` hangs free, i.e. holds no ball. ``retracted_angle`` is the angle both
     levers show when a centred ball is fully retracted: that ball position is the nominal one the
     kicker's ball offsets are measured from. ``gain``/``offset`` are the (left, right)
-    calibrations ``gamma = gain * volts + offset`` [rad/V, rad].
+    calibrations ``gamma = gain * volts + offset`` [rad/V, rad]. ``side_push`` [m/s] is the
+    sideways velocity (+ = left) the handler wheels give a kicked ball as it leaves them
+    (unequal wheel grip or speed); 0 = none, the paper's assumption.
     """
 
     hinge: tuple[float, float, float] = (0.106, 0.12, 0.25)
@@ -56,6 +58,7 @@ class BallHandler:
     retracted_angle: float = 0.0
     gain: tuple[float, float] = (0.26, -0.24)
     offset: tuple[float, float] = (-0.60, 0.35)
+    side_push: float = 0.0
 
     def __post_init__(self):
         low, high = self.angle_range

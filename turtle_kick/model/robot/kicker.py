@@ -35,7 +35,9 @@ A shot is finished when the ball is free and can never be touched again (the plu
 stop, or the ball flies away beyond the reach of the tip's remaining arc), or when nothing
 moves and no current flows (duty 0 gives no kick: the ball simply stays). q0 is the ball's
 state when it last left the tip. Neglected, as in the paper: the ball handler during the shot
-(its conclusions name this a likely model error), and gravity and the floor during the few
+(its conclusions name this a likely model error) except for ``BallHandler.side_push``, a
+sideways velocity it adds to a released ball (0 by default), and gravity and the floor during the
+few
 milliseconds of contact (the weight's impulse m g t_c ~ 0.04 N s against ~5 N s of kick; the
 tip meets the ball at or below its centre, so it never presses it into the floor). Only the
 tip touches the ball (eq. 20's point contact: lever body and plunger are taken to clear it).
@@ -130,6 +132,7 @@ def kick(robot: Robot, duty_cycle, lever_angle, ball_offset_x=0.0, ball_offset_y
     y, modes, _ = hybrid_rk4.integrate(system, y0, modes, params, horizon)
     released = (modes[CONTACT] == 0) & np.isfinite(system.release_time)
     ball = np.where(released, system.release_state, y[BALL]).T
+    ball[released, 4] += robot.handler.side_push
     drawn = robot.solenoid.stored_energy(y0[VOLTAGE]) - robot.solenoid.stored_energy(y[VOLTAGE])
     complete = system.finished(system.rates(y, modes, params)[1])
     return Shot(ball.reshape(shape + (9,)), system.release_time.reshape(shape),

@@ -45,7 +45,12 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ShootingLever:
-    """Dimensions [m, rad] and masses [kg, kg m^2] of plunger and lever (Fig. 6)."""
+    """
+    Dimensions [m, rad] and masses [kg, kg m^2] of plunger and lever (Fig. 6).
+
+    ``angle_offset`` [rad] is how far the height arm really sits above the lever angle the
+    robot measures and commands (a potentiometer zero or mounting error); 0 = no error.
+    """
 
     hinge: tuple[float, float] = (0.086, 0.32)
     arm_length: float = 0.05
@@ -58,6 +63,7 @@ class ShootingLever:
     lever_mass: float = 0.25
     lever_mass_distance: float = 0.12
     lever_inertia: float = 5e-4
+    angle_offset: float = 0.0
 
     def __post_init__(self):
         for name in ('arm_length', 'stroke', 'tip_distance', 'plunger_mass', 'lever_mass',
@@ -96,8 +102,8 @@ class LeverKinematics(NamedTuple):
 
 
 def hinge_position(lever: ShootingLever, lever_angle) -> tuple[np.ndarray, np.ndarray]:
-    """Hinge 2 (x, z) [m] for the lever angle theta_1 [rad]."""
-    angle = np.asarray(lever_angle, dtype=float)
+    """Hinge 2 (x, z) [m] for the measured lever angle theta_1 [rad] (plus ``angle_offset``)."""
+    angle = np.asarray(lever_angle, dtype=float) + lever.angle_offset
     return (lever.hinge[0] + lever.arm_length * np.cos(angle),
             lever.hinge[1] + lever.arm_length * np.sin(angle))
 
