@@ -29,8 +29,9 @@ the track. How:
    variance per coordinate (sum r^2 / (3 n - p)).
 
 A track that cannot determine the state raises :class:`EstimationError` saying why: too few
-points, times that do not increase, too few points agreeing with one flight, no flight (the ball
-stays on the floor: no curvature), or fitted quantities the track cannot tell apart.
+points, times that do not increase, too few points agreeing with one flight, residuals far above
+the noise (a track without gravity's curvature), no flight (the ball stays on the floor), a span
+too short for the velocity, or fitted quantities the track cannot tell apart.
 """
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ START_WINDOW = 0.1          # s of track for the straight-gravity start and the 
 SPIN_SCALE = 20.0           # rad/s, a typical kick spin: the scale of the visibility test
 BALL_SCALE = 0.1            # typical change of a fitted ball field (relative, of its value)
 MAX_VELOCITY_SD = 1.0       # m/s: a velocity less certain than this is not determined
+MAX_RMS_NOISE = 3.0         # a fit whose residual rms exceeds this times the noise is refused
 MAX_CONDITION = 1e10        # of the column-normalised J^T J: beyond it, parameters are tied
 BALL_BOUNDS = {'restitution': (0.05, 0.99), 'alpha': (0.05, 5.0),
                'spin_z_restitution': (0.0, 1.0)}
@@ -212,7 +214,7 @@ def _fit_windows(dt, positions, ball, q, fit_ball, fixed_spin, noise):
         window *= 2.0
 
 
-def _covariance(model: _Model, result, used: int):
+def _covariance(model: _Model, result):
     """s^2 (J^T J)^-1 for the fitted parameters, and s^2 (step 5 of the module docstring)."""
     jac = result.jac
     dof = max(jac.shape[0] - jac.shape[1], 1)
@@ -285,9 +287,10 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     q = Trajectory(q, fitted_ball).state_at(t0 - times[0])
     kept_dt = times[inlier] - t0
     kept = positions[inlier]
-    if np.ptp(kept[:, 2]) < 2 * noise and np.max(kept[:, 2]) - ball.radius < 2 * noise:
-        raise EstimationError('the track shows no flight (the ball stays on the floor, no '
-                              'curvature): its velocity and spin cannot be told apart')
+    if np.max(kept[:, 2]) - ball.radius < 2 * noise:
+        raise EstimationError('the track shows no flight (the ball stays within '
+                              f'{2 * noise:.3g} m of the floor, no curvature): its velocity and '
+                              'spin cannot be told apart')
 
     # Step 5: plain least squares on the inliers, covariance from the Jacobian.
     model, shown = _select(kept_dt, fitted_ball, q, fit_ball, spin is not None, noise)
@@ -297,7 +300,12 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
                               'hardly depend on it: no bounce in the track?)')
     result = _fit(model, kept, noise, 'linear')
     q, fitted_ball = model.unpack(result.x)
-    cov_p = _covariance(model, result, used)
+    rms = float(np.sqrt(np.mean(result.fun ** 2)))
+    if rms > MAX_RMS_NOISE * noise:
+        raise EstimationError(f'the track does not follow a free ball flight: residual rms '
+                              f'{rms:.3g} m per coordinate against a noise of {noise:.3g} m (no '
+                              'gravity curvature, or more noise than stated?)')
+    cov_p = _covariance(model, result)
     covariance = np.zeros((9, 9))
     covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
     fixed = np.setdiff1d(np.arange(9), model.free)
@@ -310,7 +318,6 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     sd = np.sqrt(np.diag(cov_p))
     parameters = {name: (getattr(fitted_ball, name), float(sd[model.free.size + i]))
                   for i, name in enumerate(fit_ball)}
-    rms = float(np.sqrt(np.mean(result.fun ** 2)))
     return FlightEstimate(
         state=q, time=t0, covariance=covariance, residual_rms=rms,
         outliers=tuple(int(i) for i in np.flatnonzero(~inlier)),
