@@ -1,0 +1,100 @@
+"""``turtle-kick estimate --track FILE``: the JSON contract and one-line errors (exit 2)."""
+import json
+
+import numpy as np
+import pytest
+from turtle_kick.cli import main
+from turtle_kick.model.ball import automaton, Ball
+
+Q0 = np.array([0.3, 0.0, Ball().radius, 6.0, 0.4, 4.0, 2.0, -20.0, 0.0])
+
+
+def write_track(path, times, positions, header='t,x,y,z'):
+    lines = [header] + [','.join(repr(float(v)) for v in (t, *p))
+                        for t, p in zip(times, positions)]
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+@pytest.fixture
+def track_file(tmp_path):
+    rng = np.random.default_rng(0)
+    times = 10.0 + np.arange(0.0, 1.2, 0.02)               # any clock: a ROS stamp, say
+    positions = np.array([automaton.state_at(Q0, Ball(), t - 10.0)[0, 0:3] for t in times])
+    positions += rng.normal(0.0, 0.015, positions.shape)
+    positions[7] += (2.5, 1.0, 0.3)                         # a misdetection
+    return write_track(tmp_path / 'track.csv', times, positions)
+
+
+def test_estimate_prints_the_contract_json(run_cli, track_file):
+    out = run_cli('estimate', '--track', track_file, '--json')
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert {'ball_state', 'time', 'covariance', 'residual_rms', 'outliers',
+            'bounces'} <= set(result)
+    assert len(result['ball_state']) == 9 and result['time'] == 10.0
+    assert np.array(result['covariance']).shape == (9, 9)
+    assert result['covariance'][8][8] is None               # w_z unseen: infinite variance
+    assert result['outliers'] == [7] and 0.005 < result['residual_rms'] < 0.03
+    assert np.allclose(result['ball_state'][3:6], Q0[3:6], rtol=0.02, atol=0.05)
+    bounce = result['bounces'][0]
+    assert {'time', 'position', 'before', 'after'} <= set(bounce)
+    assert bounce['time'] == pytest.approx(10.0 + automaton.simulate(Q0, Ball()).time[0, 0],
+                                           abs=0.01)
+
+
+def in_process(capsys, *args):
+    """Run ``turtle-kick ARGS`` in this process: (exit code, stdout, stderr)."""
+    try:
+        code = main([str(arg) for arg in args])
+    except SystemExit as exit_:                       # argparse errors
+        code = exit_.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_estimate_without_json_prints_readable_lines(capsys, track_file):
+    code, out, _ = in_process(capsys, 'estimate', '--track', track_file)
+    assert code == 0 and 'state at t = 10.0000 s' in out
+
+
+def test_estimate_can_fit_the_restitution(capsys, track_file):
+    code, out, err = in_process(capsys, 'estimate', '--track', track_file, '--fit-ball',
+                                'restitution', '--json')
+    assert code == 0, err
+    value = json.loads(out)['parameters']['restitution']
+    assert value['value'] == pytest.approx(0.84, abs=4 * value['standard_deviation'])
+
+
+@pytest.mark.parametrize('content, message', [
+    (None, 'cannot read track'),
+    ('', 'empty file'),
+    ('time,x,y,z\n0,1,2,3\n', 'missing t'),
+    ('t,x,y,z\n0,1,2\n', 'expected numbers'),
+    ('t,x,y,z\n0,1,two,3\n', 'expected numbers'),
+    ('t,x,y,z\n0,1,nan,3\n', 'non-finite'),
+    ('t,x,y,z\n', 'no observations'),
+    ('t,x,y,z\n0,1,0,1\n0.02,1.1,0,1\n', 'too few points'),
+    ('t,x,y,z\n' + ''.join(f'{t},{1 + t},0,1\n' for t in (0, .02, .02, .04, .06)), 'increase'),
+])
+def test_a_bad_track_file_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, content, message):
+    path = tmp_path / 'bad.csv'
+    if content is not None:
+        path.write_text(content)
+    code, out, err = in_process(capsys, 'estimate', '--track', path, '--json')
+    assert code == 2 and out == ''
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], err
+
+
+@pytest.mark.parametrize('args', [('--ball-config', 'missing_ball.yaml'), ('--noise', '-1'),
+                                  ('--noise', 'nan'), ('--fit-ball', 'colour')])
+def test_bad_options_are_one_line_and_exit_2(capsys, track_file, args):
+    code, out, err = in_process(capsys, 'estimate', '--track', track_file, *args)
+    assert code == 2 and out == '' and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_bad_file_in_a_real_process_exits_2_without_a_traceback(run_cli, tmp_path):
+    out = run_cli('estimate', '--track', tmp_path / 'missing.csv')
+    assert out.returncode == 2 and 'Traceback' not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
