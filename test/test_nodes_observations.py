@@ -13,10 +13,10 @@ from turtle_kick.nodes import messages, topics
 from turtle_kick.robot_config import load_robot
 
 RATE, NOISE, LATENCY, DURATION = 100.0, 0.01, 0.05, 0.8
-CAMERA = dict(robot_file='robot_truth_example.yaml', observation_rate=RATE,
-              observation_noise=NOISE, observation_latency=LATENCY,
-              observation_duration=DURATION, seed=4, recharge_time_constant=0.1)
-SIMS = {'/cam_a': CAMERA, '/cam_off': dict(CAMERA, observation_rate=0.0)}
+CAMERA = {'robot_file': 'robot_truth_example.yaml', 'observation_rate': RATE,
+          'observation_noise': NOISE, 'observation_latency': LATENCY,
+          'observation_duration': DURATION, 'seed': 4, 'recharge_time_constant': 0.1}
+SIMS = {'/cam_a': CAMERA, '/cam_off': {**CAMERA, 'observation_rate': 0.0}}
 TRUTH_BALL = load_robot('robot_truth_example.yaml').ball
 
 
@@ -59,7 +59,7 @@ def track_of(velocity, observations):
 
 
 def true_state(velocity, path) -> np.ndarray:
-    """The true q0: the path's first pose (t = 0) and the kick's velocity and spin."""
+    """Return the true q0: the path's first pose (t = 0) and the kick's velocity and spin."""
     linear, angular = velocity.twist.linear, velocity.twist.angular
     return np.array([*messages.point_xyz(path.poses[0].pose.position), linear.x, linear.y,
                      linear.z, angular.x, angular.y, angular.z])
