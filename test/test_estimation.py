@@ -175,6 +175,15 @@ def test_a_ball_field_the_track_cannot_see_is_an_error():
         estimate_flight(*track(LOB, span=0.5), BALL, fit_ball=('colour',))
 
 
+def test_a_ball_on_the_floor_is_estimated_with_a_held_spin():
+    times, positions = rolling()
+    positions = positions + np.random.default_rng(12).normal(0.0, NOISE, positions.shape)
+    rolling_spin = (0.0, 3.0 / BALL.radius, 0.0)
+    estimate = estimate_flight(times, positions, BALL, spin=rolling_spin)
+    assert np.allclose(estimate.state[3:5], (3.0, 0.0), atol=0.05)
+    assert abs(estimate.state[5]) < 0.3          # a skim of a few mm: v_z hardly shows
+
+
 def rolling():
     times = np.arange(0.0, 0.6, 1 / RATE)
     return times, np.stack([1 + 3 * times, 0 * times, BALL.radius + 0 * times], axis=1)

@@ -32,6 +32,10 @@ def add_parser(subparsers) -> None:
     parser.add_argument('--fit-ball', nargs='+', default=(), metavar='FIELD',
                         choices=('restitution', 'alpha'),
                         help='ball fields to fit as well (restitution, alpha: need a bounce)')
+    parser.add_argument('--spin', type=finite_float, nargs=3, metavar=('WX', 'WY', 'WZ'),
+                        help='hold the launch spin [rad/s] instead of fitting what the track '
+                             'shows of it (needed for --fit-ball alpha, and for a ball on the '
+                             'floor)')
     add_config_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=run)
@@ -76,7 +80,7 @@ def run(args) -> None:
     times, positions = read_track(args.track)
     try:
         estimate = estimate_flight(times, positions, ball, fit_ball=tuple(args.fit_ball),
-                                   noise=args.noise)
+                                   noise=args.noise, spin=args.spin)
     except EstimationError as error:
         raise UserError(f'{args.track}: {error}') from None
     result = {'ball_state': estimate.state, 'time': estimate.time,

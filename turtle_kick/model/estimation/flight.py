@@ -255,8 +255,8 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     'restitution', 'alpha'); ``noise`` [m] is the observation noise per coordinate; ``spin``
     (3,) holds the spin fixed at that value instead of fitting what the track shows of it (the
     launch spin and alpha only show together, in the velocity after the first bounce: fitting
-    alpha needs a known spin). Raises :class:`EstimationError` for a track that cannot determine
-    the state.
+    alpha needs a known spin, and so does a ball that stays on the floor). Raises
+    :class:`EstimationError` for a track that cannot determine the state.
     """
     times, positions = _check_track(times, positions)
     if not noise > 0 or not max_outlier_sigma > 0:
@@ -287,10 +287,10 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     q = Trajectory(q, fitted_ball).state_at(t0 - times[0])
     kept_dt = times[inlier] - t0
     kept = positions[inlier]
-    if np.max(kept[:, 2]) - ball.radius < 2 * noise:
+    if spin is None and np.max(kept[:, 2]) - ball.radius < 2 * noise:
         raise EstimationError('the track shows no flight (the ball stays within '
                               f'{2 * noise:.3g} m of the floor, no curvature): its velocity and '
-                              'spin cannot be told apart')
+                              'spin cannot be told apart (hold the spin to estimate it)')
 
     # Step 5: plain least squares on the inliers, covariance from the Jacobian.
     model, shown = _select(kept_dt, fitted_ball, q, fit_ball, spin is not None, noise)

@@ -1,0 +1,140 @@
+"""
+Benchmark of the flight estimator (issue 12): accuracy in two worlds, and time per estimate.
+
+*Model world*: the estimator's own assumptions (the default ball, isotropic Gaussian noise of
+1.5 cm per coordinate, 50 Hz), shots of 6-12 m/s at 14-46 degrees with random spin.
+*kicker_sim world*: what kicker_sim publishes with ``robot_file: robot_truth_example.yaml``:
+the truth robot's kicks over random duty cycles (0.3-1) and lever angles (its whole range),
+seen by the camera model with its defaults (50 Hz, 1.5 cm RMS, twice as much along the ray from
+a camera 0.75 m above the robot centre), the same code the node runs, without DDS.
+Errors are against the true state at the estimate's time.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+from turtle_kick.bench import Measurement
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.estimation import estimate_flight, EstimationError
+from turtle_kick.model.estimation.observations import ObservationModel, observe
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.robot_config import load_robot
+
+SECTION = 'estimation'
+SHORT = 0.3     # s: the goal's track length
+
+
+class _Noisy:
+    """A flight seen with isotropic Gaussian noise: the estimator's own noise model."""
+
+    def __init__(self, flight, noise, rng):
+        self.flight, self.noise, self.rng = flight, noise, rng
+
+    def state_at(self, t):
+        state = self.flight.state_at(t).copy()
+        state[..., 0:3] += self.rng.normal(0.0, self.noise, state[..., 0:3].shape)
+        return state
+
+
+def _model_shots(count, ball, rng):
+    speed, elevation = rng.uniform(6, 12, count), rng.uniform(0.25, 0.8, count)
+    yaw = rng.uniform(-0.3, 0.3, count)
+    q = np.zeros((count, 9))
+    q[:, 0], q[:, 2] = 0.3, ball.radius
+    q[:, 3] = speed * np.cos(elevation) * np.cos(yaw)
+    q[:, 4] = speed * np.cos(elevation) * np.sin(yaw)
+    q[:, 5] = speed * np.sin(elevation)
+    q[:, 6:9] = rng.uniform(-20, 20, (count, 3))
+    return q
+
+
+def _evaluate(shots, ball, camera, span, rng, isotropic=False):
+    """Errors of the estimates of each shot's first ``span`` s: dict of lists."""
+    out = {'velocity': [], 'position': [], 'coordinate': [], 'spin': [], 'seconds': [],
+           'refused': 0, 'bounced': [], 'flagged': 0, 'injected': 0, 'false': 0}
+    for q0 in shots:
+        flight = Trajectory(q0, ball)
+        if isotropic:
+            times = np.arange(rng.uniform(0, 1 / camera.rate), span, 1 / camera.rate)
+            positions = _Noisy(flight, camera.noise, rng).state_at(times)[:, 0:3]
+            outlier = np.zeros(times.size, dtype=bool)
+        else:
+            track = observe(flight, camera, rng)
+            keep = track.times <= track.times[0] + span
+            times, positions, outlier = (track.times[keep], track.positions[keep],
+                                         track.outlier[keep])
+        start = time.perf_counter()
+        try:
+            estimate = estimate_flight(times, positions, ball, noise=camera.noise)
+        except EstimationError:
+            out['refused'] += 1
+            continue
+        out['seconds'].append(time.perf_counter() - start)
+        truth = flight.state_at(estimate.time)
+        error = estimate.state - truth
+        out['velocity'].append(np.linalg.norm(error[3:6]) / np.linalg.norm(truth[3:6]))
+        out['position'].append(np.linalg.norm(error[0:3]))
+        out['coordinate'].extend(np.abs(error[0:3]))
+        out['bounced'].append(float(flight.first_impact_time) <= times[-1])
+        if estimate.bounces and np.all(np.isfinite(estimate.standard_deviation[6:8])):
+            out['spin'].append(np.linalg.norm(error[6:8]))
+        flagged = np.zeros(times.size, dtype=bool)
+        flagged[list(estimate.outliers)] = True
+        out['injected'] += int(outlier.sum())
+        out['flagged'] += int((flagged & outlier).sum())
+        out['false'] += int((flagged & ~outlier).sum())
+    return out
+
+
+def _median(values, scale=1.0):
+    return statistics.median(values) * scale if values else float('nan')
+
+
+def run(quick: bool) -> list[Measurement]:
+    rng = np.random.default_rng(2026)
+    count = 12 if quick else 60
+    ball = Ball()
+    camera = ObservationModel()
+    model = _evaluate(_model_shots(count, ball, rng), ball, camera, SHORT, rng, isotropic=True)
+    truth = load_robot('robot_truth_example.yaml')
+    inputs = rng.uniform(0.3, 1.0, count), rng.uniform(*truth.inputs.lever_angle, count)
+    shots = kick(truth, *inputs).ball_state
+    short = _evaluate(shots, truth.ball, camera, SHORT, rng)
+    free = [v for v, b in zip(short['velocity'], short['bounced']) if not b]
+    full = _evaluate(shots, truth.ball, camera, camera.duration, rng)
+    faulty = _evaluate(shots, truth.ball, ObservationModel(dropout=0.1, outlier_fraction=0.02),
+                       camera.duration, rng)
+    n = len(short['velocity'])
+    return [
+        Measurement(SECTION, f'model world, {SHORT:g} s: velocity error, median',
+                    _median(model['velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'model world, {SHORT:g} s: position error per coordinate, median',
+                    _median(model['coordinate'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: velocity error, median',
+                    _median(short['velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: shots within 1 % velocity',
+                    100 * np.mean(np.array(short['velocity']) < 0.01), '%'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, no bounce in the track: velocity '
+                    'error, median', _median(free, 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error (3-D), median',
+                    _median(short['position'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error per coordinate, '
+                    'median', _median(short['coordinate'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: tracks refused', short['refused'],
+                    f'of {n + short["refused"]}'),
+        Measurement(SECTION, f'kicker_sim world, {camera.duration:g} s: velocity error, median',
+                    _median(full['velocity'], 100), '%'),
+        Measurement(SECTION, f'kicker_sim world, {camera.duration:g} s with a bounce: launch '
+                    'spin (w_x, w_y) error, median', _median(full['spin']), 'rad/s'),
+        Measurement(SECTION, 'kicker_sim world, 2 % outliers + 10 % dropouts: outliers flagged',
+                    100 * faulty['flagged'] / max(faulty['injected'], 1), '%', 100.0, 'higher'),
+        Measurement(SECTION, 'kicker_sim world, 2 % outliers + 10 % dropouts: inliers flagged',
+                    faulty['false'], 'points'),
+        Measurement(SECTION, f'time per estimate, {SHORT:g} s track, median',
+                    _median(short['seconds'], 1e3), 'ms'),
+        Measurement(SECTION, f'time per estimate, {camera.duration:g} s track, median',
+                    _median(full['seconds'], 1e3), 'ms'),
+    ]
