@@ -113,6 +113,8 @@ def run(quick: bool) -> list[Measurement]:
                     _median(model['velocity'], 100), '%', 1.0),
         Measurement(SECTION, f'model world, {SHORT:g} s: position error per coordinate, median',
                     _median(model['coordinate'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'model world, {SHORT:g} s: tracks refused', model['refused'],
+                    f'of {count}'),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: velocity error, median',
                     _median(short['velocity'], 100), '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: shots within 1 % velocity',
