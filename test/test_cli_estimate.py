@@ -1,4 +1,8 @@
-"""``turtle-kick estimate --track FILE``: the JSON contract and one-line errors (exit 2)."""
+"""
+``turtle-kick estimate --track FILE``: the JSON contract and one-line errors (exit 2).
+
+The tracks are flown by the paper's model (``ball_paper.yaml``), so the estimates fly it too.
+"""
 import json
 
 import numpy as np
@@ -6,6 +10,7 @@ import pytest
 from turtle_kick.cli import main
 from turtle_kick.model.ball import automaton, Ball
 
+PAPER = 'ball_paper.yaml'
 Q0 = np.array([0.3, 0.0, Ball().radius, 6.0, 0.4, 4.0, 2.0, -20.0, 0.0])
 
 
@@ -27,7 +32,7 @@ def track_file(tmp_path):
 
 
 def test_estimate_prints_the_contract_json(run_cli, track_file):
-    out = run_cli('estimate', '--track', track_file, '--json')
+    out = run_cli('estimate', '--track', track_file, '--ball-config', PAPER, '--json')
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
     assert {'ball_state', 'time', 'covariance', 'residual_rms', 'outliers',
@@ -54,13 +59,13 @@ def in_process(capsys, *args):
 
 
 def test_estimate_without_json_prints_readable_lines(capsys, track_file):
-    code, out, _ = in_process(capsys, 'estimate', '--track', track_file)
+    code, out, _ = in_process(capsys, 'estimate', '--track', track_file, '--ball-config', PAPER)
     assert code == 0 and 'state at t = 10.0000 s' in out
 
 
 def test_estimate_can_fit_the_restitution(capsys, track_file):
-    code, out, err = in_process(capsys, 'estimate', '--track', track_file, '--fit-ball',
-                                'restitution', '--json')
+    code, out, err = in_process(capsys, 'estimate', '--track', track_file, '--ball-config',
+                                PAPER, '--fit-ball', 'restitution', '--json')
     assert code == 0, err
     value = json.loads(out)['parameters']['restitution']
     assert value['value'] == pytest.approx(0.84, abs=4 * value['standard_deviation'])

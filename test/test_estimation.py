@@ -8,7 +8,9 @@ position within 1 cm from 0.3 s of track at 1.5 cm noise, launch spin where a bo
 """
 import numpy as np
 import pytest
+from turtle_kick.config import load_section
 from turtle_kick.model.ball import automaton, Ball
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation import estimate_flight, EstimationError
 from turtle_kick.model.estimation.flight import MIN_POINTS
 
@@ -182,6 +184,25 @@ def test_a_ball_on_the_floor_is_estimated_with_a_held_spin():
     estimate = estimate_flight(times, positions, BALL, spin=rolling_spin)
     assert np.allclose(estimate.state[3:5], (3.0, 0.0), atol=0.05)
     assert abs(estimate.state[5]) < 0.3          # a skim of a few mm: v_z hardly shows
+
+
+def test_in_air_on_turf_the_estimator_flies_the_ball_it_is_given():
+    # Consistency (the estimator's own model world): the shipped ball.yaml, real air and turf,
+    # flown by the integrated path; the lift shows the spin in flight, the slipping bounce too.
+    turf = load_section(Ball, 'ball', 'ball.yaml')
+    assert turf.in_air
+    rng = np.random.default_rng(13)
+    times = np.arange(0.004, 1.5, 1 / RATE)
+    positions = ball_path(LOB, turf).states_at(times)[:, 0:3]
+    positions += rng.normal(0.0, NOISE, positions.shape)
+    estimate = estimate_flight(times, positions, turf)
+    truth = ball_path(LOB, turf).states_at([estimate.time])[0]
+    error, sd = estimate.state - truth, estimate.standard_deviation
+    assert len(estimate.bounces) >= 1
+    assert np.linalg.norm(error[3:6]) < 0.01 * np.linalg.norm(truth[3:6])
+    assert np.all(np.abs(error[0:8]) < 4 * sd[0:8])
+    with pytest.raises(EstimationError, match='does not follow a free ball flight'):
+        estimate_flight(times, positions, turf.airless())        # air matters: 10 cm rms
 
 
 def rolling():

@@ -7,7 +7,7 @@ state (kick/ball_velocity) is the reference the observations and the estimate ar
 import numpy as np
 import pytest
 from ros_harness import RosTestNode, start, stop_all
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation import estimate_flight
 from turtle_kick.nodes import messages, topics
 from turtle_kick.robot_config import load_robot
@@ -76,7 +76,7 @@ def test_observations_come_at_the_rate_stamped_with_their_capture_time(shot):
 def test_observations_have_the_set_noise_around_the_true_flight(shot):
     _, velocity, observations, _, path = shot
     times, positions = track_of(velocity, observations)
-    truth = Trajectory(true_state(velocity, path), TRUTH_BALL).state_at(times)[:, 0:3]
+    truth = ball_path(true_state(velocity, path), TRUTH_BALL).states_at(times)[:, 0:3]
     rms = np.sqrt(np.mean((positions - truth) ** 2))
     assert rms == pytest.approx(NOISE, rel=0.2)
 
@@ -94,7 +94,7 @@ def test_the_truth_robot_pushes_the_ball_sideways_and_the_estimate_finds_its_sta
     assert velocity.twist.linear.y == pytest.approx(0.06, abs=1e-9)   # handler side push
     times, positions = track_of(velocity, observations)
     estimate = estimate_flight(times, positions, TRUTH_BALL, noise=NOISE)
-    truth = Trajectory(true_state(velocity, path), TRUTH_BALL).state_at(estimate.time)
+    truth = ball_path(true_state(velocity, path), TRUTH_BALL).states_at([estimate.time])[0]
     error = estimate.state - truth
     assert estimate.outliers == () and estimate.time == times[0]
     assert np.linalg.norm(error[3:6]) < 0.01 * np.linalg.norm(truth[3:6])

@@ -5,6 +5,7 @@ Benchmark of the flight estimator (issue 12): accuracy in two worlds, and time p
 1.5 cm per coordinate, 50 Hz), shots of 6-12 m/s at 14-46 degrees with random spin.
 *kicker_sim world*: what kicker_sim publishes with ``robot_file: robot_truth_example.yaml``:
 the truth robot's kicks over random duty cycles (0.3-1) and lever angles (its whole range),
+flown in the shipped ball's world (``ball.yaml``: real air, FIFA turf) by the integrated path,
 seen by the camera model with its defaults (50 Hz, 1.5 cm RMS, twice as much along the ray from
 a camera 0.75 m above the robot centre), the same code the node runs, without DDS.
 Errors are against the true state at the estimate's time.
@@ -17,7 +18,7 @@ import time
 import numpy as np
 from turtle_kick.bench import Measurement
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation import estimate_flight, EstimationError
 from turtle_kick.model.estimation.observations import ObservationModel, observe
 from turtle_kick.model.robot.kicker import kick
@@ -33,8 +34,8 @@ class _Noisy:
     def __init__(self, flight, noise, rng):
         self.flight, self.noise, self.rng = flight, noise, rng
 
-    def state_at(self, t):
-        state = self.flight.state_at(t).copy()
+    def states_at(self, t):
+        state = self.flight.states_at(t).copy()
         state[..., 0:3] += self.rng.normal(0.0, self.noise, state[..., 0:3].shape)
         return state
 
@@ -56,10 +57,10 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False):
     out = {'velocity': [], 'position': [], 'coordinate': [], 'spin': [], 'seconds': [],
            'refused': 0, 'bounced': [], 'flagged': 0, 'injected': 0, 'false': 0}
     for q0 in shots:
-        flight = Trajectory(q0, ball)
+        flight = ball_path(q0, ball)
         if isotropic:
             times = np.arange(rng.uniform(0, 1 / camera.rate), span, 1 / camera.rate)
-            positions = _Noisy(flight, camera.noise, rng).state_at(times)[:, 0:3]
+            positions = _Noisy(flight, camera.noise, rng).states_at(times)[:, 0:3]
             outlier = np.zeros(times.size, dtype=bool)
         else:
             track = observe(flight, camera, rng)
@@ -73,12 +74,12 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False):
             out['refused'] += 1
             continue
         out['seconds'].append(time.perf_counter() - start)
-        truth = flight.state_at(estimate.time)
+        truth = flight.states_at([estimate.time])[0]
         error = estimate.state - truth
         out['velocity'].append(np.linalg.norm(error[3:6]) / np.linalg.norm(truth[3:6]))
         out['position'].append(np.linalg.norm(error[0:3]))
         out['coordinate'].extend(np.abs(error[0:3]))
-        out['bounced'].append(float(flight.first_impact_time) <= times[-1])
+        out['bounced'].append(float(np.ravel(flight.first_impact_time)[0]) <= times[-1])
         if estimate.bounces and np.all(np.isfinite(estimate.standard_deviation[6:8])):
             out['spin'].append(np.linalg.norm(error[6:8]))
         flagged = np.zeros(times.size, dtype=bool)
@@ -96,11 +97,13 @@ def _median(values, scale=1.0):
 def run(quick: bool) -> list[Measurement]:
     rng = np.random.default_rng(2026)
     count = 12 if quick else 60
+    sim_count = 4 if quick else 20          # the integrated path in air: ~1 s per estimate
     ball = Ball()
     camera = ObservationModel()
     model = _evaluate(_model_shots(count, ball, rng), ball, camera, SHORT, rng, isotropic=True)
     truth = load_robot('robot_truth_example.yaml')
-    inputs = rng.uniform(0.3, 1.0, count), rng.uniform(*truth.inputs.lever_angle, count)
+    inputs = (rng.uniform(0.3, 1.0, sim_count),
+              rng.uniform(*truth.inputs.lever_angle, sim_count))
     shots = kick(truth, *inputs).ball_state
     short = _evaluate(shots, truth.ball, camera, SHORT, rng)
     free = [v for v, b in zip(short['velocity'], short['bounced']) if not b]

@@ -35,7 +35,7 @@ import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick.model.ball.geometry import plane_crossing
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
@@ -207,7 +207,7 @@ class KickerSim(Node):
         kicked = self.get_clock().now()
         header = Header(stamp=kicked.to_msg(), frame_id=self.p['frame_id'])
         self.pub[topics.BALL_VELOCITY].publish(messages.twist_stamped(q0, header))
-        trajectory = Trajectory(q0, self.robot.ball)
+        trajectory = ball_path(q0, self.robot.ball)
         self.camera.on_shot(trajectory, kicked.nanoseconds)
         crossing = math.inf
         if self.plate is not None:

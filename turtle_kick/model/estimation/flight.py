@@ -6,10 +6,10 @@ is the state q at t_0, the time of the first inlier, that minimises
 
     sum_i rho(|p_i - P(q, t_i - t_0)|^2 / sigma^2)
 
-where P is the free-ball model the given :class:`~turtle_kick.model.ball.Ball` flies (flight,
-eq. 1, and grip bounces, eq. 12, in the closed form of
-:class:`~turtle_kick.model.ball.trajectory.Trajectory`), so one fit runs across every bounce in
-the track. How:
+where P is the free-ball model the given :class:`~turtle_kick.model.ball.Ball` flies, through
+its one entry point :func:`~turtle_kick.model.ball.path.ball_path` (the paper's flight, eq. 1,
+and grip bounces, eq. 12, in closed form; with air or slipping bounces the integrated path), so
+one fit runs across every bounce in the track. How:
 
 1. *Start*: a robust straight-gravity fit (x = x_0 + v t, z - g t^2 / 2 linear) on the first
    0.1 s of the track.
@@ -20,8 +20,8 @@ the track. How:
 3. *What is fitted*: position and velocity always; a spin component (and a requested ball field)
    only where the track can see it, i.e. where a typical value of it (20 rad/s) moves the
    predicted track by more than sigma in total. In the airless model only a bounce shows the
-   spin w_x, w_y (eq. 12) and nothing shows w_z; the rest keeps ``spin`` (default 0) with an
-   infinite variance.
+   spin w_x, w_y (eq. 12) and nothing shows w_z; in air the lift shows it in flight too. What
+   the track cannot see keeps ``spin`` (default 0) with an infinite variance.
 4. *Outliers*: a point whose residual is more than ``max_outlier_sigma`` times the noise scale
    (the larger of ``noise`` and the residuals' robust spread) from the robust fit is an outlier.
 5. *Final fit*: plain least squares on the inliers from t_0 = the first inlier's time; the
@@ -39,12 +39,14 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from scipy.optimize import least_squares
-from turtle_kick.model.ball import automaton, Ball
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.path import ball_path, bounce_events
 
 MIN_POINTS = 5
 START_WINDOW = 0.1          # s of track for the straight-gravity start and the first fit
 SPIN_SCALE = 20.0           # rad/s, a typical kick spin: the scale of the visibility test
+WINDOW_TOLERANCE = 1e-4     # relative tolerances of the fits on the windows before the last
+MAX_SPIN = 150.0            # rad/s, bound of a fitted spin component (kicks stay far below)
 BALL_SCALE = 0.1            # typical change of a fitted ball field (relative, of its value)
 MAX_VELOCITY_SD = 1.0       # m/s: a velocity less certain than this is not determined
 MAX_RMS_NOISE = 3.0         # a fit whose residual rms exceeds this times the noise is refused
@@ -56,6 +58,14 @@ STATE_NAMES = ('x', 'y', 'z', 'vx', 'vy', 'vz', 'wx', 'wy', 'wz')
 
 class EstimationError(ValueError):
     """A track that cannot determine the state: the message says why."""
+
+
+class _Tied(EstimationError):
+    """Fitted parameters the track cannot tell apart; ``weakest`` is their direction."""
+
+    def __init__(self, message, weakest):
+        super().__init__(message)
+        self.weakest = weakest
 
 
 @dataclass(frozen=True)
@@ -106,6 +116,8 @@ class _Model:
         low = np.full(self.free.size + len(self.fields), -np.inf)
         high = np.full_like(low, np.inf)
         low[np.flatnonzero(self.free == 2)] = self.ball.radius
+        spin = np.flatnonzero(self.free >= 6)
+        low[spin], high[spin] = -MAX_SPIN, MAX_SPIN
         for i, name in enumerate(self.fields):
             low[self.free.size + i], high[self.free.size + i] = BALL_BOUNDS.get(name, (0, np.inf))
         return low, high
@@ -119,7 +131,7 @@ class _Model:
 
     def positions(self, p) -> np.ndarray:
         q, ball = self.unpack(p)
-        return Trajectory(q, ball).state_at(self.dt)[:, 0:3]
+        return ball_path(q, ball).states_at(self.dt)[:, 0:3]
 
     def jacobian(self, p) -> np.ndarray:
         """Forward differences, the state columns in one batch. (3 M, P)."""
@@ -127,12 +139,12 @@ class _Model:
         steps = 1e-7 * np.maximum(1.0, np.abs(p))
         batch = np.repeat(q[None], self.free.size + 1, axis=0)
         batch[np.arange(1, self.free.size + 1), self.free] += steps[:self.free.size]
-        moved = Trajectory(batch[:, None, :], ball).state_at(self.dt)[..., 0:3]
+        moved = ball_path(batch, ball).states_at(self.dt)[..., 0:3]
         columns = [(moved[j + 1] - moved[0]).ravel() / steps[j] for j in range(self.free.size)]
         for i, name in enumerate(self.fields):
             j = self.free.size + i
             shifted = replace(ball, **{name: getattr(ball, name) + steps[j]})
-            columns.append((Trajectory(q, shifted).state_at(self.dt)[:, 0:3]
+            columns.append((ball_path(q, shifted).states_at(self.dt)[:, 0:3]
                             - moved[0]).ravel() / steps[j])
         return np.stack(columns, axis=-1)
 
@@ -182,24 +194,35 @@ def _visible(model: _Model, p, noise: float) -> np.ndarray:
     return np.linalg.norm(jac, axis=0) * scale > noise
 
 
-def _fit(model: _Model, positions, noise: float, loss: str):
+def _fit(model: _Model, positions, noise: float, loss: str, tolerance: float = 1e-8):
     target = positions.ravel()
     low, high = model.bounds()
     start = np.clip(model.start(), low, high)
     return least_squares(lambda p: model.positions(p).ravel() - target, start,
                          jac=lambda p: model.jacobian(p), bounds=(low, high), loss=loss,
-                         f_scale=noise, x_scale='jac', method='trf', max_nfev=200)
+                         f_scale=noise, x_scale='jac', method='trf', max_nfev=200,
+                         ftol=tolerance, xtol=tolerance, gtol=tolerance)
 
 
-def _select(dt, ball, q, fit_ball, fixed_spin, noise):
-    """Build a model fitting position, velocity, the visible spin and the requested ball fields."""
-    probe = _Model(dt, ball, q, np.arange(9), fit_ball)
+def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise):
+    """
+    Build a model fitting position, velocity, the visible spin and the requested ball fields.
+
+    Visibility is judged at the prior spin (in air the lift saturates with the spin ratio, so a
+    large spin estimate would hide itself); a spin component that is not fitted is the prior.
+    """
+    q = q.copy()
+    probe_state = q.copy()
+    probe_state[6:9] = prior_spin
+    probe = _Model(dt, ball, probe_state, np.arange(9), fit_ball)
     visible = _visible(probe, probe.start(), noise)
     free = [i for i in range(9) if i < 6 or (not fixed_spin and visible[i])]
+    hidden = [i for i in range(6, 9) if i not in free]
+    q[hidden] = prior_spin[np.array(hidden, dtype=int) - 6]
     return _Model(dt, ball, q, free, fit_ball), visible[9:]
 
 
-def _fit_windows(dt, positions, ball, q, fit_ball, fixed_spin, noise):
+def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise):
     """Step 2 of the module docstring: fits on doubling windows, robust loss. -> (q, ball)."""
     window = START_WINDOW
     while True:
@@ -207,8 +230,11 @@ def _fit_windows(dt, positions, ball, q, fit_ball, fixed_spin, noise):
         if inside.sum() < MIN_POINTS:
             inside[:MIN_POINTS] = True
         last = bool(inside.all())
-        model, _ = _select(dt[inside], ball, q, fit_ball if last else (), fixed_spin, noise)
-        q, ball = model.unpack(_fit(model, positions[inside], noise, 'soft_l1').x)
+        model, _ = _select(dt[inside], ball, q, fit_ball if last else (), prior_spin,
+                           fixed_spin, noise)
+        # A window only leads the next one there: no need to converge tightly before the last.
+        tolerance = 1e-8 if last else WINDOW_TOLERANCE
+        q, ball = model.unpack(_fit(model, positions[inside], noise, 'soft_l1', tolerance).x)
         if last:
             return q, ball
         window *= 2.0
@@ -228,10 +254,36 @@ def _covariance(model: _Model, result):
     if np.linalg.cond(information) > MAX_CONDITION:
         weakest = np.linalg.eigh(information)[1][:, 0]
         tied = [_names(model)[i] for i in np.flatnonzero(np.abs(weakest) > 0.3)]
-        raise EstimationError(f'the track cannot tell {" and ".join(tied)} apart '
-                              '(hold some of them fixed)')
+        raise _Tied(f'the track cannot tell {" and ".join(tied)} apart (hold some of them '
+                    'fixed)', weakest)
     inverse = np.linalg.inv(information) / np.outer(norms, norms)
     return s2 * inverse
+
+
+def _final_fit(model: _Model, positions, noise: float, prior_spin):
+    """
+    Fit with the plain loss; while the fit ties a spin component to others, hold it at its prior.
+
+    In air a spin along the velocity gives no lift, so the track sees only the spin across it;
+    the component that carries most of the unseen direction is held (step 5). -> (model,
+    result, covariance of the fitted parameters).
+    """
+    while True:
+        result = _fit(model, positions, noise, 'linear')
+        rms = float(np.sqrt(np.mean(result.fun ** 2)))
+        if rms > MAX_RMS_NOISE * noise:
+            raise EstimationError(f'the track does not follow a free ball flight: residual rms '
+                                  f'{rms:.3g} m per coordinate against a noise of {noise:.3g} m '
+                                  '(no gravity curvature, or more noise than stated?)')
+        try:
+            return model, result, _covariance(model, result)
+        except _Tied as tied:
+            worst = int(np.argmax(np.abs(tied.weakest)))
+            if worst >= model.free.size or model.free[worst] < 6:
+                raise
+            q, ball = model.unpack(result.x)
+            q[model.free[worst]] = prior_spin[model.free[worst] - 6]
+            model = _Model(model.dt, model.ball, q, np.delete(model.free, worst), model.fields)
 
 
 def _names(model: _Model):
@@ -239,7 +291,7 @@ def _names(model: _Model):
 
 
 def _bounces(q, ball, t0, span) -> tuple[dict, ...]:
-    events = automaton.simulate(q, ball, until=span)
+    events = bounce_events(ball_path(q[None], ball), span)
     return tuple({'time': t0 + float(events.time[0, i]), 'position': events.before[0, i, 0:3],
                   'before': events.before[0, i], 'after': events.after[0, i]}
                  for i in range(int(events.count[0])))
@@ -267,13 +319,15 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
         raise ValueError(f'unknown ball field(s) to fit: {", ".join(unknown)}')
     fit_ball = tuple(fit_ball)
     dt = times - times[0]
+    prior_spin = np.zeros(3) if spin is None else np.asarray(spin, dtype=float).reshape(3)
     q = _straight_gravity_start(dt, positions, ball, noise)
-    if spin is not None:
-        q[6:9] = np.asarray(spin, dtype=float)
-    q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, spin is not None, noise)
+    q[6:9] = prior_spin
+    q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, spin is not None,
+                                  noise)
 
     # Step 4: outliers of the robust fit.
-    residual = np.linalg.norm(Trajectory(q, fitted_ball).state_at(dt)[:, 0:3] - positions, axis=1)
+    residual = np.linalg.norm(ball_path(q, fitted_ball).states_at(dt)[:, 0:3] - positions,
+                              axis=1)
     spread = 1.4826 * np.median(residual) / np.sqrt(1.5)   # median |r| of 3-D Gaussian ~ 1.54 s
     threshold = max_outlier_sigma * max(noise, spread)
     inlier = residual <= threshold
@@ -284,7 +338,7 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
                               'curvature, or not one ball?)')
     first = int(np.argmax(inlier))
     t0 = float(times[first])
-    q = Trajectory(q, fitted_ball).state_at(t0 - times[0])
+    q = ball_path(q, fitted_ball).states_at([t0 - times[0]])[0]
     kept_dt = times[inlier] - t0
     kept = positions[inlier]
     if spin is None and np.max(kept[:, 2]) - ball.radius < 2 * noise:
@@ -293,19 +347,15 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
                               'spin cannot be told apart (hold the spin to estimate it)')
 
     # Step 5: plain least squares on the inliers, covariance from the Jacobian.
-    model, shown = _select(kept_dt, fitted_ball, q, fit_ball, spin is not None, noise)
+    model, shown = _select(kept_dt, fitted_ball, q, fit_ball, prior_spin, spin is not None,
+                           noise)
     hidden = [name for name, seen in zip(fit_ball, shown) if not seen]
     if hidden:
         raise EstimationError(f'the track cannot determine {", ".join(hidden)} (the positions '
                               'hardly depend on it: no bounce in the track?)')
-    result = _fit(model, kept, noise, 'linear')
+    model, result, cov_p = _final_fit(model, kept, noise, prior_spin)
     q, fitted_ball = model.unpack(result.x)
     rms = float(np.sqrt(np.mean(result.fun ** 2)))
-    if rms > MAX_RMS_NOISE * noise:
-        raise EstimationError(f'the track does not follow a free ball flight: residual rms '
-                              f'{rms:.3g} m per coordinate against a noise of {noise:.3g} m (no '
-                              'gravity curvature, or more noise than stated?)')
-    cov_p = _covariance(model, result)
     covariance = np.zeros((9, 9))
     covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
     fixed = np.setdiff1d(np.arange(9), model.free)

@@ -76,16 +76,16 @@ class Track(NamedTuple):
 
 def observe(flight, model: ObservationModel, rng: np.random.Generator) -> Track:
     """
-    Return the track a camera sees of ``flight``: anything with ``state_at(t)`` -> (N, 9).
+    Return the track a camera sees of ``flight``: anything with ``states_at(t)`` -> (N, 9).
 
-    ``flight`` is the true ball (a :class:`~turtle_kick.model.ball.trajectory.Trajectory` of
-    one state, or any free-ball model with the same method), times measured from the kick.
+    ``flight`` is the true ball's path of one state (what
+    :func:`~turtle_kick.model.ball.path.ball_path` returns), times measured from the kick.
     """
     period = 1.0 / model.rate
     first = model.blind_time + rng.uniform(0.0, period)
     times = np.arange(first, model.duration, period)
     times = times[rng.uniform(size=times.size) >= model.dropout]
-    truth = np.asarray(flight.state_at(times))[..., 0:3].reshape(times.size, 3)
+    truth = np.asarray(flight.states_at(times))[..., 0:3].reshape(times.size, 3)
     ray = truth - model.camera
     u = ray / np.linalg.norm(ray, axis=-1, keepdims=True)
     xi = rng.normal(size=truth.shape)
