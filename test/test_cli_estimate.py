@@ -93,7 +93,8 @@ def test_a_bad_track_file_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, con
 
 
 @pytest.mark.parametrize('args', [('--ball-config', 'missing_ball.yaml'), ('--noise', '-1'),
-                                  ('--noise', 'nan'), ('--fit-ball', 'colour')])
+                                  ('--noise', 'nan'), ('--fit-ball', 'colour'),
+                                  ('--spin-sd', '0'), ('--spin', '1', '2')])
 def test_bad_options_are_one_line_and_exit_2(capsys, track_file, args):
     code, out, err = in_process(capsys, 'estimate', '--track', track_file, *args)
     assert code == 2 and out == '' and len(err.strip().splitlines()) == 1, err

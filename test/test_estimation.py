@@ -136,6 +136,24 @@ def test_one_arc_only_determines_position_and_velocity_and_leaves_the_spin_unsee
     assert np.all(held.state[6:9] == LOB[6:9])
 
 
+def test_a_spin_prior_gives_the_unseen_spin_its_prior_and_the_seen_spin_the_track():
+    # One arc: the track sees no spin, so the posterior is the prior (centre and spread).
+    times, positions = track(LOB, span=0.6, seed=7)
+    prior = estimate_flight(times, positions, BALL, spin=(1.0, 2.0, 3.0), spin_sd=10.0)
+    assert np.allclose(prior.state[6:9], (1.0, 2.0, 3.0), atol=1e-6)
+    # The covariance scales the prior by the residuals' spread too: s / noise.
+    scale = prior.residual_rms / NOISE
+    assert prior.standard_deviation[6:9] == pytest.approx(np.full(3, 10.0 * scale), rel=0.1)
+    free = estimate_flight(times, positions, BALL)
+    assert np.allclose(prior.state[0:6], free.state[0:6], atol=1e-6)
+    # Across a bounce the track dominates a weak prior.
+    times, positions = track(LOB, span=1.5, seed=6)
+    seen = estimate_flight(times, positions, BALL, spin_sd=50.0)
+    error, _ = errors(seen, LOB)
+    assert np.all(np.abs(error[6:8]) < 2.0) and seen.standard_deviation[8] == pytest.approx(
+        50.0, rel=0.5)
+
+
 def test_partial_tracks_of_0_2_s_give_the_velocity_within_their_standard_deviation():
     velocity = []
     for seed in range(10):

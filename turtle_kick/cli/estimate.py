@@ -36,6 +36,9 @@ def add_parser(subparsers) -> None:
                         help='hold the launch spin [rad/s] instead of fitting what the track '
                              'shows of it (needed for --fit-ball alpha, and for a ball on the '
                              'floor)')
+    parser.add_argument('--spin-sd', type=finite_float, metavar='RAD_S',
+                        help='fit the spin with a Gaussian prior of this standard deviation '
+                             '[rad/s] around --spin (default 0) instead of holding it')
     add_config_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=run)
@@ -77,10 +80,12 @@ def run(args) -> None:
     ball = load_section(Ball, 'ball', args.ball_config)
     if not args.noise > 0:
         raise UserError('--noise must be > 0')
+    if args.spin_sd is not None and not args.spin_sd > 0:
+        raise UserError('--spin-sd must be > 0')
     times, positions = read_track(args.track)
     try:
         estimate = estimate_flight(times, positions, ball, fit_ball=tuple(args.fit_ball),
-                                   noise=args.noise, spin=args.spin)
+                                   noise=args.noise, spin=args.spin, spin_sd=args.spin_sd)
     except EstimationError as error:
         raise UserError(f'{args.track}: {error}') from None
     result = {'ball_state': estimate.state, 'time': estimate.time,

@@ -101,12 +101,29 @@ class FlightEstimate:
 class _Model:
     """The track's positions as a function of the fitted parameters (free state + ball fields)."""
 
-    def __init__(self, dt, ball: Ball, prior, free_state, ball_fields):
+    def __init__(self, dt, ball: Ball, prior, free_state, ball_fields, anchor=None):
         self.dt = dt
         self.ball = ball
         self.prior = np.array(prior, dtype=float)
         self.free = np.array(free_state, dtype=int)
         self.fields = tuple(ball_fields)
+        # A soft prior on the spin: (centre (3,), weight = noise / its standard deviation).
+        self.anchor = anchor
+        self.anchored = (np.flatnonzero(self.free >= 6) if anchor is not None
+                         else np.zeros(0, dtype=int))
+
+    def anchor_residual(self, p) -> np.ndarray:
+        """Return the spin prior's residuals, in metres like the track's (none without it)."""
+        if self.anchor is None:
+            return np.zeros(0)
+        centre, weight = self.anchor
+        return weight * (p[self.anchored] - centre[self.free[self.anchored] - 6])
+
+    def anchor_jacobian(self, size: int) -> np.ndarray:
+        rows = np.zeros((self.anchored.size, size))
+        if self.anchor is not None:
+            rows[np.arange(self.anchored.size), self.anchored] = self.anchor[1]
+        return rows
 
     def start(self) -> np.ndarray:
         return np.concatenate([self.prior[self.free],
@@ -198,13 +215,19 @@ def _fit(model: _Model, positions, noise: float, loss: str, tolerance: float = 1
     target = positions.ravel()
     low, high = model.bounds()
     start = np.clip(model.start(), low, high)
-    return least_squares(lambda p: model.positions(p).ravel() - target, start,
-                         jac=lambda p: model.jacobian(p), bounds=(low, high), loss=loss,
+
+    def residual(p):
+        return np.concatenate([model.positions(p).ravel() - target, model.anchor_residual(p)])
+
+    def jacobian(p):
+        return np.vstack([model.jacobian(p), model.anchor_jacobian(p.size)])
+
+    return least_squares(residual, start, jac=jacobian, bounds=(low, high), loss=loss,
                          f_scale=noise, x_scale='jac', method='trf', max_nfev=200,
                          ftol=tolerance, xtol=tolerance, gtol=tolerance)
 
 
-def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise):
+def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor=None):
     """
     Build a model fitting position, velocity, the visible spin and the requested ball fields.
 
@@ -216,13 +239,13 @@ def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise):
     probe_state[6:9] = prior_spin
     probe = _Model(dt, ball, probe_state, np.arange(9), fit_ball)
     visible = _visible(probe, probe.start(), noise)
-    free = [i for i in range(9) if i < 6 or (not fixed_spin and visible[i])]
+    free = [i for i in range(9) if i < 6 or anchor is not None or (not fixed_spin and visible[i])]
     hidden = [i for i in range(6, 9) if i not in free]
     q[hidden] = prior_spin[np.array(hidden, dtype=int) - 6]
-    return _Model(dt, ball, q, free, fit_ball), visible[9:]
+    return _Model(dt, ball, q, free, fit_ball, anchor), visible[9:]
 
 
-def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise):
+def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor):
     """Step 2 of the module docstring: fits on doubling windows, robust loss. -> (q, ball)."""
     window = START_WINDOW
     while True:
@@ -231,7 +254,7 @@ def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise
             inside[:MIN_POINTS] = True
         last = bool(inside.all())
         model, _ = _select(dt[inside], ball, q, fit_ball if last else (), prior_spin,
-                           fixed_spin, noise)
+                           fixed_spin, noise, anchor)
         # A window only leads the next one there: no need to converge tightly before the last.
         tolerance = 1e-8 if last else WINDOW_TOLERANCE
         q, ball = model.unpack(_fit(model, positions[inside], noise, 'soft_l1', tolerance).x)
@@ -270,7 +293,7 @@ def _final_fit(model: _Model, positions, noise: float, prior_spin):
     """
     while True:
         result = _fit(model, positions, noise, 'linear')
-        rms = float(np.sqrt(np.mean(result.fun ** 2)))
+        rms = float(np.sqrt(np.mean(result.fun[:positions.size] ** 2)))
         if rms > MAX_RMS_NOISE * noise:
             raise EstimationError(f'the track does not follow a free ball flight: residual rms '
                                   f'{rms:.3g} m per coordinate against a noise of {noise:.3g} m '
@@ -283,7 +306,8 @@ def _final_fit(model: _Model, positions, noise: float, prior_spin):
                 raise
             q, ball = model.unpack(result.x)
             q[model.free[worst]] = prior_spin[model.free[worst] - 6]
-            model = _Model(model.dt, model.ball, q, np.delete(model.free, worst), model.fields)
+            model = _Model(model.dt, model.ball, q, np.delete(model.free, worst), model.fields,
+                           model.anchor)
 
 
 def _names(model: _Model):
@@ -299,7 +323,7 @@ def _bounces(q, ball, t0, span) -> tuple[dict, ...]:
 
 def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] = (),
                     noise: float = 0.015, max_outlier_sigma: float = 5.0,
-                    spin=None) -> FlightEstimate:
+                    spin=None, spin_sd: float | None = None) -> FlightEstimate:
     """
     Estimate q0 at the first inlier's time from a track (M,), (M, 3) (module docstring).
 
@@ -307,8 +331,11 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     'restitution', 'alpha'); ``noise`` [m] is the observation noise per coordinate; ``spin``
     (3,) holds the spin fixed at that value instead of fitting what the track shows of it (the
     launch spin and alpha only show together, in the velocity after the first bounce: fitting
-    alpha needs a known spin, and so does a ball that stays on the floor). Raises
-    :class:`EstimationError` for a track that cannot determine the state.
+    alpha needs a known spin, and so does a ball that stays on the floor). With ``spin_sd``
+    [rad/s] the spin is instead fitted with a Gaussian prior of that standard deviation around
+    ``spin`` (default 0): all three components, each as well as the track and the prior know it
+    (what a planner's predicted kick spin is worth). Raises :class:`EstimationError` for a track
+    that cannot determine the state.
     """
     times, positions = _check_track(times, positions)
     if not noise > 0 or not max_outlier_sigma > 0:
@@ -320,10 +347,14 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     fit_ball = tuple(fit_ball)
     dt = times - times[0]
     prior_spin = np.zeros(3) if spin is None else np.asarray(spin, dtype=float).reshape(3)
+    if spin_sd is not None and not spin_sd > 0:
+        raise ValueError('spin_sd must be > 0')
+    anchor = None if spin_sd is None else (prior_spin, noise / spin_sd)
+    fixed_spin = spin is not None and anchor is None
     q = _straight_gravity_start(dt, positions, ball, noise)
     q[6:9] = prior_spin
-    q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, spin is not None,
-                                  noise)
+    q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin,
+                                  noise, anchor)
 
     # Step 4: outliers of the robust fit.
     residual = np.linalg.norm(ball_path(q, fitted_ball).states_at(dt)[:, 0:3] - positions,
@@ -341,21 +372,21 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     q = ball_path(q, fitted_ball).states_at([t0 - times[0]])[0]
     kept_dt = times[inlier] - t0
     kept = positions[inlier]
-    if spin is None and np.max(kept[:, 2]) - ball.radius < 2 * noise:
+    if spin is None and anchor is None and np.max(kept[:, 2]) - ball.radius < 2 * noise:
         raise EstimationError('the track shows no flight (the ball stays within '
                               f'{2 * noise:.3g} m of the floor, no curvature): its velocity and '
                               'spin cannot be told apart (hold the spin to estimate it)')
 
     # Step 5: plain least squares on the inliers, covariance from the Jacobian.
-    model, shown = _select(kept_dt, fitted_ball, q, fit_ball, prior_spin, spin is not None,
-                           noise)
+    model, shown = _select(kept_dt, fitted_ball, q, fit_ball, prior_spin, fixed_spin, noise,
+                           anchor)
     hidden = [name for name, seen in zip(fit_ball, shown) if not seen]
     if hidden:
         raise EstimationError(f'the track cannot determine {", ".join(hidden)} (the positions '
                               'hardly depend on it: no bounce in the track?)')
     model, result, cov_p = _final_fit(model, kept, noise, prior_spin)
     q, fitted_ball = model.unpack(result.x)
-    rms = float(np.sqrt(np.mean(result.fun ** 2)))
+    rms = float(np.sqrt(np.mean(result.fun[:kept.size] ** 2)))
     covariance = np.zeros((9, 9))
     covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
     fixed = np.setdiff1d(np.arange(9), model.free)
