@@ -26,6 +26,7 @@ from turtle_kick.robot_config import load_robot
 
 SECTION = 'estimation'
 SHORT = 0.3     # s: the goal's track length
+PRIOR_SD = 5.0  # rad/s: the spread of the planner's predicted spin used as a prior
 
 
 class _Noisy:
@@ -52,11 +53,11 @@ def _model_shots(count, ball, rng):
     return q
 
 
-def _evaluate(shots, ball, camera, span, rng, isotropic=False):
+def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_sd=None):
     """Errors of the estimates of each shot's first ``span`` s: dict of lists."""
     out = {'velocity': [], 'position': [], 'coordinate': [], 'spin': [], 'seconds': [],
            'refused': 0, 'bounced': [], 'flagged': 0, 'injected': 0, 'false': 0}
-    for q0 in shots:
+    for i, q0 in enumerate(shots):
         flight = ball_path(q0, ball)
         if isotropic:
             times = np.arange(rng.uniform(0, 1 / camera.rate), span, 1 / camera.rate)
@@ -69,7 +70,9 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False):
                                          track.outlier[keep])
         start = time.perf_counter()
         try:
-            estimate = estimate_flight(times, positions, ball, noise=camera.noise)
+            estimate = estimate_flight(times, positions, ball, noise=camera.noise,
+                                       spin=None if spins is None else spins[i],
+                                       spin_sd=spin_sd)
         except EstimationError:
             out['refused'] += 1
             continue
@@ -106,6 +109,9 @@ def run(quick: bool) -> list[Measurement]:
               rng.uniform(*truth.inputs.lever_angle, sim_count))
     shots = kick(truth, *inputs).ball_state
     short = _evaluate(shots, truth.ball, camera, SHORT, rng)
+    # What the planner predicts for the same inputs (its model, robot.yaml) as a spin prior.
+    planned = kick(load_robot('robot.yaml'), *inputs).ball_state[:, 6:9]
+    primed = _evaluate(shots, truth.ball, camera, SHORT, rng, spins=planned, spin_sd=PRIOR_SD)
     free = [v for v, b in zip(short['velocity'], short['bounced']) if not b]
     full = _evaluate(shots, truth.ball, camera, camera.duration, rng)
     faulty = _evaluate(shots, truth.ball, ObservationModel(dropout=0.1, outlier_fraction=0.02),
@@ -124,6 +130,12 @@ def run(quick: bool) -> list[Measurement]:
                     100 * np.mean(np.array(short['velocity']) < 0.01), '%'),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, no bounce in the track: velocity '
                     'error, median', _median(free, 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the planned spin as a prior '
+                    f'(sd {PRIOR_SD:g} rad/s): velocity error, median',
+                    _median(primed['velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the planned spin as a prior: '
+                    'shots within 1 % velocity',
+                    100 * np.mean(np.array(primed['velocity']) < 0.01), '%'),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error (3-D), median',
                     _median(short['position'], 100), 'cm', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error per coordinate, '
