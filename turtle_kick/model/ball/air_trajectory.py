@@ -6,10 +6,12 @@ on the velocity and the spin only (:mod:`turtle_kick.model.ball.air`), so each a
 v' = a(v, t) with the 8th-order Dormand-Prince tableau (DOP853's, fixed steps) and the position
 by the same quadrature. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against an arc, so an
 arc takes equal steps of at most ``max_step`` (and at least ``min_steps``) over its vacuum
-duration, and more while the ball is still above the floor. The bounce is located exactly: the first step that ends below
-the floor brackets it, the quintic Hermite interpolant of (z, v_z, a_z) at the step's ends gives
-its time by Newton's method, and one more step of the scheme from the step's start to that time
-gives the state there, which the grip-slip bounce resets and the next arc starts from.
+duration, and more while the ball is still above the floor; a slow lob takes shorter steps,
+since |v| has complex-time branch points |v_h| / g from the apex. The bounce is located
+exactly: the first step that ends below the floor brackets it, the quintic Hermite
+interpolant of (z, v_z, a_z) at the step's ends gives its time by Newton's method, one more
+step of the scheme from the step's start to that time gives the state there, a second-order
+Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for the next arc.
 
 Every row of a batch steps in lockstep with its own step size. A single state runs on floats
 (``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
@@ -35,6 +37,8 @@ _TABLEAU_C = [float(c) for c in DOP853.C]
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
+#: Shortest step [s]: where the horizontal speed vanishes (a vertical lob) |v| has a kink.
+_SHORTEST_STEP = 0.05
 
 
 class _Floats:
@@ -47,7 +51,7 @@ class _Floats:
         return a if condition else b
 
     @staticmethod
-    def all(flags):
+    def every(flags):
         return bool(flags)
 
 
@@ -57,14 +61,16 @@ class _Arrays:
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
 
     @staticmethod
-    def all(flags):
+    def every(flags):
         return bool(np.all(flags))
 
 
 def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
     """
-    One step of the tableau: positions p and velocities v (3-tuples), the acceleration at the
-    step's start, step h. Returns (p, v) at t + h.
+    Take one step of the tableau; return (p, v) at t + h.
+
+    p and v are positions and velocities (3-tuples), ``accel`` the acceleration at the step's
+    start.
     """
     axis, rate = spin
     vx, vy, vz = v
@@ -106,24 +112,50 @@ def _polyval(c, theta):
 
 def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     """
-    Nodes (t, p, v, a: lists over nodes) of one arc from (t0, p, v) with step h, stepped until
-    every row not ``done`` is below the floor.
+    Integrate one arc from (t0, p, v); return its nodes (t, p, v, a: lists over nodes).
+
+    Steps h until every row not ``done`` is below the floor. A row that is down repeats its
+    last node (a step of length 0) while the others go on; only the rows still up are stepped.
     """
     axis, rate = spin
     t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
     nodes = ([t], [p], [v], [accel])
     down = done
     for _ in range(_MAX_STEPS_FACTOR * steps):
-        if xp.all(down):
+        if xp.every(down):
             break
-        p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
-        t = t + h
-        accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
-                             xp.exp, xp.sqrt)
+        if xp is _Floats:
+            p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
+            t = t + h
+            accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
+                                 xp.exp, xp.sqrt)
+        else:
+            up = np.flatnonzero(~down)
+            t, p, v, accel = (_advance(t, p, v, accel, h, t0, axis, rate, up, ball))
         for values, value in zip(nodes, (t, p, v, accel)):
             values.append(value)
         down = down | (p[2] < ball.radius)
     return nodes
+
+
+def _advance(t, p, v, accel, h, t0, axis, rate, up, ball):
+    """One step of the rows ``up`` of a batch; the other rows keep their values."""
+    def sub(x):
+        return tuple(c[up] for c in x)
+    t_up, h_up, t0_up = t[up], h[up], np.broadcast_to(t0, t.shape)[up]
+    p_up, v_up = _rk_step(t_up, sub(p), sub(v), sub(accel), h_up, t0_up,
+                          (sub(axis), rate[up]), ball, _Arrays)
+    t_up = t_up + h_up
+    a_up = acceleration(*v_up, sub(axis), rate[up] * spin_decay(t_up - t0_up, ball), ball)
+    t = t.copy()
+    t[up] = t_up
+    out = [t]
+    for old, new in ((p, p_up), (v, v_up), (accel, a_up)):
+        merged = tuple(c.copy() for c in old)
+        for c, n in zip(merged, new):
+            c[up] = n
+        out.append(merged)
+    return out
 
 
 def _bracket(heights, radius, xp):
@@ -217,7 +249,12 @@ class AirTrajectory:
         t_est = (self._v[2] + xp.sqrt(self._v[2] ** 2 + 2 * ball.gravity
                                       * xp.where(self._p[2] > ball.radius,
                                                  self._p[2] - ball.radius, 0.0))) / ball.gravity
-        steps = np.maximum(self.min_steps, np.ceil(t_est / self.max_step))
+        # |v| has branch points at the apex +- i |v_h| / g (complex time): steps of a few
+        # |v_h| / g at most keep a slow lob as accurate as a fast kick.
+        speed_h = xp.sqrt(self._v[0] ** 2 + self._v[1] ** 2)
+        longest = np.minimum(self.max_step, np.maximum(2.5 * speed_h / ball.gravity,
+                                                       _SHORTEST_STEP))
+        steps = np.maximum(self.min_steps, np.ceil(t_est / longest))
         h = xp.where(done, 0.0, t_est / steps)
         nodes = _integrate_arc(self._t, self._p, self._v, (axis, rate), h, done, ball,
                                int(np.max(steps)), xp)
@@ -290,7 +327,7 @@ class AirTrajectory:
     # -- questions -------------------------------------------------------------------------
 
     def _flat_times(self, t):
-        """Times as (N, Q) and the shape to give the answer."""
+        """Return the times as (N, Q) and the shape to give the answer."""
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
@@ -308,18 +345,18 @@ class AirTrajectory:
         i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
         rows = np.arange(self._n)[:, None]
         t0 = nt[rows, i]
+        rolling = t >= self.landing_time[:, None]
         spin = nspin[rows, i]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         # The scheme's own step from the node before t (full order, unlike an interpolant).
         p, v = _rk_step(t0, tuple(npos[rows, i, c] for c in range(3)),
                         tuple(nvel[rows, i, c] for c in range(3)),
-                        tuple(nacc[rows, i, c] for c in range(3)), t - t0, t0, (axis, rate),
-                        self.ball, _Arrays)
+                        tuple(nacc[rows, i, c] for c in range(3)),
+                        np.where(rolling, 0.0, t - t0), t0, (axis, rate), self.ball, _Arrays)
         out = np.empty(t.shape + (9,))
         for c in range(3):
             out[..., c], out[..., 3 + c] = p[c], v[c]
         out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]
-        rolling = t >= self.landing_time[:, None]
         if rolling.any():
             out = np.where(rolling[..., None], self._rolling(t), out)
         return out
@@ -370,7 +407,7 @@ class AirTrajectory:
         return self._landing_index.reshape(self.batch_shape)
 
     def arc_index(self, t) -> np.ndarray:
-        """Number of bounces at or before time t (the arc the ball is on), up to the landing."""
+        """Count the bounces at or before time t (the arc the ball is on), up to the landing."""
         flat, shape = self._flat_times(t)
         self._extend_until(np.max(flat, axis=1))
         table = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
@@ -413,22 +450,31 @@ class AirTrajectory:
             out = np.where(rolling[:, None], self._rolling(t[:, None])[:, 0], out)
         return out
 
-    def first_time(self, function, rate, start, end, iterations: int = 6) -> np.ndarray:
+    def first_time(self, function, rate, start, end, iterations: int = 4) -> np.ndarray:
         """
-        First time in [start, end] (N,) at which ``function`` (of states (..., 9)) rises
-        through 0, ``rate`` its time derivative; inf if it does not. The nodes bracket it,
+        Find the first time in [start, end] (N,) at which ``function`` rises through 0.
+
+        ``function`` takes states (N, 9), or (M, N, 9) for M states of each row; ``rate`` is its
+        time derivative; inf where it does not rise through 0. The nodes bracket the time,
         Newton's method on the dense output finds it, a final Newton step on the exact state
         polishes it.
         """
         start = np.broadcast_to(np.asarray(start, dtype=float), (self._n,))
         end = np.broadcast_to(np.asarray(end, dtype=float), (self._n,))
         self._extend_until(np.where(np.isfinite(end), end, start))
-        nt = self._all_nodes()[0]
-        grid = np.concatenate([start[:, None], np.clip(nt, start[:, None], end[:, None]),
+        nt, npos, nvel, _, nspin = self._all_nodes()
+        inside = (nt > start[:, None]) & (nt < end[:, None])
+        nodes = np.concatenate([npos, nvel, nspin], axis=-1)
+        grid = np.concatenate([start[:, None], np.where(inside, nt, start[:, None]),
                                end[:, None]], axis=1)
-        grid.sort(axis=1)
         rows = np.arange(self._n)
-        values = np.stack([function(self._dense(grid[:, i])) for i in range(grid.shape[1])], 1)
+        values = np.concatenate([function(self._dense(start))[:, None],
+                                 np.where(inside, function(nodes.transpose(1, 0, 2)).T,
+                                          -np.inf),
+                                 function(self._dense(end))[:, None]], axis=1)
+        # Nodes outside [start, end] sit at start with value -inf: never a crossing's end.
+        order = np.argsort(grid, axis=1, kind='stable')
+        grid, values = np.take_along_axis(grid, order, 1), np.take_along_axis(values, order, 1)
         crossed = (values[:, 1:] >= 0) & (values[:, :-1] < 0)
         first = np.argmax(crossed, axis=1)
         lo, hi = grid[rows, first], grid[rows, first + 1]
@@ -454,7 +500,7 @@ class AirTrajectory:
                            np.nan)
 
     def _horizon(self):
-        """A time by which every row has landed and stopped rolling (or landed, if it rolls on)."""
+        """Return a time by which every row has stopped rolling (has landed, if it rolls on)."""
         self._extend_until(np.inf)
         a = self.ball.rolling_deceleration
         speed = np.hypot(self._landing_state[:, 3], self._landing_state[:, 4])
@@ -462,7 +508,7 @@ class AirTrajectory:
         return self.landing_time + roll
 
     def bounce_events(self, until: float = np.inf):
-        """The bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
+        """Return the bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
         from turtle_kick.model.ball.automaton import BounceEvents
         self._extend_until(np.full(self._n, until))
         times = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
