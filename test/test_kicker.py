@@ -294,7 +294,9 @@ def test_fixed_step_scheme_agrees_with_solve_ivp(inputs):
 # ---------------------------------------------------------------- configuration
 
 def test_config_file_matches_the_defaults():
-    assert load_robot() == Robot()
+    # robot.yaml against the defaults; the shipped ball.yaml is real air on turf (issue 10),
+    # not the paper's Ball() defaults, and has its own tests.
+    assert replace(load_robot(), ball=BALL) == Robot()
 
 
 def write_modified(tmp_path, section, name, entry):

@@ -5,7 +5,8 @@ After a kick, :func:`turtle_kick.model.estimation.observations.observe` makes th
 at once (seeded); each observation is published as a geometry_msgs/PointStamped (the ball centre
 in ``frame_id``) stamped with its capture time (the kick's stamp plus its time after the kick),
 ``observation_latency`` after that capture. A new kick drops what is still pending of the last
-one (a camera follows one ball). ``observation_rate`` 0 switches the camera off.
+one (a camera follows one ball); pending observations are checked once per frame period, so
+one leaves up to a period after it is due. ``observation_rate`` 0 switches the camera off.
 """
 from __future__ import annotations
 
@@ -39,7 +40,6 @@ PARAMETERS = (
 )
 #: Entropy word of the camera's random stream, apart from kicker_sim's other noise streams.
 STREAM = 12
-POLL_PERIOD = 0.005   # s between checks for due observations while a track is pending
 
 
 class ObservationPublisher:
@@ -70,7 +70,9 @@ class ObservationPublisher:
             capture = kick_stamp_ns + int(round(t * 1e9))
             self.pending.append((capture + int(round(self.model.latency * 1e9)), capture, xyz))
         if self.timer is None and self.pending:
-            self.timer = self.node.create_timer(POLL_PERIOD, self._publish_due)
+            # One check per frame period: a frame leaves at most a period after it is due, and
+            # the node's other timers (the lever, the sensors) keep the executor.
+            self.timer = self.node.create_timer(1.0 / self.model.rate, self._publish_due)
 
     def _publish_due(self) -> None:
         now = self.node.get_clock().now().nanoseconds
