@@ -294,9 +294,9 @@ def test_fixed_step_scheme_agrees_with_solve_ivp(inputs):
 # ---------------------------------------------------------------- configuration
 
 def test_config_file_matches_the_defaults():
-    # robot.yaml against the defaults; the shipped ball.yaml is real air on turf (issue 10),
-    # not the paper's Ball() defaults, and has its own tests.
-    assert replace(load_robot(), ball=BALL) == Robot()
+    # The model's default ball is the paper's (ball_paper.yaml; 1e6 grips as inf does).
+    paper = load_robot(ball_file='ball_paper.yaml')
+    assert paper == Robot(ball=replace(Robot().ball, bounce_friction=1e6))
 
 
 def write_modified(tmp_path, section, name, entry):
