@@ -13,11 +13,12 @@ from turtle_kick.nodes import messages, topics
 from turtle_kick.robot_config import load_robot
 
 RATE, NOISE, LATENCY, DURATION = 100.0, 0.01, 0.05, 0.8
-CAMERA = {'robot_file': 'robot_truth_example.yaml', 'observation_rate': RATE,
+CAMERA = {'robot_file': 'robot_truth_example.yaml', 'ball_file': 'ball.yaml',
+          'observation_rate': RATE,
           'observation_noise': NOISE, 'observation_latency': LATENCY,
           'observation_duration': DURATION, 'seed': 4, 'recharge_time_constant': 0.1}
 SIMS = {'/cam_a': CAMERA, '/cam_off': {**CAMERA, 'observation_rate': 0.0}}
-TRUTH_BALL = load_robot('robot_truth_example.yaml').ball
+TRUTH_BALL = load_robot('robot_truth_example.yaml', 'ball.yaml').ball      # air on turf
 
 
 def nanoseconds(stamp) -> int:

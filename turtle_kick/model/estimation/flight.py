@@ -50,6 +50,7 @@ MAX_SPIN = 150.0            # rad/s, bound of a fitted spin component (kicks sta
 BALL_SCALE = 0.1            # typical change of a fitted ball field (relative, of its value)
 MAX_VELOCITY_SD = 1.0       # m/s: a velocity less certain than this is not determined
 MAX_RMS_NOISE = 3.0         # a fit whose residual rms exceeds this times the noise is refused
+CHI3_MEDIAN = 1.5382        # median |r| / sigma of a 3-D Gaussian residual (chi, 3 dof)
 MAX_CONDITION = 1e10        # of the column-normalised J^T J: beyond it, parameters are tied
 BALL_BOUNDS = {'restitution': (0.05, 0.99), 'alpha': (0.05, 5.0),
                'spin_z_restitution': (0.0, 1.0)}
@@ -359,7 +360,7 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     # Step 4: outliers of the robust fit.
     residual = np.linalg.norm(ball_path(q, fitted_ball).states_at(dt)[:, 0:3] - positions,
                               axis=1)
-    spread = 1.4826 * np.median(residual) / np.sqrt(1.5)   # median |r| of 3-D Gaussian ~ 1.54 s
+    spread = np.median(residual) / CHI3_MEDIAN
     threshold = max_outlier_sigma * max(noise, spread)
     inlier = residual <= threshold
     used = int(inlier.sum())
