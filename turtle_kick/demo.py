@@ -119,7 +119,9 @@ def isolate_dds() -> Path | None:
 def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
-    return {'kick_planner': {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces},
+    return {'kick_planner': {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces,
+                             'shot_log_dir': str(Path(options.output_dir).resolve() / 'shots'
+                                                 / name)},
             'kicker_sim': {**FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 

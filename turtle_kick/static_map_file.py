@@ -4,10 +4,12 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+import numpy as np
 from turtle_kick import config
 from turtle_kick.model import robot as robot_model
 from turtle_kick.model.map import static_map
 from turtle_kick.model.map.builder import MapBox
+from turtle_kick.model.map.correction import correction_fingerprint
 from turtle_kick.model.robot import Robot
 from turtle_kick.robot_config import load_robot
 
@@ -57,8 +59,27 @@ def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml', 
         raise static_map.StaticMapError(f'no static map at {path}; build one with `turtle-kick build-map`')
     loaded = static_map.load(path)
     expected = map_fingerprint(robot, box, loaded.form)
-    if loaded.fingerprint != expected:
+    if loaded.correction:
+        check_correction(path, loaded)
+    if loaded.base_fingerprint != expected:
         raise static_map.StaticMapError(
-            f'{path}: built from other model parameters (fingerprint {loaded.fingerprint}, the '
+            f'{path}: built from other model parameters (fingerprint {loaded.base_fingerprint}, the '
             f'loaded parameters give {expected}); rebuild it with `turtle-kick build-map`')
     return loaded, robot
+
+
+def check_correction(path, loaded: static_map.StaticMap) -> None:
+    """
+    Check a corrected map (``turtle-kick calibrate``): its fingerprint must be its base's plus
+    the hash of the correction it records, so a hand-edited correction is refused.
+    """
+    correction = loaded.correction
+    try:
+        expected = correction_fingerprint(correction['base_fingerprint'],
+                                          np.array(correction['residual'], dtype=float))
+    except (KeyError, TypeError, ValueError) as error:
+        raise static_map.StaticMapError(f'{path}: malformed map correction ({error})') from None
+    if loaded.fingerprint != expected:
+        raise static_map.StaticMapError(
+            f'{path}: the fingerprint {loaded.fingerprint} does not match its correction '
+            f'(expected {expected}): the file was edited; run `turtle-kick calibrate` again')

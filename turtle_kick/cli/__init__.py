@@ -15,7 +15,8 @@ import sys
 from turtle_kick.cli.common import UserError
 from turtle_kick.config import ConfigError
 
-COMMANDS = ('predict', 'aim', 'build-map', 'plan', 'kick', 'handler', 'demo', 'plot', 'bench')
+COMMANDS = ('predict', 'aim', 'build-map', 'plan', 'kick', 'handler', 'demo', 'plot', 'bench',
+            'calibrate')
 
 
 class _Parser(argparse.ArgumentParser):

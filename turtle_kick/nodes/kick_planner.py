@@ -38,6 +38,7 @@ from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
+from turtle_kick.nodes.shot_logger import ShotLogger
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -65,6 +66,10 @@ PARAMETERS = (
           'capacitor recharges', 's', 0.0, 60.0),
     Param('check_rate', 250.0, 'rate of the lever-settled check while a shot is pending',
           'Hz', 1.0, 2000.0),
+    Param('shot_log_dir', '', 'directory to write one rosbag2 (MCAP) bag per fired shot into; '
+          'empty: no shot log'),
+    Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
+          'the impact go into its shot log', 's', 0.1, 30.0),
 )
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, 'cooldown'}
@@ -96,12 +101,19 @@ class KickPlanner(Node):
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
+        self.shot_logger = (ShotLogger(self, self.p['shot_log_dir'], self.p['shot_log_window'])
+                            if self.p['shot_log_dir'] else None)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
             f'{self.p["bounces"]} bounce(s), cooldown {self.p["cooldown"]:g} s')
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def destroy_node(self):
+        if self.shot_logger is not None:
+            self.shot_logger.close()   # the shot whose window is still open, too
+        super().destroy_node()
 
     # -- sensors -------------------------------------------------------------------------------
     def _finite(self, message, what: str) -> bool:
@@ -193,6 +205,9 @@ class KickPlanner(Node):
         duty = float(np.clip(refined.duty_cycle, 0.0, 1.0))
         self.pub[topics.AIM_YAW].publish(messages.float64(refined.aim_yaw))
         self.pub[topics.DUTY_CYCLE_CMD].publish(messages.float64(duty))
+        if self.shot_logger is not None:   # after the fire: never delays it
+            self.shot_logger.fired(refined, duty, self.lever_angle, self.pending.lever_angle,
+                                   self.potentiometers, self.get_clock().now().nanoseconds)
         self.ready_at = now + self.p['cooldown']
         self._finish(COOLDOWN)
         self._publish_plan(refined, 'fired', f'fired: duty cycle {duty:.4f} at lever '

@@ -14,7 +14,7 @@ duty cycle and lever angle collapses the map to the paper's matrix P of eq. (25)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 import itertools
 import json
@@ -83,6 +83,12 @@ class StaticMap:
     coefficients: np.ndarray            # (n_terms, 9)
     fingerprint: str
     quality: dict
+    correction: dict = field(default_factory=dict)   # a measured correction's record, if any
+
+    @property
+    def base_fingerprint(self) -> str:
+        """The fingerprint of the model-built map this one is (or is a correction of)."""
+        return self.correction.get('base_fingerprint', self.fingerprint)
 
     @cached_property
     def powers(self) -> np.ndarray:
@@ -125,6 +131,7 @@ class StaticMap:
             'fingerprint': self.fingerprint,
             'quality': self.quality,
             **({'model': inputs_info} if inputs_info else {}),
+            **({'correction': self.correction} if self.correction else {}),
         }
 
     def save(self, path, model_info: dict | None = None) -> None:
@@ -149,7 +156,7 @@ def load(path) -> StaticMap:
         upper = np.array([item['upper'] for item in data['inputs']], float)
         coefficients = np.array(data['coefficients'], dtype=float)
         result = StaticMap(form, lower, upper, coefficients, str(data['fingerprint']),
-                           data.get('quality', {}))
+                           data.get('quality', {}), dict(data.get('correction', {})))
     except (KeyError, TypeError, ValueError) as error:
         raise StaticMapError(f'{path}: malformed static map ({error})') from None
     if tuple(names) != INPUTS or coefficients.shape != (len(exponents(form)), len(OUTPUTS)):

@@ -1,0 +1,228 @@
+"""
+Calibration from shot logs: observed flights -> each shot's true q0 -> ball entries and map.
+
+For every shot (:mod:`turtle_kick.shot_log`) the flight estimator
+(:func:`turtle_kick.model.estimation.flight.estimate_flight`) gives the ball state at the first
+kept observation. The map's q0 is the state at the launch, which comes a few milliseconds (the
+command's way to the kicker, the kick itself) after the planner's fire: the logged fire stamp
+cannot place it to better than v x that delay. So the launch is taken where the seen arc, flown
+back (eq. 1), passes closest to the start position the map predicts: a point on the true path,
+so the corrected map's q0 flies the path the cameras saw.
+
+Then (a) :func:`fit_ball` combines per-shot fits of ball entries over the tracks that hold a
+bounce, and (b) :func:`turtle_kick.model.map.correction.correct` fits the map's residual.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from datetime import datetime, timezone
+import json
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.estimation.flight import estimate_flight, EstimationError
+from turtle_kick.model.map.correction import (
+    Correction,
+    correction_fingerprint,
+    rms,
+    velocity_errors,
+)
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.map.static_map import StaticMap
+from turtle_kick.shot_log import ShotRecord
+
+#: Ball entries fitted with --fit ball, where the Ball has them (the drag entries of the air
+#: model included) and the tracks hold a bounce.
+BALL_ENTRIES = ('restitution', 'alpha', 'drag_coefficient', 'lift_coefficient')
+CORRECTION_FORMAT = 'turtle_kick.map_correction'
+
+
+@dataclass(frozen=True)
+class MeasuredShot:
+    """
+    One shot's inputs u (5,), its measured q0 (9,) at the fire and the estimate behind it.
+
+    ``measured`` is in the map's frame: base_link before the robot turned by the aim yaw.
+    """
+
+    record: ShotRecord
+    inputs: np.ndarray
+    measured: np.ndarray
+    estimate: object
+    launch_delay: float      # [s] from the planner's fire to the launch on the seen arc
+
+
+def flown(state, dt, ball: Ball) -> np.ndarray:
+    """The free-flight state (eq. 1, airless) ``dt`` seconds after ``state`` (dt may be < 0)."""
+    q = np.array(state, dtype=float)
+    q[:3] += q[3:6] * dt
+    q[2] -= 0.5 * ball.gravity * dt ** 2
+    q[5] -= ball.gravity * dt
+    return q
+
+
+def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
+    """
+    The state on the arc through ``state`` where it passes closest to ``reference`` (3,), the
+    ball's start position the map predicts, and the time from ``state`` to there (< 0).
+    """
+    def distance(dt):
+        return float(np.sum((flown(state, dt, ball)[:3] - reference) ** 2))
+    dt = minimize_scalar(distance, bounds=(earliest, 0.0), method='bounded',
+                         options={'xatol': 1e-6}).x
+    return flown(state, dt, ball), float(dt)
+
+
+def measure(record: ShotRecord, base: StaticMap, ball: Ball,
+            noise: float = 0.015) -> MeasuredShot:
+    """The measured q0 of one shot; EstimationError says why a track cannot give it."""
+    times = record.observation_times
+    if times.size == 0:
+        raise EstimationError('no ball observations in the log')
+    estimate = estimate_flight(times, record.observation_positions, ball, noise=noise)
+    if estimate.bounces and estimate.bounces[0]['time'] <= estimate.time:
+        raise EstimationError('the track starts after a bounce')
+    predicted = rotate(base.predict(record.inputs), record.aim_yaw)
+    q0, dt = launch_state(estimate.state, predicted[:3], ball, -max(1.0, estimate.time + 0.5))
+    return MeasuredShot(record, record.inputs, rotate(q0, -record.aim_yaw), estimate,
+                        estimate.time + dt)
+
+
+def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None):
+    """(measured shots, {log path: why it was skipped})."""
+    shots, skipped = [], {}
+    for record in records:
+        try:
+            shots.append(measure(record, base, ball))
+        except EstimationError as error:
+            skipped[str(record.path)] = str(error)
+        progress(1)
+    return shots, skipped
+
+
+# -- (a) ball entries --------------------------------------------------------------------------
+def fittable_entries(ball: Ball) -> tuple[str, ...]:
+    names = {f.name for f in fields(ball)}
+    return tuple(name for name in BALL_ENTRIES if name in names)
+
+
+def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
+    """
+    Fit ball entries on every track with a bounce and combine the per-shot values by inverse
+    variance: {entry: {'value', 'std', 'ci95': [lo, hi], 'shots', 'spread'}}. ``spread`` is the
+    standard deviation of the per-shot values (compare with ``std`` x sqrt(shots)).
+    """
+    entries = tuple(entries or fittable_entries(ball))
+    values: dict[str, list] = {name: [] for name in entries}
+    for shot in shots:
+        progress(1)
+        if not shot.estimate.bounces:
+            continue
+        record = shot.record
+        try:
+            fitted = estimate_flight(record.observation_times, record.observation_positions,
+                                     ball, fit_ball=entries)
+        except EstimationError:
+            continue
+        for name, (value, std) in fitted.parameters.items():
+            if name in values and np.isfinite(std) and std > 0:
+                values[name].append((value, std))
+    result = {}
+    for name, pairs in values.items():
+        if not pairs:
+            continue
+        value, std = np.array(pairs).T
+        weights = 1.0 / std ** 2
+        mean = float(np.sum(weights * value) / np.sum(weights))
+        sigma = float(np.sqrt(1.0 / np.sum(weights)))
+        result[name] = {'value': mean, 'std': sigma, 'ci95': [mean - 1.96 * sigma,
+                                                              mean + 1.96 * sigma],
+                        'shots': len(pairs), 'spread': float(np.std(value))}
+    return result
+
+
+def ball_file_text(source_entries: dict, fitted: dict, provenance: dict) -> str:
+    """A ball.yaml with the fitted values and their provenance in the ``source`` of each."""
+    lines = ['# Ball parameters fitted by `turtle-kick calibrate` from '
+             f'{provenance["shots"]} shot log(s) on {provenance["date"]}.',
+             f'# Logs: {", ".join(provenance["logs"])}', 'ball:']
+    for name, entry in source_entries.items():
+        entry = dict(entry)
+        if name in fitted:
+            fit = fitted[name]
+            entry['value'] = round(fit['value'], 6)
+            entry['source'] = (f'fitted by turtle-kick calibrate from {fit["shots"]} bounced '
+                               f'tracks of {provenance["shots"]} shot logs, {provenance["date"]}, '
+                               f'95 % CI [{fit["ci95"][0]:.4f}, {fit["ci95"][1]:.4f}]')
+        lines.append(f'  {name}: ' + json.dumps(entry))
+    return '\n'.join(lines) + '\n'
+
+
+# -- (b) the map -------------------------------------------------------------------------------
+def corrected_map_dict(base: StaticMap, correction: Correction, provenance: dict) -> dict:
+    """The corrected map file's content: a map like any other plus its ``correction`` block."""
+    residual = correction.residual
+    fingerprint = correction_fingerprint(base.fingerprint, residual.coefficients)
+    corrected = correction.corrected
+    data = type(corrected)(corrected.form, corrected.lower, corrected.upper,
+                           corrected.coefficients, fingerprint, base.quality).to_dict()
+    data['correction'] = {
+        'format': CORRECTION_FORMAT, 'base_fingerprint': base.fingerprint,
+        'model': 'q0 = m(u) + R^T [1, s(u)]: ridge on a bias and the scaled inputs',
+        'terms': ['1', *(f's_{name}' for name in ('duty_cycle', 'lever_angle', 'ball_offset_x',
+                                                    'ball_offset_y', 'capacitor_voltage'))],
+        'residual': residual.coefficients.tolist(), 'ridge': residual.ridge,
+        'held_out_velocity_rms': {'before': rms(correction.before),
+                                  'after': rms(correction.after)},
+        **provenance,
+    }
+    return data
+
+
+def provenance(records) -> dict:
+    return {'logs': [str(record.path) for record in records], 'shots': len(records),
+            'date': datetime.now(timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')}
+
+
+def velocity_table(static_map: StaticMap, corrected: StaticMap | None, shots) -> dict:
+    """Per shot: measured and predicted initial velocity before (and after) the correction."""
+    inputs = np.array([shot.inputs for shot in shots])
+    measured = np.array([shot.measured for shot in shots])
+    table = {'measured': measured[:, 3:6], 'before': static_map.predict(inputs)[:, 3:6]}
+    table['error_before'] = velocity_errors(static_map.predict(inputs), measured)
+    if corrected is not None:
+        table['after'] = corrected.predict(inputs)[:, 3:6]
+        table['error_after'] = velocity_errors(corrected.predict(inputs), measured)
+    return table
+
+
+def velocity_figure(table: dict, held_out: np.ndarray | None, path) -> Path:
+    """PNG: measured vs predicted initial velocity per shot, before and after calibration."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    figure = Figure(figsize=(12.0, 5.0), dpi=100, layout='constrained')
+    FigureCanvasAgg(figure)
+    left, right = figure.subplots(1, 2)
+    shots = np.arange(len(table['measured']))
+    for axis, name in zip('xyz', range(3)):
+        line, = left.plot(shots, table['measured'][:, name], 'o', label=f'v{axis} measured')
+        left.plot(shots, table['before'][:, name], 'x', color=line.get_color(),
+                  label=f'v{axis} map')
+        if 'after' in table:
+            left.plot(shots, table['after'][:, name], '+', color=line.get_color(),
+                      label=f'v{axis} corrected map')
+    left.set(xlabel='shot', ylabel='initial velocity [m/s]',
+             title='measured (flight estimate) vs predicted')
+    left.legend(fontsize='small', ncols=3)
+    right.plot(shots, 100 * table['error_before'], 'x', label='map (before)')
+    if 'error_after' in table:
+        right.plot(shots, 100 * table['error_after'], '+', label='corrected map (after)')
+    if held_out is not None:
+        right.plot(shots, 100 * held_out, '.', label='corrected, held out (k-fold)')
+    right.set(xlabel='shot', ylabel='|v predicted - v measured| [cm/s]',
+              title='initial velocity error per shot')
+    right.legend(fontsize='small')
+    figure.savefig(path)
+    return Path(path)
