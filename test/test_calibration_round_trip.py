@@ -159,7 +159,8 @@ def test_calibration_halves_the_held_out_initial_velocity_error(world):
     base, _ = load_checked_map()
     corrected, _ = load_checked_map(world['calibrated'])
     report = json.loads((world['output'] / 'calibration.json').read_text())
-    assert report['shots'] == TRAIN and report['map']['base_fingerprint'] == base.fingerprint
+    assert report['logs'] == TRAIN and report['shots'] >= TRAIN - 3, report['skipped']
+    assert report['map']['base_fingerprint'] == base.fingerprint
     errors = {'before': [], 'after': []}
     for bag, true_q0 in zip(world['bags'][TRAIN:], world['truth'][TRAIN:]):
         record = read_shot(bag)

@@ -16,10 +16,6 @@ from turtle_kick.nodes import messages, topics
 from turtle_kick.planner import predicted_path, ShotPlan
 from turtle_kick.shot_log import ShotRecord, write_shot
 
-#: Observations captured this long before the fire still belong to the shot (clock jitter).
-EARLY = 50_000_000   # ns
-
-
 def _ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
@@ -65,7 +61,8 @@ class ShotLogger:
         self.timer.reset()
 
     def on_observation(self, message) -> None:
-        if self.pending is not None and _ns(message.header.stamp) >= self.pending.fired_at - EARLY:
+        # A frame captured before the fire sees the last ball (its camera frames come late).
+        if self.pending is not None and _ns(message.header.stamp) >= self.pending.fired_at:
             self.observations.append((_ns(message.header.stamp), messages.point_xyz(message.point)))
 
     def on_impact(self, message) -> None:
