@@ -113,6 +113,9 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
     Fit ball entries on every track with a bounce and combine the per-shot values by inverse
     variance: {entry: {'value', 'std', 'ci95': [lo, hi], 'shots', 'spread'}}. ``spread`` is the
     standard deviation of the per-shot values (compare with ``std`` x sqrt(shots)).
+
+    The launch spin and alpha only show together, in the velocity after a bounce, so the spin
+    is held at the one the shot's plan predicted (the map's; a robot's spin is not measured).
     """
     entries = tuple(entries or fittable_entries(ball))
     values: dict[str, list] = {name: [] for name in entries}
@@ -123,11 +126,11 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
         record = shot.record
         try:
             fitted = estimate_flight(record.observation_times, record.observation_positions,
-                                     ball, fit_ball=entries)
+                                     ball, fit_ball=entries, spin=record.planned_state[6:9])
         except EstimationError:
             continue
         for name, (value, std) in fitted.parameters.items():
-            if name in values and np.isfinite(std) and std > 0:
+            if np.isfinite(std) and std > 0:
                 values[name].append((value, std))
     result = {}
     for name, pairs in values.items():

@@ -1,0 +1,149 @@
+"""
+``turtle-kick calibrate`` and the map correction on synthetic shot logs (no ROS).
+
+World: the truth robot ``config/robot_truth_example.yaml`` (kick with the full interaction
+model), seen by the camera model of :mod:`turtle_kick.model.estimation.observations` with its
+default noise, launched a few milliseconds after the logged fire; the planner's model is the
+shipped robot and map.
+"""
+import json
+
+import numpy as np
+import pytest
+from turtle_kick.cli import main
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.estimation.observations import ObservationModel, observe
+from turtle_kick.model.map import correction
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.map.static_map import StaticMapError
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.robot_config import load_robot
+from turtle_kick.shot_log import ShotRecord, write_shot
+from turtle_kick.static_map_file import load_checked_map
+
+FIRED = 1_797_000_000_000_000_000
+BASE, ROBOT = load_checked_map()
+
+
+def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball: Ball = None):
+    """(records, true q0 in the map's frame) of ``count`` shots of the truth robot."""
+    truth = load_robot(robot_file)
+    ball = ball or truth.ball
+    rng = np.random.default_rng(seed)
+    records, true = [], []
+    for i in range(count):
+        u = np.array([rng.uniform(0.55, 1.0), rng.uniform(-0.35, 0.6), rng.uniform(0.0, 0.01),
+                      rng.uniform(-0.005, 0.005), rng.uniform(380.0, 400.0)])
+        yaw, delay = rng.uniform(-0.05, 0.05), rng.uniform(0.002, 0.01)
+        q0 = kick(truth, *u).ball_state
+        track = observe(Trajectory(rotate(q0, yaw), ball), ObservationModel(), rng)
+        fired = FIRED + i * 3_000_000_000
+        records.append(ShotRecord(
+            fired_at=fired, target=np.array([5.0, 0.0, 1.0]), left_volts=2.0, right_volts=2.0,
+            lever_angle=u[1], capacitor_voltage=u[4], ball_offset=u[2:4], lever_angle_cmd=u[1],
+            duty_cycle=u[0], aim_yaw=yaw, planned_state=rotate(BASE.predict(u), yaw),
+            path_times=np.zeros(0), path_positions=np.zeros((0, 3)),
+            observation_stamps=fired + np.round((track.times + delay) * 1e9).astype(np.int64),
+            observation_positions=track.positions, values={}))
+        true.append(q0)
+    return records, np.array(true)
+
+
+@pytest.fixture(scope='module')
+def logs(tmp_path_factory):
+    root = tmp_path_factory.mktemp('logs')
+    records, true = shots(40, seed=3)
+    bags = [write_shot(root, record) for record in records]
+    return bags, records, true
+
+
+def calibrate(capsys, *args):
+    code = main(['calibrate', *map(str, args), '--json'])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if code == 0 else captured.err)
+
+
+def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, tmp_path, capsys):
+    bags, records, true = logs
+    code, result = calibrate(capsys, *bags[:30], '--fit', 'map', '--output', tmp_path)
+    assert code == 0, result
+    corrected, _ = load_checked_map(tmp_path / 'static_map_calibrated.json')
+    assert corrected.base_fingerprint == BASE.fingerprint != corrected.fingerprint
+    assert corrected.correction['shots'] == 30 and len(corrected.correction['logs']) == 30
+    inputs = np.array([r.inputs for r in records[30:]])
+    before = correction.velocity_errors(BASE.predict(inputs), true[30:]).mean()
+    after = correction.velocity_errors(corrected.predict(inputs), true[30:]).mean()
+    assert after <= 0.5 * before, (before, after)
+    held = result['map']['held_out_velocity_rms']
+    assert held['after'] < held['before']
+    assert (tmp_path / 'calibration_velocity.png').stat().st_size > 10_000
+
+
+def test_a_correction_that_does_not_help_is_refused_with_numbers(tmp_path, capsys):
+    # The model robot itself: the base map is already right, a correction can only fit noise.
+    records, _ = shots(16, seed=5, robot_file='robot.yaml')
+    for record in records:
+        write_shot(tmp_path / 'logs', record)
+    code, error = calibrate(capsys, tmp_path / 'logs', '--fit', 'map', '--output',
+                            tmp_path / 'out')
+    assert code == 2 and error.count('\n') == 1
+    assert 'correction refused' in error and 'm/s corrected vs' in error
+    assert not (tmp_path / 'out').exists()
+
+
+def test_the_correction_is_the_maps_own_constant_and_linear_terms():
+    rng = np.random.default_rng(0)
+    inputs = BASE.lower + (BASE.upper - BASE.lower) * rng.uniform(size=(50, 5))
+    residual = correction.Residual(rng.normal(scale=0.1, size=(6, 9)), 0.0)
+    assert np.allclose(correction.apply(BASE, residual).predict(inputs),
+                       residual.predict(BASE, inputs), atol=1e-10)
+
+
+def test_a_known_linear_residual_is_recovered():
+    rng = np.random.default_rng(1)
+    inputs = BASE.lower + (BASE.upper - BASE.lower) * rng.uniform(size=(60, 5))
+    truth = np.zeros((6, 9))
+    truth[:, 3:6] = rng.normal(scale=0.2, size=(6, 3))
+    measured = correction.Residual(truth, 0.0).predict(BASE, inputs)
+    fitted = correction.fit_residual(BASE, inputs, measured, ridge=1e-9)
+    assert np.allclose(fitted.coefficients, truth, atol=1e-6)
+
+
+def test_an_edited_correction_is_refused(logs, tmp_path, capsys):
+    bags, _, _ = logs
+    assert calibrate(capsys, *bags[:20], '--fit', 'map', '--output', tmp_path)[0] == 0
+    path = tmp_path / 'static_map_calibrated.json'
+    data = json.loads(path.read_text())
+    data['correction']['residual'][0][3] += 0.1
+    path.write_text(json.dumps(data))
+    with pytest.raises(StaticMapError, match='does not match its correction'):
+        load_checked_map(path)
+    code, error = calibrate(capsys, *bags[:20], '--map-file', path, '--output', tmp_path)
+    assert code == 2 and 'does not match its correction' in error
+
+
+def test_the_ball_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
+    softer = Ball(restitution=0.78)
+    records, _ = shots(12, seed=7, ball=softer)
+    for record in records:
+        write_shot(tmp_path / 'logs', record)
+    code, result = calibrate(capsys, tmp_path / 'logs', '--fit', 'ball', '--output',
+                             tmp_path / 'out')
+    assert code == 0, result
+    fit = result['ball']['fitted']['restitution']
+    assert fit['ci95'][0] - 0.01 <= 0.78 <= fit['ci95'][1] + 0.01, fit
+    text = (tmp_path / 'out' / 'ball_calibrated.yaml').read_text()
+    assert 'fitted by turtle-kick calibrate' in text
+    assert load_robot('robot.yaml', tmp_path / 'out' / 'ball_calibrated.yaml').ball.restitution \
+        == pytest.approx(fit['value'], abs=1e-6)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['nowhere', '--output', 'x'], 'no such shot log'),
+    (['.', '--output', 'x', '--folds', '1'], '--folds must be at least 2'),
+])
+def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    code, error = calibrate(capsys, *args)
+    assert code == 2 and message in error and error.count('\n') == 1
