@@ -23,9 +23,13 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <!-- shot logs (rosbag2, MCAP): rosbags is on PyPI, not in apt; rosdep installs it with pip -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <!-- the independent MCAP reader the shot-log tests read the bags back with -->
+  <test_depend>python3-mcap-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

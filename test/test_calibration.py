@@ -27,7 +27,7 @@ BASE, ROBOT = load_checked_map()
 
 
 def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball: Ball = None):
-    """(records, true q0 in the map's frame) of ``count`` shots of the truth robot."""
+    """Return (records, true q0 in the map's frame) of ``count`` shots of the truth robot."""
     truth = load_robot(robot_file)
     ball = ball or truth.ball
     rng = np.random.default_rng(seed)

@@ -18,14 +18,13 @@ import tempfile
 
 import numpy as np
 import pytest
+from ros_harness import FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot, start, stop_all
 from turtle_kick.cli import main as cli_main
 from turtle_kick.config import config_dir
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.nodes import topics
 from turtle_kick.shot_log import find_shots, read_shot, TOPICS
 from turtle_kick.static_map_file import load_checked_map
-
-from ros_harness import FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot, start, stop_all
 
 pytest.importorskip('mcap')
 TRUTH = config_dir() / 'robot_truth_example.yaml'
@@ -36,7 +35,7 @@ PLANNER = {**FAST_PLANNER, 'shot_log_window': 1.0, 'cooldown': 0.9}
 
 
 def _targets(seed: int = 12) -> list[tuple]:
-    """The paper's 12 and 28 more over the same region, shuffled."""
+    """Return the paper's 12 targets and 28 more over the same region, shuffled."""
     rng = np.random.default_rng(seed)
     extra = [(float(x), float(y), float(z)) for x, y, z in zip(
         rng.uniform(3.5, 6.5, SHOTS - 12), rng.uniform(-0.3, 0.3, SHOTS - 12),

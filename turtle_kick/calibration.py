@@ -30,7 +30,7 @@ from turtle_kick.model.map.correction import (
     velocity_errors,
 )
 from turtle_kick.model.map.inversion import rotate
-from turtle_kick.model.map.static_map import StaticMap
+from turtle_kick.model.map.static_map import INPUTS, StaticMap
 from turtle_kick.shot_log import ShotRecord
 
 #: Ball entries fitted with --fit ball, where the Ball has them (the drag entries of the air
@@ -55,7 +55,7 @@ class MeasuredShot:
 
 
 def flown(state, dt, ball: Ball) -> np.ndarray:
-    """The free-flight state (eq. 1, airless) ``dt`` seconds after ``state`` (dt may be < 0)."""
+    """Return the free-flight state (eq. 1, airless) ``dt`` s after ``state`` (dt may be < 0)."""
     q = np.array(state, dtype=float)
     q[:3] += q[3:6] * dt
     q[2] -= 0.5 * ball.gravity * dt ** 2
@@ -65,8 +65,10 @@ def flown(state, dt, ball: Ball) -> np.ndarray:
 
 def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
     """
-    The state on the arc through ``state`` where it passes closest to ``reference`` (3,), the
-    ball's start position the map predicts, and the time from ``state`` to there (< 0).
+    Return the state on the arc through ``state`` closest to ``reference``, and the time to it.
+
+    ``reference`` (3,) is the ball's start position the map predicts; the time from ``state``
+    to the returned state is < 0.
     """
     def distance(dt):
         return float(np.sum((flown(state, dt, ball)[:3] - reference) ** 2))
@@ -77,7 +79,7 @@ def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
 
 def measure(record: ShotRecord, base: StaticMap, ball: Ball,
             noise: float = 0.015) -> MeasuredShot:
-    """The measured q0 of one shot; EstimationError says why a track cannot give it."""
+    """Measure the q0 of one shot; EstimationError says why a track cannot give it."""
     times = record.observation_times
     if times.size == 0:
         raise EstimationError('no ball observations in the log')
@@ -110,8 +112,9 @@ def fittable_entries(ball: Ball) -> tuple[str, ...]:
 
 def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
     """
-    Fit ball entries on every track with a bounce and combine the per-shot values by inverse
-    variance: {entry: {'value', 'std', 'ci95': [lo, hi], 'shots', 'spread'}}. ``spread`` is the
+    Fit ball entries on every track with a bounce, combining the shots by inverse variance.
+
+    Returns {entry: {'value', 'std', 'ci95': [lo, hi], 'shots', 'spread'}}; ``spread`` is the
     standard deviation of the per-shot values (compare with ``std`` x sqrt(shots)).
 
     The launch spin and alpha only show together, in the velocity after a bounce, so the spin
@@ -147,7 +150,7 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
 
 
 def ball_file_text(source_entries: dict, fitted: dict, provenance: dict) -> str:
-    """A ball.yaml with the fitted values and their provenance in the ``source`` of each."""
+    """Return a ball.yaml with the fitted values, their provenance in each ``source``."""
     lines = ['# Ball parameters fitted by `turtle-kick calibrate` from '
              f'{provenance["shots"]} shot log(s) on {provenance["date"]}.',
              f'# Logs: {", ".join(provenance["logs"])}', 'ball:']
@@ -165,7 +168,7 @@ def ball_file_text(source_entries: dict, fitted: dict, provenance: dict) -> str:
 
 # -- (b) the map -------------------------------------------------------------------------------
 def corrected_map_dict(base: StaticMap, correction: Correction, provenance: dict) -> dict:
-    """The corrected map file's content: a map like any other plus its ``correction`` block."""
+    """Return the corrected map file's content: a map plus its ``correction`` block."""
     residual = correction.residual
     fingerprint = correction_fingerprint(base.fingerprint, residual.coefficients)
     corrected = correction.corrected
@@ -174,8 +177,7 @@ def corrected_map_dict(base: StaticMap, correction: Correction, provenance: dict
     data['correction'] = {
         'format': CORRECTION_FORMAT, 'base_fingerprint': base.fingerprint,
         'model': 'q0 = m(u) + R^T [1, s(u)]: ridge on a bias and the scaled inputs',
-        'terms': ['1', *(f's_{name}' for name in ('duty_cycle', 'lever_angle', 'ball_offset_x',
-                                                    'ball_offset_y', 'capacitor_voltage'))],
+        'terms': ['1', *(f's_{name}' for name in INPUTS)],
         'residual': residual.coefficients.tolist(), 'ridge': residual.ridge,
         'held_out_velocity_rms': {'before': rms(correction.before),
                                   'after': rms(correction.after)},

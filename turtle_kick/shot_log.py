@@ -102,7 +102,7 @@ class ShotRecord:
 
     @property
     def inputs(self) -> np.ndarray:
-        """The map's inputs u (5,): duty cycle, lever angle, ball offset x, y, voltage."""
+        """Return the map's inputs u (5,): duty cycle, lever angle, ball offset x, y, voltage."""
         return np.array([self.duty_cycle, self.lever_angle, *self.ball_offset,
                          self.capacitor_voltage], dtype=float)
 
@@ -114,8 +114,8 @@ class ShotRecord:
 
 # -- writing -----------------------------------------------------------------------------------
 def _stamp(ns: int):
-    return TYPESTORE.types['builtin_interfaces/msg/Time'](sec=int(ns // 1_000_000_000),
-                                                         nanosec=int(ns % 1_000_000_000))
+    seconds, nanoseconds = divmod(int(ns), 1_000_000_000)
+    return TYPESTORE.types['builtin_interfaces/msg/Time'](sec=seconds, nanosec=nanoseconds)
 
 
 def _header(ns: int, frame_id: str):
@@ -189,7 +189,7 @@ def _messages(record: ShotRecord):
 
 
 def bag_name(record: ShotRecord) -> str:
-    """A sortable, unique directory name for the shot: the UTC time of the fire."""
+    """Return a sortable, unique directory name for the shot: the UTC time of the fire."""
     when = datetime.fromtimestamp(record.fired_at * 1e-9, tz=timezone.utc)
     return f'shot_{when:%Y%m%d_%H%M%S}_{record.fired_at % 1_000_000_000:09d}'
 
@@ -228,7 +228,7 @@ def _ns(stamp) -> int:
 
 
 def _contract_name(topic: str) -> str | None:
-    """The contract's name of an absolute topic in any namespace, or None for another topic."""
+    """Return the contract's name of a topic in any namespace (None: not a shot topic)."""
     for name in TOPICS:
         if topic == name or topic.endswith('/' + name):
             return name

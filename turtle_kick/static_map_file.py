@@ -63,15 +63,18 @@ def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml', 
         check_correction(path, loaded)
     if loaded.base_fingerprint != expected:
         raise static_map.StaticMapError(
-            f'{path}: built from other model parameters (fingerprint {loaded.base_fingerprint}, the '
+            f'{path}: built from other model parameters (fingerprint '
+            f'{loaded.base_fingerprint}, the '
             f'loaded parameters give {expected}); rebuild it with `turtle-kick build-map`')
     return loaded, robot
 
 
 def check_correction(path, loaded: static_map.StaticMap) -> None:
     """
-    Check a corrected map (``turtle-kick calibrate``): its fingerprint must be its base's plus
-    the hash of the correction it records, so a hand-edited correction is refused.
+    Check a corrected map (``turtle-kick calibrate``) against the correction it records.
+
+    Its fingerprint must be its base's plus the hash of that correction, so a hand-edited
+    correction is refused.
     """
     correction = loaded.correction
     try:

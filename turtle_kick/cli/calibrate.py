@@ -93,8 +93,7 @@ def run(args) -> None:
                         f'map (its base: {base.correction.get("base_fingerprint")})')
     records = _records(args.logs)
     with tqdm(total=len(records), unit='shot', desc='estimating', disable=None) as bar:
-        shots, skipped = calibration.measure_all(records, base, robot.ball,
-                                                     progress=bar.update)
+        shots, skipped = calibration.measure_all(records, base, robot.ball, bar.update)
     if not shots:
         raise UserError(f'none of the {len(records)} logged shots gives an initial state: '
                         + '; '.join(sorted(set(skipped.values()))))

@@ -16,6 +16,7 @@ from turtle_kick.nodes import messages, topics
 from turtle_kick.planner import predicted_path, ShotPlan
 from turtle_kick.shot_log import ShotRecord, write_shot
 
+
 def _ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
@@ -36,7 +37,7 @@ class ShotLogger:
 
     def fired(self, plan: ShotPlan, duty: float, lever_angle: float, lever_angle_cmd: float,
               potentiometers, fired_at: int) -> None:
-        """Start the record of a shot just fired (closing the window of the previous one)."""
+        """Begin the record of a shot just fired, closing the window of the previous one."""
         self.close_window()
         node = self.node
         values = {'phase': 'fired', 'status': plan.status, 'bounces': plan.bounces,
@@ -62,8 +63,9 @@ class ShotLogger:
 
     def on_observation(self, message) -> None:
         # A frame captured before the fire sees the last ball (its camera frames come late).
-        if self.pending is not None and _ns(message.header.stamp) >= self.pending.fired_at:
-            self.observations.append((_ns(message.header.stamp), messages.point_xyz(message.point)))
+        captured = _ns(message.header.stamp)
+        if self.pending is not None and captured >= self.pending.fired_at:
+            self.observations.append((captured, messages.point_xyz(message.point)))
 
     def on_impact(self, message) -> None:
         if self.pending is not None:

@@ -38,7 +38,7 @@ class Residual:
     ridge: float
 
     def predict(self, static_map: StaticMap, inputs) -> np.ndarray:
-        """The corrected map at inputs (..., 5): (..., 9)."""
+        """Return the corrected map at inputs (..., 5): (..., 9)."""
         return static_map.predict(inputs) + _features(static_map, inputs) @ self.coefficients
 
 
@@ -67,7 +67,8 @@ def fit_residual(static_map: StaticMap, inputs, measured, ridge: float,
 
 def velocity_errors(predicted, measured) -> np.ndarray:
     """|v predicted - v measured| per shot (N,) [m/s]."""
-    return np.linalg.norm(np.asarray(predicted)[..., 3:6] - np.asarray(measured)[..., 3:6], axis=-1)
+    difference = np.asarray(predicted)[..., 3:6] - np.asarray(measured)[..., 3:6]
+    return np.linalg.norm(difference, axis=-1)
 
 
 def folds(count: int, k: int, seed: int = 0) -> list[np.ndarray]:
@@ -79,8 +80,9 @@ def folds(count: int, k: int, seed: int = 0) -> list[np.ndarray]:
 def cross_validate(static_map: StaticMap, inputs, measured, ridge: float, k: int = 5,
                    components=POSITION_VELOCITY, seed: int = 0) -> dict:
     """
-    k-fold cross-validation: every shot's velocity error before and after the correction fitted
-    to the other folds. Returns {'before': (N,), 'after': (N,)} [m/s].
+    Cross-validate k-fold: each shot's velocity error before and after the correction.
+
+    The correction is fitted to the other folds. Returns {'before': (N,), 'after': (N,)} [m/s].
     """
     inputs, measured = np.asarray(inputs, dtype=float), np.asarray(measured, dtype=float)
     before = velocity_errors(static_map.predict(inputs), measured)
@@ -138,8 +140,9 @@ def correct(static_map: StaticMap, inputs, measured, k: int = 5,
 
 def apply(static_map: StaticMap, residual: Residual) -> StaticMap:
     """
-    The map with the residual added to its constant and linear terms (exactly equal to
-    :meth:`Residual.predict`).
+    Return the map with the residual added to its constant and linear terms.
+
+    The result predicts exactly what :meth:`Residual.predict` does.
     """
     powers = static_map.powers
     coefficients = static_map.coefficients.copy()
@@ -152,7 +155,7 @@ def apply(static_map: StaticMap, residual: Residual) -> StaticMap:
 
 
 def correction_fingerprint(base_fingerprint: str, residual: np.ndarray) -> str:
-    """The corrected map's fingerprint: its base's, + a hash of the correction."""
+    """Return the corrected map's fingerprint: its base's + a hash of the correction."""
     digest = hashlib.sha256(base_fingerprint.encode() + np.ascontiguousarray(
         residual, dtype='<f8').tobytes()).hexdigest()[:8]
     return f'{base_fingerprint}+cal-{digest}'
