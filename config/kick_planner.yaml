@@ -17,3 +17,5 @@
     settle_timeout: 1.0       # s: abort the shot if the lever has not settled by then
     cooldown: 2.0             # s: targets rejected after a fire while the capacitor recharges
     check_rate: 250.0         # Hz: lever-settled check while a shot is pending
+    shot_log_dir: ""          # directory for one rosbag2 (MCAP) bag per fired shot; empty: none
+    shot_log_window: 1.5      # s after a fire of observations (and impact) in its shot log
