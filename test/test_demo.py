@@ -106,3 +106,14 @@ def test_dds_stays_on_this_machine_and_on_a_domain_of_its_own(monkeypatch):
         assert log_dir.is_dir() and os.environ['ROS_LOG_DIR'] == str(log_dir)
     finally:
         log_dir.rmdir()
+
+
+def test_every_fired_shot_is_logged_to_a_bag(runs):
+    from turtle_kick.shot_log import find_shots, read_shot
+    shots = os.path.join(os.path.dirname(runs[0]['files']['summary']), 'shots')
+    for name in SETTINGS:
+        fired = sum(t['impacts'] for t in runs[0]['settings'][name]['targets'])
+        bags = find_shots([os.path.join(shots, name)])
+        assert len(bags) == fired == 12 * SHOTS
+        record = read_shot(bags[0])
+        assert record.observation_times.size > 0 and record.impact is not None
