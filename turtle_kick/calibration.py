@@ -35,7 +35,13 @@ from turtle_kick.shot_log import ShotRecord
 
 #: Ball entries fitted with --fit ball, where the Ball has them (the drag entries of the air
 #: model included) and the tracks hold a bounce.
-BALL_ENTRIES = ('restitution', 'alpha', 'drag_coefficient', 'lift_coefficient')
+BALL_ENTRIES = ('restitution', 'drag_coefficient', 'lift_coefficient')
+#: Entries no track of an unknown launch spin can determine, and why.
+NOT_IDENTIFIABLE = {
+    'alpha': 'alpha and the launch spin only show together, in the velocity after the first '
+             'bounce (eq. 12; later grip bounces keep it): without a measured spin a track '
+             'cannot tell them apart (holding the spin at the planned one biased alpha by '
+             '0.6 % on the truth robot, its CI excluding the true value)'}
 CORRECTION_FORMAT = 'turtle_kick.map_correction'
 
 
@@ -115,10 +121,8 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
     Fit ball entries on every track with a bounce, combining the shots by inverse variance.
 
     Returns {entry: {'value', 'std', 'ci95': [lo, hi], 'shots', 'spread'}}; ``spread`` is the
-    standard deviation of the per-shot values (compare with ``std`` x sqrt(shots)).
-
-    The launch spin and alpha only show together, in the velocity after a bounce, so the spin
-    is held at the one the shot's plan predicted (the map's; a robot's spin is not measured).
+    standard deviation of the per-shot values (compare with ``std`` x sqrt(shots)). The launch
+    spin is fitted with them (:data:`NOT_IDENTIFIABLE`).
     """
     entries = tuple(entries or fittable_entries(ball))
     values: dict[str, list] = {name: [] for name in entries}
@@ -129,7 +133,7 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
         record = shot.record
         try:
             fitted = estimate_flight(record.observation_times, record.observation_positions,
-                                     ball, fit_ball=entries, spin=record.planned_state[6:9])
+                                     ball, fit_ball=entries)
         except EstimationError:
             continue
         for name, (value, std) in fitted.parameters.items():

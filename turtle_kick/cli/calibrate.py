@@ -73,11 +73,15 @@ def _map_part(base, shots, folds: int, provenance: dict):
 def _ball_part(shots, ball, ball_config: str, provenance: dict):
     with tqdm(total=len(shots), unit='shot', desc='fitting the ball', disable=None) as bar:
         fitted = calibration.fit_ball(shots, ball, progress=bar.update)
+    not_fitted = {name: why for name, why in calibration.NOT_IDENTIFIABLE.items()
+                  if name not in fitted}
     if not fitted:
-        return None, {'fitted': {}, 'reason': 'no track holds a bounce the estimator could fit '
-                                              'the ball entries over'}
+        return None, {'fitted': {}, 'not_fitted': not_fitted,
+                      'reason': 'no track holds a bounce the estimator could fit the ball '
+                                'entries over'}
     entries = read_yaml(resolve(ball_config))['ball']
-    return calibration.ball_file_text(entries, fitted, provenance), {'fitted': fitted}
+    return (calibration.ball_file_text(entries, fitted, provenance),
+            {'fitted': fitted, 'not_fitted': not_fitted})
 
 
 def run(args) -> None:
@@ -140,5 +144,7 @@ def _text(result: dict) -> str:
                   f'{f["ci95"][1]:.4f}, {f["shots"]} tracks)' for name, f in fitted.items()]
         if not fitted:
             lines.append(f'ball: not fitted ({result["ball"]["reason"]})')
+        lines += [f'ball: {name} not fitted: {why}'
+                  for name, why in result['ball']['not_fitted'].items()]
     lines += [f'wrote {path}' for path in result['outputs']]
     return '\n'.join(lines)
