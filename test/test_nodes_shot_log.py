@@ -1,0 +1,54 @@
+"""
+kick_planner's shot log over real DDS, with stand-in hardware.
+
+One bag per fire with what was fired, the open shot written at SIGINT, and a directory it cannot
+write to costs the log only.
+"""
+import numpy as np
+from ros_harness import BALL, FakeHardware, FAST_PLANNER, fires_once, RosTestNode, start, stop_all
+from turtle_kick.nodes import topics
+from turtle_kick.shot_log import find_shots, read_shot
+
+NAMESPACE = '/shot_log'
+
+
+def run(shot_log_dir, shots: int = 2) -> list[float]:
+    """Fire ``shots`` times; returns the fired duty cycles (the planner is stopped after)."""
+    planner = start('kick_planner', NAMESPACE, **FAST_PLANNER, shot_log_dir=str(shot_log_dir),
+                    shot_log_window=30.0)
+    ros = RosTestNode('shot_log_test')
+    hardware = None
+    try:
+        planner.wait_ready()
+        hardware = FakeHardware(ros, NAMESPACE, BALL)
+        ros.record(NAMESPACE, topics.DUTY_CYCLE_CMD)
+        ros.handshake(NAMESPACE, sensors=True)
+        ros.wait_for_publishers(NAMESPACE, topics.DUTY_CYCLE_CMD)
+        for x in np.linspace(3.5, 5.5, shots):
+            fires_once(ros, NAMESPACE, (float(x), 0.0, 1.0))
+        duties = [m.data for m in ros.received(NAMESPACE, topics.DUTY_CYCLE_CMD)]
+    finally:
+        if hardware is not None:
+            hardware.close()
+        ros.close()
+        codes = stop_all([planner])
+    assert set(codes.values()) == {0}, codes
+    return duties
+
+
+def test_one_bag_per_fire_the_last_written_at_sigint(tmp_path):
+    duties = run(tmp_path / 'logs')
+    # A 30 s window: the first bag closes at the second fire, the second only at SIGINT.
+    records = [read_shot(bag) for bag in find_shots([tmp_path / 'logs'])]
+    assert [r.duty_cycle for r in records] == duties
+    assert [tuple(r.target) for r in records] == [(3.5, 0.0, 1.0), (5.5, 0.0, 1.0)]
+    for record in records:
+        assert record.observation_times.size == 0 and record.impact is None
+        assert record.values['phase'] == 'fired' and record.path_positions.shape[0] > 10
+
+
+def test_a_directory_it_cannot_write_costs_only_the_log(tmp_path):
+    blocked = tmp_path / 'a_file'
+    blocked.write_text('not a directory')
+    assert len(run(blocked)) == 2
+    assert blocked.read_text() == 'not a directory'
