@@ -10,9 +10,11 @@ import json
 
 import numpy as np
 import pytest
+from turtle_kick.calibration import measure
 from turtle_kick.cli import main
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.estimation.flight import EstimationError
 from turtle_kick.model.estimation.observations import ObservationModel, observe
 from turtle_kick.model.map import correction
 from turtle_kick.model.map.inversion import rotate
@@ -147,3 +149,14 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, monkeypatch, ar
     monkeypatch.chdir(tmp_path)
     code, error = calibrate(capsys, *args)
     assert code == 2 and message in error and error.count('\n') == 1
+
+
+def test_a_track_that_starts_after_a_bounce_gives_no_launch_state():
+    records, true = shots(1, seed=11)
+    record = records[0]
+    bounce = float(Trajectory(true[0], ROBOT.ball).first_impact_time)
+    late = record.observation_times > bounce + 0.05
+    record.observation_stamps = record.observation_stamps[late]
+    record.observation_positions = record.observation_positions[late]
+    with pytest.raises(EstimationError, match='does not begin on the flight from the kicker'):
+        measure(record, BASE, ROBOT.ball)

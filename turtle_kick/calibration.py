@@ -43,12 +43,14 @@ NOT_IDENTIFIABLE = {
              'cannot tell them apart (holding the spin at the planned one biased alpha by '
              '0.6 % on the truth robot, its CI excluding the true value)'}
 CORRECTION_FORMAT = 'turtle_kick.map_correction'
+#: Farthest the seen arc, flown back, may pass from the start position the map predicts [m].
+MAX_LAUNCH_DISTANCE = 0.15
 
 
 @dataclass(frozen=True)
 class MeasuredShot:
     """
-    One shot's inputs u (5,), its measured q0 (9,) at the fire and the estimate behind it.
+    One shot's inputs u (5,), its measured q0 (9,) at the launch and the estimate behind it.
 
     ``measured`` is in the map's frame: base_link before the robot turned by the aim yaw.
     """
@@ -90,16 +92,19 @@ def measure(record: ShotRecord, base: StaticMap, ball: Ball,
     if times.size == 0:
         raise EstimationError('no ball observations in the log')
     estimate = estimate_flight(times, record.observation_positions, ball, noise=noise)
-    if estimate.bounces and estimate.bounces[0]['time'] <= estimate.time:
-        raise EstimationError('the track starts after a bounce')
     predicted = rotate(base.predict(record.inputs), record.aim_yaw)
     q0, dt = launch_state(estimate.state, predicted[:3], ball, -max(1.0, estimate.time + 0.5))
+    miss = float(np.linalg.norm(q0[:3] - predicted[:3]))
+    if miss > MAX_LAUNCH_DISTANCE:
+        raise EstimationError(f'the seen arc, flown back, passes {miss:.2f} m from where the '
+                              'ball starts: the track does not begin on the flight from the '
+                              'kicker (it starts after a bounce, or is another ball)')
     return MeasuredShot(record, record.inputs, rotate(q0, -record.aim_yaw), estimate,
                         estimate.time + dt)
 
 
 def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None):
-    """(measured shots, {log path: why it was skipped})."""
+    """Measure every record: (measured shots, {log path: why it was skipped})."""
     shots, skipped = [], {}
     for record in records:
         try:
