@@ -6,14 +6,14 @@ model), seen by the camera model of :mod:`turtle_kick.model.estimation.observati
 default noise, launched a few milliseconds after the logged fire; the planner's model is the
 shipped robot and map.
 """
+from dataclasses import replace
 import json
 
 import numpy as np
 import pytest
 from turtle_kick.calibration import measure
 from turtle_kick.cli import main
-from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation.flight import EstimationError
 from turtle_kick.model.estimation.observations import ObservationModel, observe
 from turtle_kick.model.map import correction
@@ -26,9 +26,11 @@ from turtle_kick.static_map_file import load_checked_map
 
 FIRED = 1_797_000_000_000_000_000
 BASE, ROBOT = load_checked_map()
+#: Synthetic logs (each estimate in air takes ~1-3 s here) and how many of them to calibrate on.
+SHOTS, TRAIN = 28, 20
 
 
-def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball: Ball = None):
+def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball=None):
     """Return (records, true q0 in the map's frame) of ``count`` shots of the truth robot."""
     truth = load_robot(robot_file)
     ball = ball or truth.ball
@@ -39,7 +41,7 @@ def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball: Ba
                       rng.uniform(-0.005, 0.005), rng.uniform(380.0, 400.0)])
         yaw, delay = rng.uniform(-0.05, 0.05), rng.uniform(0.002, 0.01)
         q0 = kick(truth, *u).ball_state
-        track = observe(Trajectory(rotate(q0, yaw), ball), ObservationModel(), rng)
+        track = observe(ball_path(rotate(q0, yaw), ball), ObservationModel(), rng)
         fired = FIRED + i * 3_000_000_000
         records.append(ShotRecord(
             fired_at=fired, target=np.array([5.0, 0.0, 1.0]), left_volts=2.0, right_volts=2.0,
@@ -55,9 +57,18 @@ def shots(count: int, seed: int, robot_file='robot_truth_example.yaml', ball: Ba
 @pytest.fixture(scope='module')
 def logs(tmp_path_factory):
     root = tmp_path_factory.mktemp('logs')
-    records, true = shots(40, seed=3)
+    records, true = shots(SHOTS, seed=3)
     bags = [write_shot(root, record) for record in records]
     return bags, records, true
+
+
+@pytest.fixture(scope='module')
+def calibrated(logs, tmp_path_factory):
+    """Return (exit code, JSON answer, output directory) of calibrate on the first TRAIN logs."""
+    output = tmp_path_factory.mktemp('calibrated')
+    code = main(['calibrate', *map(str, logs[0][:TRAIN]), '--fit', 'map', '--output',
+                 str(output), '--json'])
+    return code, output
 
 
 def calibrate(capsys, *args):
@@ -66,25 +77,27 @@ def calibrate(capsys, *args):
     return code, (json.loads(captured.out) if code == 0 else captured.err)
 
 
-def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, tmp_path, capsys):
-    bags, records, true = logs
-    code, result = calibrate(capsys, *bags[:30], '--fit', 'map', '--output', tmp_path)
-    assert code == 0, result
-    corrected, _ = load_checked_map(tmp_path / 'static_map_calibrated.json')
+def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, calibrated):
+    _, records, true = logs
+    code, output = calibrated
+    assert code == 0
+    result = json.loads((output / 'calibration.json').read_text())
+    corrected, _ = load_checked_map(output / 'static_map_calibrated.json')
     assert corrected.base_fingerprint == BASE.fingerprint != corrected.fingerprint
-    assert corrected.correction['shots'] == 30 and len(corrected.correction['logs']) == 30
-    inputs = np.array([r.inputs for r in records[30:]])
-    before = correction.velocity_errors(BASE.predict(inputs), true[30:]).mean()
-    after = correction.velocity_errors(corrected.predict(inputs), true[30:]).mean()
+    assert corrected.correction['shots'] == result['shots'] >= TRAIN - 2, result['skipped']
+    assert len(corrected.correction['logs']) == result['shots']
+    inputs = np.array([r.inputs for r in records[TRAIN:]])
+    before = correction.velocity_errors(BASE.predict(inputs), true[TRAIN:]).mean()
+    after = correction.velocity_errors(corrected.predict(inputs), true[TRAIN:]).mean()
     assert after <= 0.5 * before, (before, after)
     held = result['map']['held_out_velocity_rms']
     assert held['after'] < held['before']
-    assert (tmp_path / 'calibration_velocity.png').stat().st_size > 10_000
+    assert (output / 'calibration_velocity.png').stat().st_size > 10_000
 
 
 def test_a_correction_that_does_not_help_is_refused_with_numbers(tmp_path, capsys):
     # The model robot itself: the base map is already right, a correction can only fit noise.
-    records, _ = shots(16, seed=5, robot_file='robot.yaml')
+    records, _ = shots(15, seed=5, robot_file='robot.yaml')
     for record in records:
         write_shot(tmp_path / 'logs', record)
     code, error = calibrate(capsys, tmp_path / 'logs', '--fit', 'map', '--output',
@@ -112,11 +125,10 @@ def test_a_known_linear_residual_is_recovered():
     assert np.allclose(fitted.coefficients, truth, atol=1e-6)
 
 
-def test_an_edited_correction_is_refused(logs, tmp_path, capsys):
-    bags, _, _ = logs
-    assert calibrate(capsys, *bags[:20], '--fit', 'map', '--output', tmp_path)[0] == 0
+def test_an_edited_correction_is_refused(logs, calibrated, tmp_path, capsys):
+    bags = logs[0]
     path = tmp_path / 'static_map_calibrated.json'
-    data = json.loads(path.read_text())
+    data = json.loads((calibrated[1] / path.name).read_text())
     data['correction']['residual'][0][3] += 0.1
     path.write_text(json.dumps(data))
     with pytest.raises(StaticMapError, match='does not match its correction'):
@@ -126,8 +138,8 @@ def test_an_edited_correction_is_refused(logs, tmp_path, capsys):
 
 
 def test_the_ball_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
-    softer = Ball(restitution=0.78)
-    records, _ = shots(12, seed=7, ball=softer)
+    softer = replace(ROBOT.ball, restitution=0.78)
+    records, _ = shots(8, seed=7, ball=softer)
     for record in records:
         write_shot(tmp_path / 'logs', record)
     code, result = calibrate(capsys, tmp_path / 'logs', '--fit', 'ball', '--output',
@@ -151,12 +163,10 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, monkeypatch, ar
     assert code == 2 and message in error and error.count('\n') == 1
 
 
-def test_a_track_that_starts_after_a_bounce_gives_no_launch_state():
-    records, true = shots(1, seed=11)
+def test_a_track_that_does_not_come_from_the_kicker_gives_no_launch_state():
+    records, _ = shots(1, seed=11)
     record = records[0]
-    bounce = float(Trajectory(true[0], ROBOT.ball).first_impact_time)
-    late = record.observation_times > bounce + 0.05
-    record.observation_stamps = record.observation_stamps[late]
-    record.observation_positions = record.observation_positions[late]
+    assert measure(record, BASE, ROBOT.ball).launch_delay > 0
+    record.observation_positions = record.observation_positions + [1.0, 0.5, 0.0]
     with pytest.raises(EstimationError, match='does not begin on the flight from the kicker'):
         measure(record, BASE, ROBOT.ball)

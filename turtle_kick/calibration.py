@@ -20,8 +20,9 @@ import json
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
-from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball import air, Ball
 from turtle_kick.model.estimation.flight import estimate_flight, EstimationError
 from turtle_kick.model.map.correction import (
     Correction,
@@ -33,9 +34,9 @@ from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.map.static_map import INPUTS, StaticMap
 from turtle_kick.shot_log import ShotRecord
 
-#: Ball entries fitted with --fit ball, where the Ball has them (the drag entries of the air
-#: model included) and the tracks hold a bounce.
-BALL_ENTRIES = ('restitution', 'drag_coefficient', 'lift_coefficient')
+#: Ball entries fitted with --fit ball: the restitution from tracks with a bounce, and in air the
+#: drag below the crisis (all the speeds of a kick, 6-12 m/s, are below its 17 m/s).
+BALL_ENTRIES = ('restitution', 'drag_coefficient_subcritical')
 #: Entries no track of an unknown launch spin can determine, and why.
 NOT_IDENTIFIABLE = {
     'alpha': 'alpha and the launch spin only show together, in the velocity after the first '
@@ -45,6 +46,9 @@ NOT_IDENTIFIABLE = {
 CORRECTION_FORMAT = 'turtle_kick.map_correction'
 #: Farthest the seen arc, flown back, may pass from the start position the map predicts [m].
 MAX_LAUNCH_DISTANCE = 0.15
+#: Largest residual rms of a flight estimate taken, in observation noises: a worse fit (a local
+#: optimum of the air model's fit, a second ball) gives a state metres per second off.
+MAX_RESIDUAL_NOISE = 2.0
 
 
 @dataclass(frozen=True)
@@ -62,13 +66,37 @@ class MeasuredShot:
     launch_delay: float      # [s] from the planner's fire to the launch on the seen arc
 
 
-def flown(state, dt, ball: Ball) -> np.ndarray:
-    """Return the free-flight state (eq. 1, airless) ``dt`` s after ``state`` (dt may be < 0)."""
+def flown_back(state, earliest: float, ball: Ball):
+    """
+    Return the free flight through ``state`` as a function of the time dt in [earliest, 0].
+
+    Airless, the closed form of eq. 1; in air (drag, lift, spin decay of
+    :mod:`turtle_kick.model.ball.air`) the flight integrated backwards. No floor: the arc
+    before the first observation is a flight.
+    """
     q = np.array(state, dtype=float)
-    q[:3] += q[3:6] * dt
-    q[2] -= 0.5 * ball.gravity * dt ** 2
-    q[5] -= ball.gravity * dt
-    return q
+    if not ball.in_air:
+        def closed_form(dt):
+            out = q.copy()
+            out[:3] += q[3:6] * dt
+            out[2] -= 0.5 * ball.gravity * dt ** 2
+            out[5] -= ball.gravity * dt
+            return out
+        return closed_form
+    axis, rate = air.spin_axis_and_rate(*q[6:9])
+
+    def derivative(t, y):
+        spin = rate * air.spin_decay(t, ball)
+        return [y[3], y[4], y[5], *air.acceleration(y[3], y[4], y[5], axis, spin, ball)]
+    flight = solve_ivp(derivative, (0.0, earliest), q[:6], rtol=1e-10, atol=1e-12,
+                       dense_output=True)
+
+    def integrated(dt):
+        out = q.copy()
+        out[:6] = flight.sol(dt)
+        out[6:9] = q[6:9] * air.spin_decay(dt, ball)
+        return out
+    return integrated
 
 
 def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
@@ -78,11 +106,13 @@ def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
     ``reference`` (3,) is the ball's start position the map predicts; the time from ``state``
     to the returned state is < 0.
     """
+    flight = flown_back(state, earliest, ball)
+
     def distance(dt):
-        return float(np.sum((flown(state, dt, ball)[:3] - reference) ** 2))
+        return float(np.sum((flight(dt)[:3] - reference) ** 2))
     dt = minimize_scalar(distance, bounds=(earliest, 0.0), method='bounded',
                          options={'xatol': 1e-6}).x
-    return flown(state, dt, ball), float(dt)
+    return flight(dt), float(dt)
 
 
 def measure(record: ShotRecord, base: StaticMap, ball: Ball,
@@ -92,6 +122,10 @@ def measure(record: ShotRecord, base: StaticMap, ball: Ball,
     if times.size == 0:
         raise EstimationError('no ball observations in the log')
     estimate = estimate_flight(times, record.observation_positions, ball, noise=noise)
+    if estimate.residual_rms > MAX_RESIDUAL_NOISE * noise:
+        raise EstimationError(f'the flight estimate leaves {estimate.residual_rms:.3f} m rms on '
+                              f'its track, more than {MAX_RESIDUAL_NOISE:g} x the noise: not '
+                              'trusted')
     predicted = rotate(base.predict(record.inputs), record.aim_yaw)
     q0, dt = launch_state(estimate.state, predicted[:3], ball, -max(1.0, estimate.time + 0.5))
     miss = float(np.linalg.norm(q0[:3] - predicted[:3]))
@@ -117,7 +151,9 @@ def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None):
 
 # -- (a) ball entries --------------------------------------------------------------------------
 def fittable_entries(ball: Ball) -> tuple[str, ...]:
-    names = {f.name for f in fields(ball)}
+    """Return the entries of :data:`BALL_ENTRIES` this ball has (drag only in air)."""
+    names = {f.name for f in fields(ball)} - (set() if ball.in_air else {
+        'drag_coefficient_subcritical'})
     return tuple(name for name in BALL_ENTRIES if name in names)
 
 
