@@ -31,17 +31,38 @@ TRUTH = config_dir() / 'robot_truth_example.yaml'
 NAMESPACE = '/calibration'
 SHOTS, TRAIN = 40, 30
 HIT = 0.03   # m
-PLANNER = {**FAST_PLANNER, 'shot_log_window': 1.0, 'cooldown': 0.9}
+# A generous settle timeout: on a loaded machine the lever check can lag (see README, Tests).
+PLANNER = {**FAST_PLANNER, 'shot_log_window': 1.0, 'cooldown': 0.9, 'settle_timeout': 5.0}
 
 
-def _targets(seed: int = 12) -> list[tuple]:
-    """Return the paper's 12 targets and 28 more over the same region, shuffled."""
+def _targets(seed: int = 12):
+    """Yield the paper's 12 targets and random ones over the same region, shuffled, then more."""
     rng = np.random.default_rng(seed)
-    extra = [(float(x), float(y), float(z)) for x, y, z in zip(
-        rng.uniform(3.5, 6.5, SHOTS - 12), rng.uniform(-0.3, 0.3, SHOTS - 12),
-        rng.uniform(0.55, 1.5, SHOTS - 12))]
-    targets = PAPER_TARGETS + extra
-    return [targets[i] for i in rng.permutation(SHOTS)]
+
+    def random_targets(count):
+        return [(float(x), float(y), float(z)) for x, y, z in zip(
+            rng.uniform(3.5, 6.5, count), rng.uniform(-0.3, 0.3, count),
+            rng.uniform(0.55, 1.5, count))]
+    targets = PAPER_TARGETS + random_targets(SHOTS - 12)
+    yield from (targets[i] for i in rng.permutation(SHOTS))
+    yield from random_targets(SHOTS)    # spares for random targets the planner cannot reach
+
+
+def _log_shots(ros) -> dict:
+    """Shoot until SHOTS have fired; returns {target: impact} of the fired ones, in order."""
+    fired, refused = {}, {}
+    for target in _targets():
+        if len(fired) == SHOTS:
+            break
+        outcome = shoot(ros, NAMESPACE, target)
+        if isinstance(outcome, np.ndarray):
+            fired[target] = outcome
+        else:
+            refused[target] = outcome
+    print(f'not fired (model map): {refused}')
+    assert all(t in fired for t in PAPER_TARGETS), refused
+    assert len(fired) == SHOTS
+    return fired
 
 
 def _misses(impacts: dict) -> dict:
@@ -75,8 +96,7 @@ def world():
             process.wait_ready()
         ros.record(NAMESPACE, topics.IMPACT, topics.BALL_VELOCITY)
         _connect(ros)
-        targets = _targets()
-        before = {t: shoot(ros, NAMESPACE, t) for t in targets}
+        before = _log_shots(ros)
         truth = [np.array([*(getattr(m.twist.linear, a) for a in 'xyz'),
                            *(getattr(m.twist.angular, a) for a in 'xyz')])
                  for m in ros.received(NAMESPACE, topics.BALL_VELOCITY)]

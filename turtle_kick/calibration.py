@@ -145,6 +145,8 @@ def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None):
             shots.append(measure(record, base, ball))
         except EstimationError as error:
             skipped[str(record.path)] = str(error)
+        except ArithmeticError as error:   # a trial state of the air model's fit overflowed
+            skipped[str(record.path)] = f'the flight estimate failed ({error!r})'
         progress(1)
     return shots, skipped
 
@@ -175,7 +177,7 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
         try:
             fitted = estimate_flight(record.observation_times, record.observation_positions,
                                      ball, fit_ball=entries)
-        except EstimationError:
+        except (EstimationError, ArithmeticError):
             continue
         for name, (value, std) in fitted.parameters.items():
             if np.isfinite(std) and std > 0:
