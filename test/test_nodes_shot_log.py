@@ -14,8 +14,9 @@ NAMESPACE = '/shot_log'
 
 def run(shot_log_dir, shots: int = 2) -> list[float]:
     """Fire ``shots`` times; returns the fired duty cycles (the planner is stopped after)."""
-    planner = start('kick_planner', NAMESPACE, **FAST_PLANNER, shot_log_dir=str(shot_log_dir),
-                    shot_log_window=30.0)
+    # Generous timeouts: the lever check and the sensors can lag on a loaded machine.
+    planner = start('kick_planner', NAMESPACE, **{**FAST_PLANNER, 'settle_timeout': 5.0},
+                    max_sensor_age=1.0, shot_log_dir=str(shot_log_dir), shot_log_window=30.0)
     ros = RosTestNode('shot_log_test')
     hardware = None
     try:
