@@ -19,3 +19,5 @@
     cooldown: 2.0             # s: targets rejected after a fire while the capacitor recharges
     check_rate: 250.0         # Hz: lever-settled check while a shot is pending
     max_target_age: 1.0       # s: older target stamps are rejected (a zero stamp means now)
+    shot_log_dir: ""          # directory for one rosbag2 (MCAP) bag per fired shot; empty: none
+    shot_log_window: 1.5      # s after a fire of observations (and impact) in its shot log

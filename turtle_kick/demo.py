@@ -133,7 +133,9 @@ def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
     return {'kick_planner': {**PAPER_BALL, **FAST_PLANNER, **setting.planner,
-                             'bounces': options.bounces},
+                             'bounces': options.bounces,
+                             'shot_log_dir': str(Path(options.output_dir).resolve() / 'shots'
+                                                 / name)},
             'kicker_sim': {**PAPER_BALL, **FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 

@@ -16,7 +16,7 @@ from turtle_kick.cli.common import NEGATIVE_NUMBER, UserError
 from turtle_kick.config import ConfigError
 
 COMMANDS = ('predict', 'aim', 'build-map', 'plan', 'kick', 'handler', 'estimate', 'demo', 'plot',
-            'bench')
+            'bench', 'calibrate')
 
 
 class _Parser(argparse.ArgumentParser):

@@ -46,6 +46,7 @@ from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
+from turtle_kick.nodes.shot_logger import ShotLogger
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -78,6 +79,10 @@ PARAMETERS = (
     Param('max_target_age', 1.0, 'oldest target stamp accepted (a zero stamp means now): a '
           'moving robot must not shoot at a target computed from where it was', 's', 0.001,
           60.0),
+    Param('shot_log_dir', '', 'directory to write one rosbag2 (MCAP) bag per fired shot into; '
+          'empty: no shot log'),
+    Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
+          'the impact go into its shot log', 's', 0.1, 30.0),
 )
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
@@ -119,6 +124,8 @@ class KickPlanner(Node):
                                          self._on_duplicates)
         self.diagnostics = Diagnostics(self, lambda now: planner_parts(self, now),
                                        learned_correction=True)
+        self.shot_logger = (ShotLogger(self, self.p['shot_log_dir'], self.p['shot_log_window'])
+                            if self.p['shot_log_dir'] else None)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
             f'{self.p["bounces"]} bounce(s), cooldown {self.p["cooldown"]:g} s')
@@ -133,6 +140,10 @@ class KickPlanner(Node):
     @property
     def other_planners(self) -> list[str]:
         return self.duplicates.current
+    def destroy_node(self):
+        if self.shot_logger is not None:
+            self.shot_logger.close()   # the shot whose window is still open, too
+        super().destroy_node()
 
     # -- sensors -------------------------------------------------------------------------------
     def _finite(self, message, what: str) -> bool:
@@ -245,6 +256,9 @@ class KickPlanner(Node):
         duty = float(np.clip(refined.duty_cycle, 0.0, 1.0))
         self.pub[topics.AIM_YAW].publish(messages.float64(refined.aim_yaw))
         self.pub[topics.DUTY_CYCLE_CMD].publish(messages.float64(duty))
+        if self.shot_logger is not None:   # after the fire: never delays it
+            self.shot_logger.fired(refined, duty, self.lever_angle, self.pending.lever_angle,
+                                   self.potentiometers, self.get_clock().now().nanoseconds)
         self.ready_at = now + self.p['cooldown']
         self._finish(COOLDOWN)
         self._publish_plan(refined, 'fired', f'fired: duty cycle {duty:.4f} at lever '
