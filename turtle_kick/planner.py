@@ -100,6 +100,7 @@ class Planner:
         self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)   # nominal until one arrives
         self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
         self._inverters: dict = {}
+        self.correction_terms = np.zeros((3, 9))   # learned, added to the reduced map
 
     # -- sensors -------------------------------------------------------------------------------
     def set_potentiometers(self, left_volts: float, right_volts: float, stamp: float) -> None:
@@ -120,6 +121,22 @@ class Planner:
         oldest = min(t for t, _ in self._lever_history if now - self.settings.settle_time <= t)
         covered = now - oldest >= 0.8 * self.settings.settle_time
         return covered and max(window) - min(window) <= self.settings.settle_tolerance
+
+    def set_correction(self, terms) -> str:
+        """
+        Add a learned correction to the map's prediction in both steps (None: none).
+
+        ``terms`` (3, 9): :meth:`OnlineCorrection.coefficients
+        <turtle_kick.model.map.online_correction.OnlineCorrection.coefficients>`. A non-finite
+        or misshapen one is refused (the previous one stays): returns why, or ''.
+        """
+        terms = np.zeros((3, 9)) if terms is None else np.asarray(terms, dtype=float)
+        if terms.shape != (3, 9) or not np.all(np.isfinite(terms)):
+            return 'a non-finite or misshapen correction was refused'
+        if not np.array_equal(terms, self.correction_terms):
+            self.correction_terms = terms.copy()
+            self._inverters.clear()
+        return ''
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, target, bounces: int, now: float) -> ShotPlan:
@@ -234,7 +251,10 @@ class Planner:
                 self._inverters.clear()
             snapped = (key[0] * s.offset_resolution, key[1] * s.offset_resolution,
                        key[2] * s.voltage_resolution)
-            inverter = Inverter(self.static_map.reduce(*snapped), self.robot.ball, self.limits,
+            reduced = self.static_map.reduce(*snapped)
+            if np.any(self.correction_terms):
+                reduced = reduced.corrected(self.correction_terms)
+            inverter = Inverter(reduced, self.robot.ball, self.limits,
                                 reserve=(s.duty_reserve, s.lever_reserve))
             self._inverters[key] = inverter
         return inverter
@@ -242,12 +262,19 @@ class Planner:
     def _answer(self, target, bounces, solution: Solution | None, reason, offset, voltage) -> ShotPlan:
         base = dict(target=tuple(float(v) for v in target), bounces=int(bounces),
                     ball_offset=(float(offset[0]), float(offset[1])), capacitor_voltage=float(voltage))
+        learned = ' with the learned correction' if np.any(self.correction_terms) else ''
         if solution is None:
-            return ShotPlan(OUT_OF_REACH, reason, **base)
+            return ShotPlan(OUT_OF_REACH, reason + learned, **base)
+        inputs = np.array([solution.duty_cycle, solution.lever_angle])
+        if not (np.all(np.isfinite(inputs)) and np.all(np.isfinite(solution.ball_state))
+                and np.all(inputs >= self.static_map.lower[:2])
+                and np.all(inputs <= self.static_map.upper[:2])):
+            return ShotPlan(OUT_OF_REACH, f'no finite input in U reaches the target{learned}',
+                            **base)
         if solution.miss > self.settings.max_predicted_miss:
             bound = f' ({", ".join(solution.on_bound)} at its limit)' if solution.on_bound else ''
             return ShotPlan(OUT_OF_REACH, f'the best input in U misses by {100 * solution.miss:.1f} cm'
-                            f'{bound}', **base)
+                            f'{bound}{learned}', **base)
         return ShotPlan(OK, '', lever_angle=solution.lever_angle, duty_cycle=solution.duty_cycle,
                         aim_yaw=solution.aim_yaw, ball_state=solution.ball_state,
                         time_of_arrival=solution.time_of_arrival,

@@ -176,6 +176,20 @@ class ReducedMap:
         duty, lever, _ = self._tables(u)
         return (duty[..., self.powers[:, 0]] * lever[..., self.powers[:, 1]]) @ self.coefficients
 
+    def corrected(self, terms) -> 'ReducedMap':
+        """
+        Return this map plus a correction linear in the scaled inputs.
+
+        ``terms`` (3, 9): what to add to the coefficients of the monomials 1, s_duty and
+        s_lever (:meth:`OnlineCorrection.coefficients
+        <turtle_kick.model.map.online_correction.OnlineCorrection.coefficients>`), so that
+        predict and jacobian both see q0_map(u) + correction(u).
+        """
+        coefficients = self.coefficients.copy()
+        for row, powers in zip(np.asarray(terms, dtype=float), ((0, 0), (1, 0), (0, 1))):
+            coefficients[np.flatnonzero(np.all(self.powers == powers, axis=1))[0]] += row
+        return ReducedMap(self.powers, coefficients, self.lower, self.upper)
+
     def jacobian(self, u) -> np.ndarray:
         """d q0 / d (duty cycle, lever angle), analytic: (..., 9, 2)."""
         duty, lever, top = self._tables(u)
