@@ -18,3 +18,6 @@
     capacitor_spread: 0.0           # relative standard deviation per recharge
     recharge_time_constant: 0.5     # s (assumed; 2 s cooldown = 4 time constants, 98 %)
     seed: 0
+    coil_drift: 0.0                 # relative per shot: -0.0006 is 3 % weaker after 50 shots
+    lever_drift: 0.0                # rad per shot added to lever_error
+    lever_wander: 0.0               # rad: standard deviation per shot of a random walk

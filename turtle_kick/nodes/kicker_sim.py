@@ -6,6 +6,10 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
 * the lever: first order towards the commanded angle plus ``lever_error`` (a steady error),
   time constant ``lever_time_constant``, kept within the robot's lever range; published as
   ``kicker/lever_angle`` at ``lever_rate`` (with ``lever_noise`` added);
+* drift over shots (seeded): the lever error grows by ``lever_drift`` per shot plus a random
+  walk of ``lever_wander`` per shot, and the coil weakens by ``coil_drift`` per shot (it sees
+  the capacitor voltage scaled by 1 + coil_drift * shots; the published voltage is the
+  capacitor's own);
 * the ball handler: a ball at (``ball_offset_x``, ``ball_offset_y``) from the centred,
   retracted position, published as the two potentiometer voltages at ``sensor_rate`` (with
   ``potentiometer_noise``); after a kick the next ball is in the handler at once;
@@ -68,8 +72,14 @@ PARAMETERS = (
     Param('recharge_time_constant', 0.5, 'time constant of the capacitor recharge', 's',
           0.001, 60.0),
     Param('seed', 0, 'seed of the noise and spread', '1', 0, 2 ** 31 - 1),
+    Param('coil_drift', 0.0, 'relative change of the coil per shot (-0.0006: 3 % weaker after '
+          '50 shots); the coil sees the capacitor voltage times (1 + coil_drift * shots)', '1',
+          -0.01, 0.01),
+    Param('lever_drift', 0.0, 'change of the lever error per shot', 'rad', -0.01, 0.01),
+    Param('lever_wander', 0.0, 'standard deviation per shot of a random walk added to the lever '
+          'error (seeded)', 'rad', 0.0, 0.01),
 )
-NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread')
+NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread', 'lever_wander')
 PATH_SAMPLES = 100
 PATH_AFTER_IMPACT = 0.3   # s of path shown beyond the plate
 PATH_WITHOUT_IMPACT = 3.0  # s of path shown when the ball never reaches a plate
@@ -100,6 +110,7 @@ class KickerSim(Node):
         self.kicked_at = None                 # a kick empties the capacitor
         self.updated = self.now()
         self.aim_yaw, self.plate = 0.0, None
+        self.shots, self.lever_walk = 0, 0.0   # drift: shots fired, random walk of the lever
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE, topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER,
             topics.CAPACITOR_VOLTAGE, topics.BALL_VELOCITY, topics.BALL_PATH, topics.IMPACT)}
@@ -126,7 +137,8 @@ class KickerSim(Node):
     def _advance(self, now: float) -> None:
         """Move the lever towards its command from the last update to ``now``."""
         dt, self.updated = max(now - self.updated, 0.0), now
-        goal = float(np.clip(self.lever_command + self.p['lever_error'], *self.lever_range))
+        error = self.p['lever_error'] + self.p['lever_drift'] * self.shots + self.lever_walk
+        goal = float(np.clip(self.lever_command + error, *self.lever_range))
         tau = self.p['lever_time_constant']
         self.lever = goal + (self.lever - goal) * (math.exp(-dt / tau) if tau > 0 else 0.0)
 
@@ -187,7 +199,8 @@ class KickerSim(Node):
         voltage = self.capacitor_voltage(now)
         offset = (self.p['ball_offset_x'], self.p['ball_offset_y'])
         try:
-            shot = kick(self.robot, duty, self.lever, *offset, voltage)
+            coil = voltage * (1 + self.p['coil_drift'] * self.shots)
+            shot = kick(self.robot, duty, self.lever, *offset, coil)
         except ValueError as error:
             self.get_logger().error(f'no kick: {error}')
             return
@@ -197,6 +210,8 @@ class KickerSim(Node):
                                f'speed {shot.speed:.2f} m/s')
         self.aim_yaw = 0.0
         self.kicked_at, self.charged = now, self._charge_level()
+        self.shots += 1
+        self.lever_walk += self._noise('lever_wander')
         self._publish_shot(q0)
 
     def _publish_shot(self, q0) -> None:
