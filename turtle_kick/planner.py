@@ -148,7 +148,11 @@ class Planner:
         if isinstance(state, ShotPlan):
             return state
         offset, voltage = state
-        solution, reason = self._inverter(offset, voltage).solve(checked, bounces, self.settings.route)
+        try:
+            solution, reason = self._inverter(offset, voltage).solve(checked, bounces,
+                                                                     self.settings.route)
+        except ValueError as error:          # e.g. a corrected map that starts below the floor
+            solution, reason = None, f'the map gives no valid ball state: {error}'
         return self._answer(checked, bounces, solution, reason, offset, voltage)
 
     def refine(self, plan: ShotPlan, now: float) -> ShotPlan:
@@ -170,9 +174,12 @@ class Planner:
         if not low <= lever <= high:
             return self._reject(plan.target, plan.bounces, OUT_OF_REACH,
                                 f'measured lever angle {lever:.3f} rad is outside the map [{low:g}, {high:g}]')
-        solution = self._inverter(offset, voltage).solve_duty(lever, np.array(plan.target),
-                                                              plan.bounces, plan.duty_cycle)
-        reason = '' if solution else 'no duty cycle reaches the target at the measured lever angle'
+        reason = 'no duty cycle reaches the target at the measured lever angle'
+        try:
+            solution = self._inverter(offset, voltage).solve_duty(
+                lever, np.array(plan.target), plan.bounces, plan.duty_cycle)
+        except ValueError as error:
+            solution, reason = None, f'the map gives no valid ball state: {error}'
         return self._answer(plan.target, plan.bounces, solution, reason, offset, voltage)
 
     # -- helpers -------------------------------------------------------------------------------

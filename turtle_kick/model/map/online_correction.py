@@ -54,9 +54,10 @@ from turtle_kick.model.map.static_map import OUTPUTS, scale
 FORMAT = 'turtle_kick.online_correction'
 VERSION = 1
 FEATURES = ('bias', 'duty_cycle', 'lever_angle')
-#: The components corrected by default: position and velocity of q0. The spin is left to the map:
-#: a track without a bounce barely shows it.
-DEFAULT_COMPONENTS = ('x', 'y', 'z', 'vx', 'vy', 'vz')
+#: The components corrected by default: the velocity of q0. Its start position is where the
+#: measured flight is compared with the map (turtle_kick.learning), and the spin is left to the
+#: map: a track without a bounce barely shows it.
+DEFAULT_COMPONENTS = ('vx', 'vy', 'vz')
 #: Per component kind: prior standard deviation of each coefficient, measurement noise floor
 #: (the map's own fit error and the shot-to-shot spread), bound on the correction, largest
 #: change of the correction in one shot.

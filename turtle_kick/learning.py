@@ -1,0 +1,115 @@
+"""
+Learning while playing: each fired shot's observed flight updates the map's online correction.
+
+Pure Python and numpy (no ROS): the ``kick_planner`` node hands a :class:`ShotLearner` what it
+fired (:class:`FiredShot`) and the ball observations it saw afterwards; the learner
+
+1. keeps the finite observations within ``window`` seconds after the fire and refuses a track
+   that is too short (points, seconds);
+2. estimates the ball's state at the track's first point with the flight estimator
+   (:func:`turtle_kick.model.estimation.flight.estimate_flight`) and refuses a track that it
+   cannot fit or that fits too badly (``max_residual``);
+3. turns it back into the robot's frame at the kick (the robot had turned by the aim yaw) and
+   flies it back, pre-bounce, to where the map's q0 starts: the point of the flight whose
+   horizontal position along the flight matches the map's predicted start. Matching positions
+   rather than times leaves the latency between the fire command and the kick out: a launch
+   a few ms late is the same path;
+4. updates the correction (:class:`~turtle_kick.model.map.online_correction.OnlineCorrection`)
+   with (inputs, measured q0, the map's uncorrected q0_map(u)) and the estimate's variance.
+
+Every refusal is a :class:`~turtle_kick.model.map.online_correction.Update` with the reason.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.estimation.flight import estimate_flight, EstimationError
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.map.online_correction import OnlineCorrection, Update
+from turtle_kick.model.map.static_map import StaticMap
+
+
+@dataclass(frozen=True)
+class LearnSettings:
+    """Which tracks are good enough to learn from."""
+
+    window: float = 1.2            # s after the fire
+    min_points: int = 15
+    min_span: float = 0.25         # s between the first and the last kept observation
+    max_residual: float = 0.05     # m: RMS of the fit above this is too noisy to learn from
+    noise: float = 0.015           # m: the observations' noise, for the estimator
+
+
+@dataclass(frozen=True)
+class FiredShot:
+    """
+    What was fired: the five map inputs and when, on the observations' clock.
+
+    ``inputs``: duty cycle, lever angle measured at the fire, ball offset x, y, capacitor
+    voltage; ``aim_yaw``: the turn the robot made before the kick (observations are in the
+    frame before the turn).
+    """
+
+    inputs: tuple[float, float, float, float, float]
+    time: float
+    aim_yaw: float = 0.0
+
+
+def start_state(state, reference, gravity: float) -> np.ndarray:
+    """
+    Fly ``state`` (9,) along its first arc (eq. 1) to where its horizontal position along the
+    flight matches the ``reference`` q0 (9,): return the state there.
+    """
+    state = np.asarray(state, dtype=float)
+    velocity = state[3:5]
+    tau = -float((state[0:2] - reference[0:2]) @ velocity) / float(velocity @ velocity)
+    g = gravity
+    out = state.copy()
+    out[0:2] = state[0:2] + velocity * tau
+    out[2] = state[2] + state[5] * tau - 0.5 * g * tau ** 2
+    out[5] = state[5] - g * tau
+    return out
+
+
+class ShotLearner:
+    """A fired shot + its observations -> an update of the online correction."""
+
+    def __init__(self, static_map: StaticMap, ball: Ball, correction: OnlineCorrection,
+                 settings: LearnSettings = LearnSettings()):
+        self.static_map, self.ball = static_map, ball
+        self.correction, self.settings = correction, settings
+
+    def track(self, shot: FiredShot, times, positions):
+        """Return the finite observations (times (M,), positions (M, 3)) inside the window."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+        keep = (np.isfinite(times) & np.all(np.isfinite(positions), axis=1)
+                & (times >= shot.time) & (times <= shot.time + self.settings.window))
+        order = np.argsort(times[keep], kind='stable')
+        return times[keep][order], positions[keep][order]
+
+    def learn(self, shot: FiredShot, times, positions) -> Update:
+        """Estimate the shot's q0 from its observations and update the correction with it."""
+        s = self.settings
+        inputs = np.asarray(shot.inputs, dtype=float)
+        if inputs.shape != (5,) or not np.all(np.isfinite(inputs)):
+            return Update(False, 'the fired inputs are not 5 finite numbers: shot not used')
+        times, positions = self.track(shot, times, positions)
+        span = float(times[-1] - times[0]) if times.size else 0.0
+        if times.size < s.min_points or span < s.min_span:
+            return Update(False, f'track too short: {times.size} points over {span:.2f} s '
+                                 f'(need {s.min_points} over {s.min_span:g} s): shot not used')
+        try:
+            estimate = estimate_flight(times, positions, self.ball, noise=s.noise)
+        except (EstimationError, ValueError, np.linalg.LinAlgError) as error:
+            return Update(False, f'no flight estimate: {error}: shot not used')
+        if not (estimate.residual_rms <= s.max_residual):
+            return Update(False, f'track too noisy: fit residual {100 * estimate.residual_rms:.1f}'
+                                 f' cm RMS (limit {100 * s.max_residual:g} cm): shot not used')
+        predicted = self.static_map.predict(inputs)
+        measured = start_state(rotate(estimate.state, -shot.aim_yaw), predicted,
+                               self.ball.gravity)
+        variance = np.diag(estimate.covariance).copy()
+        return self.correction.update(inputs[:2], measured, predicted, variance)
