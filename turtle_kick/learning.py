@@ -59,8 +59,9 @@ class FiredShot:
 
 def start_state(state, reference, gravity: float) -> np.ndarray:
     """
-    Fly ``state`` (9,) along its first arc (eq. 1) to where its horizontal position along the
-    flight matches the ``reference`` q0 (9,): return the state there.
+    Return ``state`` (9,) flown along its first arc (eq. 1) to the ``reference`` q0 (9,).
+
+    The flight ends where its horizontal position along the flight matches the reference's.
     """
     state = np.asarray(state, dtype=float)
     velocity = state[3:5]

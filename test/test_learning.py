@@ -1,0 +1,144 @@
+"""
+Learning from observed shots, without ROS: a truth robot that differs from the map, its
+observed tracks, the flight estimator and the online correction in a closed loop.
+"""
+import numpy as np
+import pytest
+from turtle_kick.learning import FiredShot, LearnSettings, ShotLearner, start_state
+from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.map.inversion import path_at_range, rotate
+from turtle_kick.model.map.online_correction import CorrectionSettings, OnlineCorrection
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.planner import OK, Planner
+from turtle_kick.static_map_file import load_checked_map
+
+TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
+#: The truth (accuracy, not consistency): the coil 4 % weaker and weakening 0.04 % per shot, the
+#: lever 1.5 degrees above what its sensor says (a calibration offset the planner cannot see).
+COIL, COIL_DRIFT, LEVER_OFFSET = -0.04, -0.0004, np.radians(1.5)
+
+
+@pytest.fixture(scope='module')
+def shipped():
+    return load_checked_map()
+
+
+def observe(q0, ball, rng, noise=0.015, start=0.02, duration=1.2, rate=50.0):
+    """Return a camera's track of the true flight q0: times from the kick, noisy positions."""
+    times = start + np.arange(0.0, duration, 1.0 / rate)
+    positions = Trajectory(q0, ball).states_at(times)[:, :3]
+    return times, positions + rng.normal(0.0, noise, positions.shape)
+
+
+def play(shipped, shots, learn, seed=0, correction=None):
+    """Return the misses [m] of shots at the 12 targets in turn and the correction used."""
+    static_map, robot = shipped
+    rng = np.random.default_rng(seed)
+    planner = Planner(static_map, robot)
+    correction = correction or OnlineCorrection(static_map.lower, static_map.upper,
+                                                fingerprint=static_map.fingerprint)
+    planner.set_correction(correction.coefficients())
+    learner = ShotLearner(static_map, robot.ball, correction)
+    volts = [float(v) for v in potentiometers_from_offset(robot.handler, robot.ball.radius,
+                                                          (0.0, 0.0))]
+    voltage = robot.solenoid.nominal_voltage
+    misses = []
+    for i in range(shots):
+        now = 10.0 * (i + 1)
+        target = TARGETS[i % len(TARGETS)]
+        planner.set_potentiometers(*volts, now)
+        first = planner.plan(target, 0, now)
+        assert first.status == OK, first.reason
+        for stamp in np.linspace(now - 0.1, now, 11):
+            planner.set_lever_angle(first.lever_angle, stamp)
+        plan = planner.refine(first, now)
+        assert plan.status == OK, plan.reason
+        u = (plan.duty_cycle, first.lever_angle)
+        world = kick(robot, u[0], u[1] + LEVER_OFFSET, 0.0, 0.0,
+                     voltage * (1 + COIL + COIL_DRIFT * i))
+        q0 = rotate(world.ball_state, plan.aim_yaw)
+        error, yaw, _, valid = path_at_range(q0, np.array(target), 0, robot.ball)
+        assert valid
+        misses.append(float(np.hypot(error, yaw * np.hypot(*target[:2]))))
+        if learn:
+            times, positions = observe(q0, robot.ball, rng)
+            learner.learn(FiredShot((*u, 0.0, 0.0, voltage), 0.0, plan.aim_yaw), times,
+                          positions)
+            planner.set_correction(correction.coefficients())
+    return np.array(misses), correction
+
+
+def test_learning_from_observed_shots_beats_the_uncorrected_map_against_a_drifting_truth(
+        shipped):
+    learned, correction = play(shipped, 40, learn=True)
+    plain, _ = play(shipped, 40, learn=False)
+    assert np.mean(learned[-10:]) < 0.03
+    assert np.mean(learned[-10:]) * 3 <= np.mean(plain[-10:])
+    assert correction.shots >= 35 and correction.active
+
+
+def test_the_saved_correction_makes_the_first_shot_after_a_restart_as_good(shipped, tmp_path):
+    before, correction = play(shipped, 24, learn=True)
+    path = tmp_path / 'static_map.correction.json'
+    correction.save(path)
+    loaded = OnlineCorrection.load(path, fingerprint=shipped[0].fingerprint)
+    after, _ = play(shipped, 1, learn=False, correction=loaded)
+    fresh, _ = play(shipped, 1, learn=False)
+    assert after[0] <= max(2 * np.mean(before[-12:]), 0.02)
+    assert after[0] * 3 <= fresh[0]
+
+
+def test_start_state_flies_back_to_the_maps_start_along_the_flight():
+    from turtle_kick.model.ball import Ball
+    ball = Ball()
+    q0 = np.array([0.3, 0.01, 0.12, 8.0, 0.2, 4.0, 0.0, -20.0, 0.0])
+    later = Trajectory(q0, ball).state_at(0.04)
+    back = start_state(later, q0, ball.gravity)
+    np.testing.assert_allclose(back[:6], q0[:6], atol=1e-9)
+
+
+@pytest.fixture()
+def learner(shipped):
+    static_map, robot = shipped
+    correction = OnlineCorrection(static_map.lower, static_map.upper,
+                                  CorrectionSettings(), static_map.fingerprint)
+    return ShotLearner(static_map, robot.ball, correction, LearnSettings())
+
+
+def a_shot(shipped, rng, **kwargs):
+    static_map, robot = shipped
+    u = (0.6, 0.1, 0.0, 0.0, robot.solenoid.nominal_voltage)
+    q0 = kick(robot, *u).ball_state
+    return FiredShot(u, 0.0), observe(q0, robot.ball, rng, **kwargs)
+
+
+def test_short_noisy_and_non_finite_tracks_do_not_update_the_correction(shipped, learner):
+    rng = np.random.default_rng(1)
+    shot, (times, positions) = a_shot(shipped, rng, duration=0.1)
+    result = learner.learn(shot, times, positions)
+    assert not result.applied and 'track too short' in result.reason
+    shot, (times, positions) = a_shot(shipped, rng, noise=0.3)
+    result = learner.learn(shot, times, positions)
+    assert not result.applied and ('too noisy' in result.reason or 'estimate' in result.reason)
+    shot, (times, positions) = a_shot(shipped, rng)
+    positions[::2] = np.nan                   # NaN observations are dropped, not learned from
+    times[1::4] = np.inf
+    result = learner.learn(shot, times, positions)
+    assert result.applied, result.reason
+    assert np.all(np.isfinite(learner.correction.coefficients()))
+    assert learner.correction.shots == 1
+    result = learner.learn(FiredShot((np.nan, 0.1, 0.0, 0.0, 380.0), 0.0), times, positions)
+    assert not result.applied and 'finite' in result.reason
+
+
+def test_an_outlier_track_is_not_learned_from(shipped, learner):
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        shot, (times, positions) = a_shot(shipped, rng)
+        assert learner.learn(shot, times, positions).applied
+    shot, (times, positions) = a_shot(shipped, rng)
+    positions[:, 0] *= 1.3                    # a track of another ball, 30 % faster
+    result = learner.learn(shot, times, positions)
+    assert not result.applied and 'outlier' in result.reason
+    assert learner.correction.shots == 5
