@@ -1,7 +1,4 @@
-"""
-Learning from observed shots, without ROS: a truth robot that differs from the map, its
-observed tracks, the flight estimator and the online correction in a closed loop.
-"""
+"""Learning from observed shots without ROS: truth robot, tracks, estimator, correction."""
 import numpy as np
 import pytest
 from turtle_kick.learning import FiredShot, LearnSettings, ShotLearner, start_state

@@ -38,6 +38,7 @@ from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
+from turtle_kick.nodes.shot_learning import PARAMETERS as LEARNING_PARAMETERS, ShotLearning
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -65,7 +66,7 @@ PARAMETERS = (
           'capacitor recharges', 's', 0.0, 60.0),
     Param('check_rate', 250.0, 'rate of the lever-settled check while a shot is pending',
           'Hz', 1.0, 2000.0),
-)
+) + LEARNING_PARAMETERS
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, 'cooldown'}
 IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
@@ -96,6 +97,7 @@ class KickPlanner(Node):
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
+        self.learning = ShotLearning(self, static_map, self.robot, self.planner, self.p)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
             f'{self.p["bounces"]} bounce(s), cooldown {self.p["cooldown"]:g} s')
@@ -199,6 +201,15 @@ class KickPlanner(Node):
                            f'{self.lever_angle:.4f} rad')
         self.get_logger().info(f'fired at {refined.target}: duty {refined.duty_cycle:.4f}, '
                                f'predicted miss {1000 * refined.predicted_miss:.1f} mm')
+        self.learning.fired(refined, now)
+
+    def publish_learning(self, level: str, message: str, code: str) -> None:
+        """Publish what a shot's observations did to the learned correction."""
+        self._publish_status(level, message, 'learned', code)
+
+    def destroy_node(self):
+        self.learning.save()
+        return super().destroy_node()
 
     def _finish(self, state: str) -> None:
         self.state = state
@@ -243,6 +254,8 @@ class KickPlanner(Node):
 
     def _publish_status(self, level, message, phase, code, target=None, plan=None) -> None:
         values = {'phase': phase, 'status': code, 'target': target}
+        if hasattr(self, 'learning'):
+            values['correction'] = self.learning.summary()
         if plan is not None:
             values.update(bounces=plan.bounces, lever_angle=plan.lever_angle,
                           duty_cycle=plan.duty_cycle, aim_yaw=plan.aim_yaw,

@@ -45,6 +45,10 @@ COMMAND = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPoli
                      depth=10, durability=DurabilityPolicy.VOLATILE)
 EVENT = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                    depth=50, durability=DurabilityPolicy.VOLATILE)
+#: Ball observations: a burst of points per shot; best effort matches any publisher.
+OBSERVATIONS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
+                          history=HistoryPolicy.KEEP_LAST, depth=500,
+                          durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -63,6 +67,7 @@ STATUS = 'kick/status'
 BALL_VELOCITY = 'kick/ball_velocity'
 BALL_PATH = 'kick/ball_path'
 IMPACT = 'kick/impact'
+BALL_OBSERVATIONS = 'kick/ball_observations'
 
 #: topic -> (message type, QoS profile)
 TOPICS = {
@@ -81,6 +86,7 @@ TOPICS = {
     BALL_VELOCITY: (TwistStamped, EVENT),
     BALL_PATH: (Path, LATCHED),
     IMPACT: (PointStamped, EVENT),
+    BALL_OBSERVATIONS: (PointStamped, OBSERVATIONS),
 }
 
 

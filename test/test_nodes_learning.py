@@ -1,0 +1,154 @@
+"""
+kick_planner learning over real DDS against a truth robot that differs from its model.
+
+kicker_sim flies a robot whose coil is weaker than the planner's model (resistance 2.2 instead
+of 2.0 ohm) and weakens further over the shots (``coil_drift``). The test plays the robot's
+camera: from each shot's true path (``kick/ball_path``) it publishes noisy, seeded
+``kick/ball_observations`` stamped with their capture times (kicker_sim's own observations are
+another issue's; the contract is the same).
+"""
+import json
+
+from geometry_msgs.msg import PointStamped
+import numpy as np
+import pytest
+from ros_harness import (
+    decision_after, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, target,
+)
+from turtle_kick.config import config_dir
+from turtle_kick.nodes import topics
+
+LEARN, PLAIN = '/learn', '/plain'
+TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
+PLANNER = {'cooldown': 1.3, 'settle_timeout': 1.0, 'learn_window': 1.0}
+SIM = FAST_SIM | {'coil_drift': -0.0005}
+RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_PATH)
+
+
+def truth_robot(directory):
+    text = (config_dir() / 'robot.yaml').read_text()
+    assert 'resistance: {value: 2.0,' in text
+    path = directory / 'robot_truth.yaml'
+    path.write_text(text.replace('resistance: {value: 2.0,', 'resistance: {value: 2.2,'))
+    return path
+
+
+class Camera:
+    """Noisy observations of each true path, published after the shot (seeded)."""
+
+    def __init__(self, ros, seed=0):
+        self.ros, self.rng = ros, np.random.default_rng(seed)
+
+    def observe(self, namespace, path, shift=1.0, nan=False):
+        for i, pose in enumerate(path.poses[1::2]):
+            p = pose.pose.position
+            xyz = np.array([p.x * shift, p.y, p.z]) + self.rng.normal(0.0, 0.015, 3)
+            if nan and i % 3 == 0:
+                xyz[1] = np.nan
+            message = PointStamped()
+            message.header = pose.header
+            message.header.frame_id = 'base_link'
+            message.point.x, message.point.y, message.point.z = (float(v) for v in xyz)
+            self.ros.publish(namespace, topics.BALL_OBSERVATIONS, message)
+
+
+def shot(ros, camera, namespace, xyz, **observe):
+    """Fire at xyz, show the camera's track; return (miss or None, learning status or None)."""
+    statuses, paths = ros.count(namespace, topics.STATUS), ros.count(namespace, topics.BALL_PATH)
+    impacts = ros.count(namespace, topics.IMPACT)
+    ros.publish(namespace, topics.TARGET, target(xyz))
+    decision = decision_after(ros, namespace, statuses)
+    if status_of(decision)['phase'] != 'fired':
+        return None, decision
+    path = ros.wait_for(namespace, topics.BALL_PATH, start=paths)[0]
+    camera.observe(namespace, path, **observe)
+    impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
+    learned = None
+    if namespace == LEARN:
+        learned = ros.wait_for(namespace, topics.STATUS, phase_is('learned'), start=statuses)[0]
+    ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses, timeout=30)
+    return float(np.linalg.norm(np.array([impact.x, impact.y, impact.z]) - xyz)), learned
+
+
+@pytest.fixture(scope='module')
+def world(tmp_path_factory):
+    directory = tmp_path_factory.mktemp('learning')
+    robot = truth_robot(directory)
+    correction = directory / 'correction.json'
+    processes = {}
+
+    def launch(namespace, learn):
+        processes[(namespace, 'kick_planner')] = start(
+            'kick_planner', namespace, **PLANNER, learn=learn, correction_file=str(correction))
+        processes[(namespace, 'kick_planner')].wait_ready()
+
+    for namespace in (LEARN, PLAIN):
+        processes[(namespace, 'kicker_sim')] = start('kicker_sim', namespace, **SIM,
+                                                     robot_file=str(robot))
+        processes[(namespace, 'kicker_sim')].wait_ready()
+        launch(namespace, namespace == LEARN)
+    ros = RosTestNode('learning_test')
+    try:
+        for namespace in (LEARN, PLAIN):
+            ros.record(namespace, *RECORDED)
+            ros.handshake(namespace, sensors=True)
+            ros.wait_for_publishers(namespace, topics.IMPACT)
+        ros.wait_for_subscribers(LEARN, topics.BALL_OBSERVATIONS)
+        yield ros, Camera(ros), processes, launch, correction
+    finally:
+        ros.close()
+        codes = stop_all(list(processes.values()))
+    assert set(codes.values()) == {0}, codes
+
+
+def test_learning_makes_the_last_10_of_40_shots_3_times_better_and_survives_a_restart(world):
+    ros, camera, processes, launch, correction = world
+    misses = {LEARN: [], PLAIN: []}
+    for i in range(40):
+        for namespace in (LEARN, PLAIN):
+            miss, learned = shot(ros, camera, namespace, TARGETS[i % 12])
+            misses[namespace].append(miss)
+            if learned is not None:
+                assert 'correction' in status_of(learned)
+    learn, plain = (np.array(misses[n], dtype=float) for n in (LEARN, PLAIN))
+    print(f'last 10 of 40: learning {100 * np.mean(learn[-10:]):.1f} cm, '
+          f'without {100 * np.mean(plain[-10:]):.1f} cm')
+    assert np.mean(learn[-10:]) * 3 <= np.mean(plain[-10:])
+    # restart: the planner saves on shutdown and loads at start
+    assert stop_all([processes.pop((LEARN, 'kick_planner'))]) != {}
+    saved = json.loads(correction.read_text())
+    assert saved['shots'] >= 30
+    launch(LEARN, True)
+    ros.handshake(LEARN, sensors=True)
+    first, _ = shot(ros, camera, LEARN, TARGETS[40 % 12])
+    assert first is not None and first <= max(2 * np.mean(learn[-10:]), 0.03)
+
+
+def test_nan_observations_and_an_outlier_track_do_not_update_it_and_the_node_lives(world):
+    ros, camera, *_ = world
+    miss, learned = shot(ros, camera, LEARN, TARGETS[3], nan=True)
+    assert miss is not None and status_of(learned)['status'] == 'learned'
+    miss, learned = shot(ros, camera, LEARN, TARGETS[4], shift=1.3)
+    assert status_of(learned)['status'] == 'not_learned'
+    assert 'outlier' in learned.message
+    miss, learned = shot(ros, camera, LEARN, TARGETS[5])
+    assert miss is not None and miss < 0.05
+
+
+def test_a_correction_that_needs_inputs_outside_the_box_gives_no_command(world):
+    ros, camera, processes, launch, correction = world
+    stop_all([processes.pop((LEARN, 'kick_planner'))])
+    data = json.loads(correction.read_text())
+    vx = data['settings']['components'].index('vx')
+    data['theta'][vx] = [-4.0, 0.0, 0.0]     # a file that says 4 m/s slower: out of reach
+    data['errors'] = []
+    correction.write_text(json.dumps(data))
+    launch(LEARN, True)
+    ros.handshake(LEARN, sensors=True)
+    ros.wait_for_subscribers(LEARN, topics.BALL_OBSERVATIONS)
+    fires = ros.count(LEARN, topics.DUTY_CYCLE_CMD)
+    miss, decision = shot(ros, camera, LEARN, (6.5, 0.0, 1.51))
+    assert miss is None and 'with the learned correction' in decision.message
+    assert ros.count(LEARN, topics.DUTY_CYCLE_CMD) == fires
+    miss, _ = shot(ros, camera, LEARN, (3.5, 0.0, 0.551))     # alive, and still fires
+    assert miss is not None

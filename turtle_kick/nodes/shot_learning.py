@@ -1,0 +1,152 @@
+"""
+kick_planner's learning while it plays: observations after each fire -> the online correction.
+
+After each fired shot the node hands :meth:`ShotLearning.fired` what it fired; the ball
+observations (``kick/ball_observations``, stamped with their capture time) from the fire until
+``learn_window`` later (or the next fire, if sooner) go to the learner
+(:class:`turtle_kick.learning.ShotLearner`), whose update the planner uses from the next shot
+on, in both steps. The
+outcome is published on ``kick/status`` (phase ``learned``, status ``learned`` or
+``not_learned`` with the reason) and every status carries the correction's state
+(:meth:`ShotLearning.summary`). None of this is on the path target -> lever command: it runs
+after the fire, from a timer.
+
+The correction is loaded at start from ``correction_file`` (empty: ``<map>.correction.json`` next
+to the map; a file learned on another map is not loaded, the log says why) and saved there after
+each learned shot and on shutdown.
+"""
+from __future__ import annotations
+
+from collections import deque
+import json
+import math
+from pathlib import Path
+import traceback
+
+from turtle_kick.learning import FiredShot, LearnSettings, ShotLearner
+from turtle_kick.model.map.online_correction import (
+    CorrectionError,
+    CorrectionSettings,
+    OnlineCorrection,
+)
+from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes.parameters import Param
+from turtle_kick.static_map_file import default_map_path
+
+PARAMETERS = (
+    Param('learn', False, 'learn a correction of the map from the observed flight of each fired '
+          'shot (kick/ball_observations) and use it in both planning steps'),
+    Param('forgetting', 0.9, 'forgetting factor of the learned correction per shot (memory '
+          '1 / (1 - forgetting) shots)', '1', 0.5, 1.0),
+    Param('learn_window', 1.2, 'observations up to this long after a fire belong to its shot',
+          's', 0.2, 10.0),
+    Param('correction_file', '', 'learned correction, loaded at start and saved after each '
+          'learned shot and on shutdown; empty: <map>.correction.json next to the map'),
+)
+#: Time after the window before the track is used: late observations are still arriving.
+LATENCY = 0.1
+
+
+class ShotLearning:
+    """The node side of learning: collects observations, runs the learner, keeps the file."""
+
+    def __init__(self, node, static_map, robot, planner, params: dict):
+        self.node, self.planner, self.p = node, planner, params
+        map_path = Path(params['map_file']) if params['map_file'] else default_map_path()
+        self.path = (Path(params['correction_file']) if params['correction_file']
+                     else map_path.with_suffix('.correction.json'))
+        settings = CorrectionSettings(forgetting=params['forgetting'])
+        self.correction = self._load(static_map, settings)
+        self.learner = ShotLearner(static_map, robot.ball, self.correction,
+                                   LearnSettings(window=params['learn_window']))
+        self.observations: deque = deque(maxlen=20000)
+        self.pending: FiredShot | None = None
+        self.timer = None
+        self.dropped = 0
+        if params['learn']:
+            self.planner.set_correction(self.correction.coefficients())
+            topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
+
+    def _load(self, static_map, settings) -> OnlineCorrection:
+        fresh = OnlineCorrection(static_map.lower, static_map.upper, settings,
+                                 static_map.fingerprint)
+        if not (self.p['learn'] and self.path.is_file()):
+            return fresh
+        try:
+            loaded = OnlineCorrection.load(self.path, static_map.fingerprint)
+        except CorrectionError as error:
+            self.node.get_logger().warn(f'starting a new correction: {error}')
+            fresh.reason = f'new: {error}'
+            return fresh
+        self.node.get_logger().info(f'correction loaded from {self.path}: {loaded.reason}')
+        return loaded
+
+    def on_observation(self, message) -> None:
+        xyz = messages.point_xyz(message.point)
+        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        if message.header.frame_id not in ('', self.p['frame_id']) or not all(
+                math.isfinite(v) for v in xyz):
+            self.dropped += 1
+            return
+        self.observations.append((stamp, *xyz))
+
+    def fired(self, plan, now: float) -> None:
+        """Note a fired shot (the planner's final plan) and learn from it after the window."""
+        if not self.p['learn']:
+            return
+        if self.pending is not None:
+            self._learn_safely(until=now)
+        self.pending = FiredShot((plan.duty_cycle, plan.lever_angle, *plan.ball_offset,
+                                  plan.capacitor_voltage), now, plan.aim_yaw)
+        self.timer = self.node.create_timer(self.p['learn_window'] + LATENCY, self._on_timer)
+
+    def _on_timer(self) -> None:
+        self._learn_safely(until=math.inf)
+
+    def _learn_safely(self, until: float) -> None:
+        try:
+            self._learn(until)
+        except Exception:  # noqa: BLE001 - learning must never stop the kicker
+            self.correction.reset('internal error while learning (see the log)')
+            self.planner.set_correction(None)
+            self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
+
+    def _learn(self, until: float) -> None:
+        if self.timer is not None:
+            self.node.destroy_timer(self.timer)
+            self.timer = None
+        shot, self.pending = self.pending, None
+        if shot is None:
+            return
+        track = [o for o in self.observations if shot.time <= o[0] < until]
+        times = [o[0] for o in track]
+        positions = [o[1:] for o in track]
+        result = self.learner.learn(shot, times, positions)
+        refused = self.planner.set_correction(self.correction.coefficients())
+        if refused:
+            result = self.correction.reset(refused)
+            self.planner.set_correction(None)
+        if result.applied:
+            self.save()
+        level = 'ok' if result.applied else 'warn'
+        self.node.publish_learning(level, f'{"learned" if result.applied else "not learned"}: '
+                                   f'{result.reason}', 'learned' if result.applied
+                                   else 'not_learned')
+        if result.applied:
+            self.node.get_logger().info(f'learning: {result.reason}')
+        else:       # rclpy refuses two severities from one call site
+            self.node.get_logger().warn(f'learning: {result.reason}')
+
+    def summary(self) -> str:
+        """Return the correction's state as one JSON line (for every status)."""
+        return json.dumps(self.correction.summary() | {'learn': self.p['learn']},
+                          separators=(',', ':'))
+
+    def save(self) -> None:
+        if not (self.p['learn'] and self.correction.shots):
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.correction.save(self.path)
+        except OSError as error:
+            self.node.get_logger().error(f'cannot save the correction to {self.path}: {error}')
