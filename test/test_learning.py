@@ -1,8 +1,10 @@
 """Learning from observed shots without ROS: truth robot, tracks, estimator, correction."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from turtle_kick.learning import FiredShot, LearnSettings, ShotLearner, start_state
-from turtle_kick.model.ball.trajectory import Trajectory
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import path_at_range, rotate
 from turtle_kick.model.map.online_correction import CorrectionSettings, OnlineCorrection
 from turtle_kick.model.robot.handling import potentiometers_from_offset
@@ -18,13 +20,16 @@ COIL, COIL_DRIFT, LEVER_OFFSET = -0.04, -0.0004, np.radians(1.5)
 
 @pytest.fixture(scope='module')
 def shipped():
-    return load_checked_map()
+    # The paper's airless ball: the flight estimator flies the closed form (eq. 15-17) today.
+    # In air its velocity estimates are biased by the drag over the track (~1 m/s over 1.2 s),
+    # so learning in air waits for an estimator that flies the air model (turtle_kick.learning).
+    return load_checked_map(ball_file='ball_paper.yaml')
 
 
 def observe(q0, ball, rng, noise=0.015, start=0.02, duration=1.2, rate=50.0):
     """Return a camera's track of the true flight q0: times from the kick, noisy positions."""
     times = start + np.arange(0.0, duration, 1.0 / rate)
-    positions = Trajectory(q0, ball).states_at(times)[:, :3]
+    positions = ball_path(q0, ball).states_at(times)[:, :3]
     return times, positions + rng.normal(0.0, noise, positions.shape)
 
 
@@ -86,13 +91,18 @@ def test_the_saved_correction_makes_the_first_shot_after_a_restart_as_good(shipp
     assert after[0] * 3 <= fresh[0]
 
 
-def test_start_state_flies_back_to_the_maps_start_along_the_flight():
-    from turtle_kick.model.ball import Ball
-    ball = Ball()
+@pytest.mark.parametrize('air', [False, True])
+def test_start_state_flies_back_to_the_maps_start_along_the_flight(air):
+    ball = load_checked_map()[1].ball
+    ball = ball if air else replace(ball, air_density=0.0)
+    assert ball.in_air == air
     q0 = np.array([0.3, 0.01, 0.12, 8.0, 0.2, 4.0, 0.0, -20.0, 0.0])
-    later = Trajectory(q0, ball).state_at(0.04)
-    back = start_state(later, q0, ball.gravity)
-    np.testing.assert_allclose(back[:6], q0[:6], atol=1e-9)
+    later = ball_path(q0, ball).state_at(0.04)
+    back = start_state(later, q0, ball)
+    np.testing.assert_allclose(back[:6], q0[:6], atol=1e-4 if air else 1e-9)
+    if air:                                   # and the air matters: flying back without it
+        airless = start_state(later, q0, replace(ball, air_density=0.0))
+        assert np.max(np.abs(airless[3:6] - q0[3:6])) > 0.05
 
 
 @pytest.fixture()

@@ -10,12 +10,15 @@ fired (:class:`FiredShot`) and the ball observations it saw afterwards; the lear
    (:func:`turtle_kick.model.estimation.flight.estimate_flight`) and refuses a track that it
    cannot fit or that fits too badly (``max_residual``);
 3. turns it back into the robot's frame at the kick (the robot had turned by the aim yaw) and
-   flies it back, pre-bounce, to where the map's q0 starts: the point of the flight whose
-   horizontal position along the flight matches the map's predicted start. Matching positions
-   rather than times leaves the latency between the fire command and the kick out: a launch
-   a few ms late is the same path;
+   flies it back (the ball's own model, air included), pre-bounce, to where the map's q0
+   starts: the point of the flight whose horizontal position along the flight matches the
+   map's predicted start. Matching positions rather than times leaves the latency between the
+   fire command and the kick out: a launch a few ms late is the same path;
 4. updates the correction (:class:`~turtle_kick.model.map.online_correction.OnlineCorrection`)
    with (inputs, measured q0, the map's uncorrected q0_map(u)) and the estimate's variance.
+
+The estimator flies the ball it is given with the closed form (eq. 15-17), i.e. without air:
+with the air on, its velocity is biased by the drag over the track, and so is what is learned.
 
 Every refusal is a :class:`~turtle_kick.model.map.online_correction.Update` with the reason.
 """
@@ -25,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate
 from turtle_kick.model.estimation.flight import estimate_flight, EstimationError
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.map.online_correction import OnlineCorrection, Update
@@ -57,20 +61,46 @@ class FiredShot:
     aim_yaw: float = 0.0
 
 
-def start_state(state, reference, gravity: float) -> np.ndarray:
+def start_state(state, reference, ball: Ball, steps: int = 8) -> np.ndarray:
     """
-    Return ``state`` (9,) flown along its first arc (eq. 1) to the ``reference`` q0 (9,).
+    Return ``state`` (9,) flown along its first arc to the ``reference`` q0 (9,).
 
-    The flight ends where its horizontal position along the flight matches the reference's.
+    The flight ends where its horizontal position along the flight matches the reference's;
+    usually a few tens of ms before the state (backwards in time). It flies the ball's own
+    model: eq. (1) without air; with air, RK4 on gravity, drag and Magnus lift
+    (:func:`turtle_kick.model.ball.air.acceleration`; the spin is held over so short a time).
     """
     state = np.asarray(state, dtype=float)
-    velocity = state[3:5]
-    tau = -float((state[0:2] - reference[0:2]) @ velocity) / float(velocity @ velocity)
-    g = gravity
+    reference = np.asarray(reference, dtype=float)
     out = state.copy()
-    out[0:2] = state[0:2] + velocity * tau
-    out[2] = state[2] + state[5] * tau - 0.5 * g * tau ** 2
-    out[5] = state[5] - g * tau
+    for _ in range(3 if ball.in_air else 1):              # re-aim tau on the flown velocity
+        velocity = out[3:5]
+        tau = -float((out[0:2] - reference[0:2]) @ velocity) / float(velocity @ velocity)
+        out = _fly(out, tau, ball, steps)
+    return out
+
+
+def _fly(state, tau: float, ball: Ball, steps: int) -> np.ndarray:
+    """Return ``state`` (9,) after ``tau`` (either sign) of free flight, no bounce."""
+    out = state.copy()
+    if not ball.in_air:
+        g = ball.gravity
+        out[0:3] = state[0:3] + state[3:6] * tau - [0.0, 0.0, 0.5 * g * tau ** 2]
+        out[5] = state[5] - g * tau
+        return out
+    axis, rate = spin_axis_and_rate(*state[6:9])
+
+    def derivative(y):
+        return np.concatenate([y[3:6], acceleration(*y[3:6], axis, rate, ball)])
+
+    y, h = state[0:6].copy(), tau / steps
+    for _ in range(steps):
+        k1 = derivative(y)
+        k2 = derivative(y + 0.5 * h * k1)
+        k3 = derivative(y + 0.5 * h * k2)
+        k4 = derivative(y + h * k3)
+        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    out[0:6] = y
     return out
 
 
@@ -110,7 +140,6 @@ class ShotLearner:
             return Update(False, f'track too noisy: fit residual {100 * estimate.residual_rms:.1f}'
                                  f' cm RMS (limit {100 * s.max_residual:g} cm): shot not used')
         predicted = self.static_map.predict(inputs)
-        measured = start_state(rotate(estimate.state, -shot.aim_yaw), predicted,
-                               self.ball.gravity)
+        measured = start_state(rotate(estimate.state, -shot.aim_yaw), predicted, estimate.ball)
         variance = np.diag(estimate.covariance).copy()
         return self.correction.update(inputs[:2], measured, predicted, variance)
