@@ -28,6 +28,7 @@ from tqdm import tqdm
 from turtle_kick import plots
 from turtle_kick.config import config_dir, load_section
 from turtle_kick.jsonable import to_jsonable
+from turtle_kick.learning_plot import learning_curve_figure
 from turtle_kick.model.ball import Ball
 from turtle_kick.nodes.processes import NodeProcess, start_node
 from turtle_kick.shot_analysis import sampled_bounces, table, target_stats, TargetStats
@@ -67,6 +68,10 @@ class Setting:
     description: str
     sim: dict = field(default_factory=dict)
     planner: dict = field(default_factory=dict)
+    #: True: ``--shots`` shots in all, at the targets in turn (the learning experiment), and
+    #: the per-target results (Table I, impacts) are over the last 50 of them;
+    #: False: ``--shots`` shots at each target, one target after the other.
+    in_turn: bool = False
 
 
 SETTINGS = {
@@ -77,6 +82,23 @@ SETTINGS = {
     'paper-compensated': Setting('the same errors; the planner re-solves the duty cycle for the '
                                  'measured lever angle and capacitor voltage', PAPER_ERRORS),
 }
+#: The learning experiment: kicker_sim flies the truth robot of config/robot_truth_example.yaml
+#: (coil 5 % weaker, the handler pushing the ball sideways, ...) whose coil weakens by another
+#: 0.03 % per shot and whose lever error wanders (seeded random walk, 0.02 degrees per shot);
+#: its camera sees every shot (50 Hz, 1.5 cm). The planner starts from the shipped map, which
+#: knows nothing of this. The cooldown leaves the learning window (1.0 s) time before the next.
+LEARNING_SIM = {'robot_file': 'robot_truth_example.yaml', 'coil_drift': -0.0003,
+                'lever_wander': 0.00035}
+LEARNING_PLANNER = {'cooldown': 1.2, 'learn_window': 1.0}
+SETTINGS['learning'] = Setting(
+    'truth robot (robot_truth_example.yaml) drifting over the shots; the planner learns a '
+    'correction of the map from each observed shot', LEARNING_SIM,
+    {**LEARNING_PLANNER, 'learn': True}, in_turn=True)
+SETTINGS['no-learning'] = Setting(
+    'the same truth robot and drift; the planner keeps the shipped map', LEARNING_SIM,
+    {**LEARNING_PLANNER, 'learn': False}, in_turn=True)
+#: Table I of an in-turn setting is over its last shots.
+TABLE_LAST = 50
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
 DEFAULT_OUTPUT = Path('turtle_kick_demo')
 
@@ -119,7 +141,11 @@ def isolate_dds() -> Path | None:
 def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
-    return {'kick_planner': {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces},
+    planner = {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces}
+    if planner.get('learn'):          # a correction of this run only, next to its results
+        planner['correction_file'] = str(Path(options.output_dir).resolve()
+                                         / f'correction_{name}.json')
+    return {'kick_planner': planner,
             'kicker_sim': {**FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 
@@ -136,8 +162,12 @@ def _start(node: str, namespace: str, parameters: dict) -> NodeProcess:
     return start_node(node, namespace, [config_dir() / f'{node}.yaml'], parameters)
 
 
-def _shoot_setting(name: str, options: Options, bar) -> list[list]:
-    """All shots of one setting: a fresh pair of node processes in namespace /demo_<pid>_<name>."""
+def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
+    """
+    All shots of one setting: a fresh pair of node processes in namespace /demo_<pid>_<name>.
+
+    Returns the shots per target and all of them in firing order.
+    """
     from turtle_kick.demo_client import DemoClient  # rclpy: after isolate_dds()
     namespace = f'/demo_{os.getpid()}_{name.replace("-", "_")}'
     parameters = node_parameters(name, options)
@@ -149,10 +179,13 @@ def _shoot_setting(name: str, options: Options, bar) -> list[list]:
             process.wait_ready()
         client = DemoClient(namespace)
         client.connect()
-        records = []
-        for target in TARGETS[options.bounces]:
-            records.append([client.shoot(target) for _ in range(options.shots)])
-            bar.update(options.shots)
+        targets = TARGETS[options.bounces]
+        records, order = [[] for _ in targets], []
+        for i in range(options.shots * (1 if SETTINGS[name].in_turn else len(targets))):
+            k = i % len(targets) if SETTINGS[name].in_turn else i // options.shots
+            order.append(client.shoot(targets[k]))
+            records[k].append(order[-1])
+            bar.update(1)
     except RuntimeError as error:        # demo_client.NoAnswer, or a node that did not start
         raise DemoError(f'{name}: {error}\n' + '\n'.join(
             f'--- {p.log_path}\n{p.log()[-1500:]}' for p in processes)) from None
@@ -163,7 +196,7 @@ def _shoot_setting(name: str, options: Options, bar) -> list[list]:
     if any(codes.values()):
         raise DemoError(f'{name}: the nodes exited with {codes} (0 expected); logs: '
                         + ', '.join(str(p.log_path) for p in processes))
-    return records
+    return records, order
 
 
 def _impacts(shots) -> list:
@@ -175,7 +208,19 @@ def _stats(records, hit_radius: float) -> list[TargetStats]:
             for shots in records]
 
 
-def _setting_summary(name: str, records, stats: list[TargetStats], options: Options) -> dict:
+def _miss(shot) -> float | None:
+    return None if shot.impact is None else float(np.linalg.norm(shot.impact - shot.target))
+
+
+def _table_records(name: str, order: list, targets) -> list[list]:
+    """Return the shots per target that Table I counts: all, or an in-turn setting's last 50."""
+    counted = order[-TABLE_LAST:] if SETTINGS[name].in_turn else order
+    records = [[s for s in counted if s.target == tuple(float(v) for v in t)] for t in targets]
+    return [shots for shots in records if shots]
+
+
+def _setting_summary(name: str, records, stats: list[TargetStats], options: Options,
+                     order: list) -> dict:
     misses = [float(np.linalg.norm(s.impact - s.target)) for shots in records for s in shots
               if s.impact is not None]
     shots = sum(len(s) for s in records)
@@ -186,6 +231,7 @@ def _setting_summary(name: str, records, stats: list[TargetStats], options: Opti
         'max_miss_cm': 100 * float(np.max(misses)) if misses else None,
         'hit_rate': sum(s.hits for s in stats) / shots,
         'not_fired': [s.reason for shots_ in records for s in shots_ if not s.fired],
+        'shots': [{'target': list(s.target), 'fired': s.fired, 'miss': _miss(s)} for s in order],
         'targets': [{**st.to_dict(), 'duty_cycles': [s.duty_cycle for s in shots_],
                      'impact_points': [None if s.impact is None else s.impact.tolist()
                                        for s in shots_]}
@@ -225,13 +271,19 @@ def run(options: Options) -> dict:
     ball = load_section(Ball, 'ball', 'ball.yaml')
     hit_radius = 2 * ball.radius
     targets = TARGETS[options.bounces]
-    results, stats, written = {}, {}, {}
-    with tqdm(total=len(options.settings) * len(targets) * options.shots, unit='shot',
-              disable=None, leave=False) as bar:
+    results, stats, written, curves = {}, {}, {}, {}
+    total = sum(options.shots * (1 if SETTINGS[n].in_turn else len(targets))
+                for n in options.settings)
+    with tqdm(total=total, unit='shot', disable=None, leave=False) as bar:
         for name in options.settings:
-            records = _shoot_setting(name, options, bar)
+            Path(node_parameters(name, options)['kick_planner'].get(
+                'correction_file', output / '.none')).unlink(missing_ok=True)
+            _, order = _shoot_setting(name, options, bar)
+            records = _table_records(name, order, targets)
             stats[name] = _stats(records, hit_radius)
-            results[name] = _setting_summary(name, records, stats[name], options)
+            results[name] = _setting_summary(name, records, stats[name], options, order)
+            if SETTINGS[name].in_turn:
+                curves[name] = [_miss(s) for s in order]
             written[f'impacts_{name}'] = plots.impact_figure(
                 output / f'impacts_{name}.png', targets,
                 [_impacts(shots) for shots in records], hit_radius=hit_radius,
@@ -241,6 +293,10 @@ def run(options: Options) -> dict:
                                               output / 'trajectory.png')
                 if trajectory is not None:
                     written['trajectory'] = trajectory
+    if curves:
+        written['learning_curve'] = learning_curve_figure(
+            output / 'learning_curve.png', curves,
+            title=f'miss over the shot number ({", ".join(curves)})')
     summary = {
         'experiment': {'targets': targets, 'bounces': options.bounces, 'shots': options.shots,
                        'seed': options.seed, 'hit_radius_m': hit_radius},

@@ -17,7 +17,8 @@ def add_parser(subparsers) -> None:
                     'targets under each noise setting, print a Table-I-style table and write '
                     'Fig. 10/12-style PNGs and summary.json.')
     parser.add_argument('--shots', type=int, default=20, metavar='N',
-                        help='shots per target (default 20, as the paper)')
+                        help='shots per target (default 20, as the paper); for the '
+                             'learning settings: shots in all, at the targets in turn')
     parser.add_argument('--bounces', type=int, choices=sorted(demo.TARGETS), default=0,
                         help="bounces before the targets (default 0: the paper's 12 targets)")
     parser.add_argument('--settings', nargs='+', choices=list(demo.SETTINGS),
