@@ -8,7 +8,9 @@ position within 1 cm from 0.3 s of track at 1.5 cm noise, launch spin where a bo
 """
 import numpy as np
 import pytest
+from turtle_kick.config import load_section
 from turtle_kick.model.ball import automaton, Ball
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation import estimate_flight, EstimationError
 from turtle_kick.model.estimation.flight import MIN_POINTS
 
@@ -134,6 +136,24 @@ def test_one_arc_only_determines_position_and_velocity_and_leaves_the_spin_unsee
     assert np.all(held.state[6:9] == LOB[6:9])
 
 
+def test_a_spin_prior_gives_the_unseen_spin_its_prior_and_the_seen_spin_the_track():
+    # One arc: the track sees no spin, so the posterior is the prior (centre and spread).
+    times, positions = track(LOB, span=0.6, seed=7)
+    prior = estimate_flight(times, positions, BALL, spin=(1.0, 2.0, 3.0), spin_sd=10.0)
+    assert np.allclose(prior.state[6:9], (1.0, 2.0, 3.0), atol=1e-6)
+    # The covariance scales the prior by the residuals' spread too: s / noise.
+    scale = prior.residual_rms / NOISE
+    assert prior.standard_deviation[6:9] == pytest.approx(np.full(3, 10.0 * scale), rel=0.1)
+    free = estimate_flight(times, positions, BALL)
+    assert np.allclose(prior.state[0:6], free.state[0:6], atol=1e-6)
+    # Across a bounce the track dominates a weak prior.
+    times, positions = track(LOB, span=1.5, seed=6)
+    seen = estimate_flight(times, positions, BALL, spin_sd=50.0)
+    error, _ = errors(seen, LOB)
+    assert np.all(np.abs(error[6:8]) < 2.0) and seen.standard_deviation[8] == pytest.approx(
+        50.0, rel=0.5)
+
+
 def test_partial_tracks_of_0_2_s_give_the_velocity_within_their_standard_deviation():
     velocity = []
     for seed in range(10):
@@ -182,6 +202,25 @@ def test_a_ball_on_the_floor_is_estimated_with_a_held_spin():
     estimate = estimate_flight(times, positions, BALL, spin=rolling_spin)
     assert np.allclose(estimate.state[3:5], (3.0, 0.0), atol=0.05)
     assert abs(estimate.state[5]) < 0.3          # a skim of a few mm: v_z hardly shows
+
+
+def test_in_air_on_turf_the_estimator_flies_the_ball_it_is_given():
+    # Consistency (the estimator's own model world): the shipped ball.yaml, real air and turf,
+    # flown by the integrated path; the lift shows the spin in flight, the slipping bounce too.
+    turf = load_section(Ball, 'ball', 'ball.yaml')
+    assert turf.in_air
+    rng = np.random.default_rng(13)
+    times = np.arange(0.004, 1.5, 1 / RATE)
+    positions = ball_path(LOB, turf).states_at(times)[:, 0:3]
+    positions += rng.normal(0.0, NOISE, positions.shape)
+    estimate = estimate_flight(times, positions, turf)
+    truth = ball_path(LOB, turf).states_at([estimate.time])[0]
+    error, sd = estimate.state - truth, estimate.standard_deviation
+    assert len(estimate.bounces) >= 1
+    assert np.linalg.norm(error[3:6]) < 0.01 * np.linalg.norm(truth[3:6])
+    assert np.all(np.abs(error[0:8]) < 4 * sd[0:8])
+    with pytest.raises(EstimationError, match='does not follow a free ball flight'):
+        estimate_flight(times, positions, turf.airless())        # air matters: 10 cm rms
 
 
 def rolling():
