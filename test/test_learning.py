@@ -18,12 +18,10 @@ TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.5
 COIL, COIL_DRIFT, LEVER_OFFSET = -0.04, -0.0004, np.radians(1.5)
 
 
-@pytest.fixture(scope='module')
-def shipped():
-    # The paper's airless ball: the flight estimator flies the closed form (eq. 15-17) today.
-    # In air its velocity estimates are biased by the drag over the track (~1 m/s over 1.2 s),
-    # so learning in air waits for an estimator that flies the air model (turtle_kick.learning).
-    return load_checked_map(ball_file='ball_paper.yaml')
+@pytest.fixture(scope='module', params=['ball_paper.yaml', 'ball.yaml'])
+def shipped(request):
+    """The map with the paper's airless ball, and with the shipped one (air on turf)."""
+    return load_checked_map(ball_file=request.param)
 
 
 def observe(q0, ball, rng, noise=0.015, start=0.02, duration=1.2, rate=50.0):

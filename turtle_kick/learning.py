@@ -7,7 +7,8 @@ fired (:class:`FiredShot`) and the ball observations it saw afterwards; the lear
 1. keeps the finite observations within ``window`` seconds after the fire and refuses a track
    that is too short (points, seconds);
 2. estimates the ball's state at the track's first point with the flight estimator
-   (:func:`turtle_kick.model.estimation.flight.estimate_flight`) and refuses a track that it
+   (:func:`turtle_kick.model.estimation.flight.estimate_flight`, the spin with a prior around
+   the map's predicted spin) and refuses a track that it
    cannot fit or that fits too badly (``max_residual``);
 3. turns it back into the robot's frame at the kick (the robot had turned by the aim yaw) and
    flies it back (the ball's own model, air included), pre-bounce, to where the map's q0
@@ -16,9 +17,6 @@ fired (:class:`FiredShot`) and the ball observations it saw afterwards; the lear
    fire command and the kick out: a launch a few ms late is the same path;
 4. updates the correction (:class:`~turtle_kick.model.map.online_correction.OnlineCorrection`)
    with (inputs, measured q0, the map's uncorrected q0_map(u)) and the estimate's variance.
-
-The estimator flies the ball it is given with the closed form (eq. 15-17), i.e. without air:
-with the air on, its velocity is biased by the drag over the track, and so is what is learned.
 
 Every refusal is a :class:`~turtle_kick.model.map.online_correction.Update` with the reason.
 """
@@ -44,6 +42,9 @@ class LearnSettings:
     min_span: float = 0.25         # s between the first and the last kept observation
     max_residual: float = 0.05     # m: RMS of the fit above this is too noisy to learn from
     noise: float = 0.015           # m: the observations' noise, for the estimator
+    #: rad/s: the spin is fitted around the map's predicted one with this prior; without it a
+    #: track in air may trade a wrong spin (lift) for a wrong launch angle.
+    spin_sd: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -132,14 +133,16 @@ class ShotLearner:
         if times.size < s.min_points or span < s.min_span:
             return Update(False, f'track too short: {times.size} points over {span:.2f} s '
                                  f'(need {s.min_points} over {s.min_span:g} s): shot not used')
+        predicted = self.static_map.predict(inputs)
+        spin = rotate(predicted, shot.aim_yaw)[6:9]
         try:
-            estimate = estimate_flight(times, positions, self.ball, noise=s.noise)
+            estimate = estimate_flight(times, positions, self.ball, noise=s.noise, spin=spin,
+                                       spin_sd=s.spin_sd)
         except (EstimationError, ValueError, np.linalg.LinAlgError) as error:
             return Update(False, f'no flight estimate: {error}: shot not used')
         if not (estimate.residual_rms <= s.max_residual):
             return Update(False, f'track too noisy: fit residual {100 * estimate.residual_rms:.1f}'
                                  f' cm RMS (limit {100 * s.max_residual:g} cm): shot not used')
-        predicted = self.static_map.predict(inputs)
         measured = start_state(rotate(estimate.state, -shot.aim_yaw), predicted, estimate.ball)
         variance = np.diag(estimate.covariance).copy()
         return self.correction.update(inputs[:2], measured, predicted, variance)

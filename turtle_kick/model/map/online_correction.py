@@ -29,9 +29,9 @@ Guards (each leaves a reason in :attr:`OnlineCorrection.reason`):
 * non-finite inputs, measurement or variance: the shot is not used;
 * an outlier: a residual more than ``gate`` standard deviations from the correction's prediction
   (its own uncertainty plus the measurement's) is not used;
-* bounds: an update after which the correction at any corner of the box would exceed its bound
-  (15 cm, 1.5 m/s), or, once established (3 shots), move by more than 5 cm or 0.5 m/s in one
-  shot, is not applied;
+* bounds: an update after which the correction would exceed its bound (15 cm, 1.5 m/s: at the
+  shot's inputs, and once established, after 3 shots, at every corner of the box), or, once
+  established, move by more than 5 cm or 0.5 m/s in one shot at a corner, is not applied;
 * divergence: an update after which the covariance would exceed ``max_covariance`` times the
   prior's (no excitation under forgetting: wind-up) is not applied;
 * ``max_rejections`` refused shots in a row mean the world changed or the correction diverged:
@@ -234,8 +234,10 @@ class OnlineCorrection:
                     'sigma from the corrected prediction: shot not used')
         theta, covariance = self._rls(state.theta, state.covariance, phi, residual, noise)
         before, after = self._corners @ state.theta.T, self._corners @ theta.T
-        if np.any(np.abs(after) > self._bound):
-            worst = int(np.argmax(np.max(np.abs(after), axis=0) / self._bound))
+        # A few shots cannot pin three coefficients: until established, bound it where shot.
+        bounded = after if state.shots >= ESTABLISHED else (theta @ phi)[None, :]
+        if np.any(np.abs(bounded) > self._bound):
+            worst = int(np.argmax(np.max(np.abs(bounded), axis=0) / self._bound))
             return (f'the correction of {names[worst]} would exceed its bound '
                     f'{self._bound[worst]:g}: not applied')
         if state.shots >= ESTABLISHED and np.any(np.abs(after - before) > self._jump):
