@@ -20,7 +20,7 @@ COIL, COIL_DRIFT, LEVER_OFFSET = -0.04, -0.0004, np.radians(1.5)
 
 @pytest.fixture(scope='module', params=['ball_paper.yaml', 'ball.yaml'])
 def shipped(request):
-    """The map with the paper's airless ball, and with the shipped one (air on turf)."""
+    """Return the map with the paper's airless ball, and with the shipped one (air on turf)."""
     return load_checked_map(ball_file=request.param)
 
 
