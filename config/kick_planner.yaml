@@ -17,3 +17,7 @@
     settle_timeout: 1.0       # s: abort the shot if the lever has not settled by then
     cooldown: 2.0             # s: targets rejected after a fire while the capacitor recharges
     check_rate: 250.0         # Hz: lever-settled check while a shot is pending
+    learn: false              # learn a correction of the map from each shot's observed flight
+    forgetting: 0.9           # per shot: the correction's memory is 1 / (1 - forgetting) = 10 shots
+    learn_window: 1.2         # s: observations this long after a fire belong to its shot
+    correction_file: ""       # empty: <map>.correction.json next to the map
