@@ -62,6 +62,16 @@ class FiredShot:
     aim_yaw: float = 0.0
 
 
+@dataclass(frozen=True)
+class Measurement:
+    """What one shot says: inputs (5,), measured q0 (9,), the map's q0_map(u), variance (9,)."""
+
+    inputs: np.ndarray
+    measured: np.ndarray
+    predicted: np.ndarray
+    variance: np.ndarray
+
+
 def start_state(state, reference, ball: Ball, steps: int = 8) -> np.ndarray:
     """
     Return ``state`` (9,) flown along its first arc to the ``reference`` q0 (9,).
@@ -124,6 +134,15 @@ class ShotLearner:
 
     def learn(self, shot: FiredShot, times, positions) -> Update:
         """Estimate the shot's q0 from its observations and update the correction with it."""
+        return self.update(self.measure(shot, times, positions))
+
+    def measure(self, shot: FiredShot, times, positions) -> Measurement | Update:
+        """
+        Return what the shot's observations say of its q0, or why they say nothing.
+
+        Leaves the correction alone, so that it can run on a worker thread (:meth:`update`
+        then applies it where the correction is used).
+        """
         s = self.settings
         inputs = np.asarray(shot.inputs, dtype=float)
         if inputs.shape != (5,) or not np.all(np.isfinite(inputs)):
@@ -144,5 +163,11 @@ class ShotLearner:
             return Update(False, f'track too noisy: fit residual {100 * estimate.residual_rms:.1f}'
                                  f' cm RMS (limit {100 * s.max_residual:g} cm): shot not used')
         measured = start_state(rotate(estimate.state, -shot.aim_yaw), predicted, estimate.ball)
-        variance = np.diag(estimate.covariance).copy()
-        return self.correction.update(inputs[:2], measured, predicted, variance)
+        return Measurement(inputs, measured, predicted, np.diag(estimate.covariance).copy())
+
+    def update(self, measurement: Measurement | Update) -> Update:
+        """Apply a :meth:`measure` result to the correction (a refusal passes through)."""
+        if isinstance(measurement, Update):
+            return measurement
+        m = measurement
+        return self.correction.update(m.inputs[:2], m.measured, m.predicted, m.variance)

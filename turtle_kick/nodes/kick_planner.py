@@ -208,7 +208,7 @@ class KickPlanner(Node):
         self._publish_status(level, message, 'learned', code)
 
     def destroy_node(self):
-        self.learning.save()
+        self.learning.close()
         return super().destroy_node()
 
     def _finish(self, state: str) -> None:

@@ -18,9 +18,11 @@ each learned shot and on shutdown.
 from __future__ import annotations
 
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 import json
 import math
 from pathlib import Path
+import threading
 import traceback
 
 from turtle_kick.learning import FiredShot, LearnSettings, ShotLearner
@@ -63,6 +65,14 @@ class ShotLearning:
         self.pending: FiredShot | None = None
         self.timer = None
         self.dropped = 0
+        # The flight estimate (~0.1-1 s in air) runs on a worker thread, so that it never holds
+        # up the executor (a lever settling, the next target); its result is applied to the
+        # correction in the executor, woken by a guard condition.
+        self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_learning')
+        self.done: deque = deque()
+        self.lock = threading.Lock()
+        self.wake = node.create_guard_condition(self._apply)
+        self.closing = False
         if params['learn']:
             self.planner.set_correction(self.correction.coefficients())
             topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
@@ -121,13 +131,46 @@ class ShotLearning:
         track = [o for o in self.observations if shot.time <= o[0] < until]
         times = [o[0] for o in track]
         positions = [o[1:] for o in track]
-        result = self.learner.learn(shot, times, positions)
+        self.worker.submit(self._measure, shot, times, positions)
+
+    def _measure(self, shot, times, positions) -> None:
+        """On the worker thread: the flight estimate; then wake the executor to apply it."""
+        try:
+            measurement = self.learner.measure(shot, times, positions)
+        except Exception:  # noqa: BLE001 - learning must never stop the kicker
+            measurement = None
+            self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
+        with self.lock:
+            self.done.append(measurement)
+        self.wake.trigger()
+
+    def _apply(self) -> None:
+        """In the executor: apply the finished measurements to the correction and the planner."""
+        while True:
+            with self.lock:
+                if not self.done:
+                    return
+                measurement = self.done.popleft()
+            try:
+                self._apply_one(measurement)
+            except Exception:  # noqa: BLE001
+                self.correction.reset('internal error while learning (see the log)')
+                self.planner.set_correction(None)
+                self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
+
+    def _apply_one(self, measurement) -> None:
+        if measurement is None:
+            result = self.correction.reset('internal error while learning (see the log)')
+        else:
+            result = self.learner.update(measurement)
         refused = self.planner.set_correction(self.correction.coefficients())
         if refused:
             result = self.correction.reset(refused)
             self.planner.set_correction(None)
         if result.applied:
             self.save()
+        if self.closing:               # shutting down: saved, nobody listens any more
+            return
         level = 'ok' if result.applied else 'warn'
         self.node.publish_learning(level, f'{"learned" if result.applied else "not learned"}: '
                                    f'{result.reason}', 'learned' if result.applied
@@ -141,6 +184,13 @@ class ShotLearning:
         """Return the correction's state as one JSON line (for every status)."""
         return json.dumps(self.correction.summary() | {'learn': self.p['learn']},
                           separators=(',', ':'))
+
+    def close(self) -> None:
+        """Finish the estimate in progress, apply it, and save."""
+        self.closing = True
+        self.worker.shutdown(wait=True)
+        self._apply()
+        self.save()
 
     def save(self) -> None:
         if not (self.p['learn'] and self.correction.shots):
