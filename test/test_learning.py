@@ -147,3 +147,16 @@ def test_an_outlier_track_is_not_learned_from(shipped, learner):
     result = learner.learn(shot, times, positions)
     assert not result.applied and 'outlier' in result.reason
     assert learner.correction.shots == 5
+
+
+def test_an_estimator_that_overflows_does_not_update_the_correction(
+        shipped, learner, monkeypatch):
+    import turtle_kick.learning as learning
+
+    def overflow(*args, **kwargs):
+        raise OverflowError('math range error')
+    monkeypatch.setattr(learning, 'estimate_flight', overflow)
+    shot, (times, positions) = a_shot(shipped, np.random.default_rng(3))
+    result = learner.learn(shot, times, positions)
+    assert not result.applied and 'no flight estimate: math range error' in result.reason
+    assert learner.correction.shots == 0 and learner.correction._state.resets == 0

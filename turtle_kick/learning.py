@@ -157,8 +157,10 @@ class ShotLearner:
         try:
             estimate = estimate_flight(times, positions, self.ball, noise=s.noise, spin=spin,
                                        spin_sd=s.spin_sd)
-        except (EstimationError, ValueError, np.linalg.LinAlgError) as error:
-            return Update(False, f'no flight estimate: {error}: shot not used')
+        except (EstimationError, ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
+            # ArithmeticError: e.g. an overflow where the fit tried an absurd state in air
+            return Update(False, f'no flight estimate: {error or type(error).__name__}: shot '
+                                 'not used')
         if not (estimate.residual_rms <= s.max_residual):
             return Update(False, f'track too noisy: fit residual {100 * estimate.residual_rms:.1f}'
                                  f' cm RMS (limit {100 * s.max_residual:g} cm): shot not used')

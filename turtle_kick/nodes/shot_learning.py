@@ -30,6 +30,7 @@ from turtle_kick.model.map.online_correction import (
     CorrectionError,
     CorrectionSettings,
     OnlineCorrection,
+    Update,
 )
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import Param
@@ -137,8 +138,9 @@ class ShotLearning:
         """On the worker thread: the flight estimate; then wake the executor to apply it."""
         try:
             measurement = self.learner.measure(shot, times, positions)
-        except Exception:  # noqa: BLE001 - learning must never stop the kicker
-            measurement = None
+        except Exception as error:  # noqa: BLE001 - learning must never stop the kicker
+            measurement = Update(False, f'the flight estimate failed ({type(error).__name__}, '
+                                        'see the log): shot not used')
             self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
         with self.lock:
             self.done.append(measurement)
@@ -159,10 +161,7 @@ class ShotLearning:
                 self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
 
     def _apply_one(self, measurement) -> None:
-        if measurement is None:
-            result = self.correction.reset('internal error while learning (see the log)')
-        else:
-            result = self.learner.update(measurement)
+        result = self.learner.update(measurement)
         refused = self.planner.set_correction(self.correction.coefficients())
         if refused:
             result = self.correction.reset(refused)
