@@ -4,8 +4,8 @@ Learning while playing: each fired shot's observed flight updates the map's onli
 Pure Python and numpy (no ROS): the ``kick_planner`` node hands a :class:`ShotLearner` what it
 fired (:class:`FiredShot`) and the ball observations it saw afterwards; the learner
 
-1. keeps the finite observations within ``window`` seconds after the fire and refuses a track
-   that is too short (points, seconds);
+1. keeps the finite observations within ``window`` seconds after the fire, up to the first
+   bounce, and refuses a track that is too short (points, seconds);
 2. estimates the ball's state at the track's first point with the flight estimator
    (:func:`turtle_kick.model.estimation.flight.estimate_flight`, the spin with a prior around
    the map's predicted spin) and refuses a track that it
@@ -33,6 +33,10 @@ from turtle_kick.model.map.online_correction import OnlineCorrection, Update
 from turtle_kick.model.map.static_map import StaticMap
 
 
+#: m above the ball radius at which a falling ball counts as at the floor (a bounce is near).
+FLOOR_MARGIN = 0.1
+
+
 @dataclass(frozen=True)
 class LearnSettings:
     """Which tracks are good enough to learn from."""
@@ -45,6 +49,9 @@ class LearnSettings:
     #: rad/s: the spin is fitted around the map's predicted one with this prior; without it a
     #: track in air may trade a wrong spin (lift) for a wrong launch angle.
     spin_sd: float = 10.0
+    #: Learn from the first arc only: the first bounce (on turf, a grip-slip one) adds the
+    #: bounce model's errors, and fits across it fail more often.
+    first_arc: bool = True
 
 
 @dataclass(frozen=True)
@@ -130,7 +137,15 @@ class ShotLearner:
         keep = (np.isfinite(times) & np.all(np.isfinite(positions), axis=1)
                 & (times >= shot.time) & (times <= shot.time + self.settings.window))
         order = np.argsort(times[keep], kind='stable')
-        return times[keep][order], positions[keep][order]
+        times, positions = times[keep][order], positions[keep][order]
+        if self.settings.first_arc and times.size:
+            # Up to the first bounce: past the apex, the first point near the floor.
+            low = positions[:, 2] < self.ball.radius + FLOOR_MARGIN
+            after_apex = np.arange(times.size) > np.argmax(positions[:, 2])
+            ends = np.flatnonzero(low & after_apex)
+            if ends.size:
+                times, positions = times[:ends[0]], positions[:ends[0]]
+        return times, positions
 
     def learn(self, shot: FiredShot, times, positions) -> Update:
         """Estimate the shot's q0 from its observations and update the correction with it."""
