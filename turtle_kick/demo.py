@@ -89,7 +89,7 @@ SETTINGS = {
 #: knows nothing of this. The cooldown leaves the learning window (1.0 s) time before the next.
 LEARNING_SIM = {'robot_file': 'robot_truth_example.yaml', 'coil_drift': -0.0003,
                 'lever_wander': 0.00035}
-LEARNING_PLANNER = {'cooldown': 1.2, 'learn_window': 1.0}
+LEARNING_PLANNER = {'cooldown': 2.0, 'learn_window': 1.0, 'settle_timeout': 2.0}
 SETTINGS['learning'] = Setting(
     'truth robot (robot_truth_example.yaml) drifting over the shots; the planner learns a '
     'correction of the map from each observed shot', LEARNING_SIM,
