@@ -59,6 +59,9 @@ PAPER_ERRORS = {'lever_error': -math.radians(2.0), 'capacitor_voltage_error': -0
 #: so that a shot takes ~0.1 s instead of the real ~2 s.
 FAST_SIM = {'lever_time_constant': 0.0, 'recharge_time_constant': 0.002}
 FAST_PLANNER = {'cooldown': 0.05, 'settle_time': 0.02, 'check_rate': 500.0}
+#: The paper's experiment runs in the paper's world and model (no air, concrete: the targets
+#: after bounces are laid out for its eps_z); the air settings below override it.
+PAPER_BALL = {'ball_file': 'ball_paper.yaml'}
 
 
 @dataclass(frozen=True)
@@ -81,15 +84,25 @@ SETTINGS = {
                      'voltage, as the paper did', PAPER_ERRORS, {'compensate': False}),
     'paper-compensated': Setting('the same errors; the planner re-solves the duty cycle for the '
                                  'measured lever angle and capacitor voltage', PAPER_ERRORS),
+    # Issue 10: the world is a ball in real air on FIFA turf (ball.yaml) in both; the planner
+    # flies the paper's model (no air, concrete) or the air model.
+    'paper-model-on-turf': Setting('kicker_sim flies a ball in real air on FIFA turf '
+                                   '(ball.yaml); the planner flies the model of the paper (no '
+                                   'air, concrete: ball_paper.yaml)', {'ball_file': 'ball.yaml'},
+                                   {'ball_file': 'ball_paper.yaml'}),
+    'air-model-on-turf': Setting('the same world; the planner flies the air model (ball.yaml)',
+                                 {'ball_file': 'ball.yaml'}, {'ball_file': 'ball.yaml'}),
 }
 #: The learning experiment: kicker_sim flies the truth robot of config/robot_truth_example.yaml
 #: (coil 5 % weaker, the handler pushing the ball sideways, ...) whose coil weakens by another
 #: 0.03 % per shot and whose lever error wanders (seeded random walk, 0.02 degrees per shot);
-#: its camera sees every shot (50 Hz, 1.5 cm). The planner starts from the shipped map, which
+#: a ball in real air on FIFA turf (ball.yaml) in both nodes; its camera sees every shot (50 Hz,
+#: 1.5 cm). The planner starts from the shipped map, which
 #: knows nothing of this. The cooldown leaves the learning window (1.0 s) time before the next.
 LEARNING_SIM = {'robot_file': 'robot_truth_example.yaml', 'coil_drift': -0.0003,
-                'lever_wander': 0.00035}
-LEARNING_PLANNER = {'cooldown': 2.0, 'learn_window': 1.0, 'settle_timeout': 2.0}
+                'lever_wander': 0.00035, 'ball_file': 'ball.yaml'}
+LEARNING_PLANNER = {'cooldown': 2.0, 'learn_window': 1.0, 'settle_timeout': 2.0,
+                    'ball_file': 'ball.yaml'}
 SETTINGS['learning'] = Setting(
     'truth robot (robot_truth_example.yaml) drifting over the shots; the planner learns a '
     'correction of the map from each observed shot', LEARNING_SIM,
@@ -100,6 +113,8 @@ SETTINGS['no-learning'] = Setting(
 #: Table I of an in-turn setting is over its last shots.
 TABLE_LAST = 50
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
+#: The settings that compare the paper's model with the air model (issue 10).
+AIR_SETTINGS = ('paper-model-on-turf', 'air-model-on-turf')
 DEFAULT_OUTPUT = Path('turtle_kick_demo')
 
 
@@ -141,12 +156,12 @@ def isolate_dds() -> Path | None:
 def node_parameters(name: str, options: Options) -> dict:
     """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
     setting = SETTINGS[name]
-    planner = {**FAST_PLANNER, **setting.planner, 'bounces': options.bounces}
+    planner = {**PAPER_BALL, **FAST_PLANNER, **setting.planner, 'bounces': options.bounces}
     if planner.get('learn'):          # a correction of this run only, next to its results
         planner['correction_file'] = str(Path(options.output_dir).resolve()
                                          / f'correction_{name}.json')
     return {'kick_planner': planner,
-            'kicker_sim': {**FAST_SIM, **setting.sim, 'seed': options.seed}}
+            'kicker_sim': {**PAPER_BALL, **FAST_SIM, **setting.sim, 'seed': options.seed}}
 
 
 def _check_parameters(node: str, declared, overrides: dict) -> None:
