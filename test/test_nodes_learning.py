@@ -2,10 +2,10 @@
 kick_planner learning over real DDS against a truth robot that differs from its model.
 
 kicker_sim flies a robot whose coil is weaker than the planner's model (resistance 2.2 instead
-of 2.0 ohm) and weakens further over the shots (``coil_drift``). The test plays the robot's
-camera (kicker_sim's own is off): from each shot's true path (``kick/ball_path``) it publishes
-noisy, seeded ``kick/ball_observations`` stamped with their capture times, so that it can also
-show a track of NaNs and one of another flight.
+of 2.0 ohm) and weakens further over the shots (``coil_drift``), with the paper's ball (no
+air). The test plays the robot's camera (kicker_sim's own is off): from each shot's true path
+(``kick/ball_path``) it publishes noisy, seeded ``kick/ball_observations`` stamped with their
+capture times, so that it can also show a track of NaNs and one of another flight.
 """
 import json
 
@@ -20,7 +20,10 @@ from turtle_kick.nodes import topics
 
 LEARN, PLAIN = '/learn', '/plain'
 TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
-PLANNER = {'cooldown': 1.3, 'settle_timeout': 1.0, 'learn_window': 1.0}
+#: The paper's world and model (no air: the flight estimate takes ~35 ms, plans ~1 ms), as the
+#: other ROS-contract tests; learning in air is test_learning's and the demo's.
+PLANNER = {'cooldown': 1.3, 'settle_timeout': 1.0, 'learn_window': 1.0,
+           'ball_file': 'ball_paper.yaml'}
 SIM = FAST_SIM | {'coil_drift': -0.0005, 'observation_rate': 0.0}   # the test is the camera
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_PATH)
 
