@@ -19,6 +19,9 @@
     capacitor_spread: 0.0           # relative standard deviation per recharge
     recharge_time_constant: 0.5     # s (assumed; 2 s cooldown = 4 time constants, 98 %)
     seed: 0
+    coil_drift: 0.0                 # relative per shot: -0.0006 is 3 % weaker after 50 shots
+    lever_drift: 0.0                # rad per shot added to lever_error
+    lever_wander: 0.0               # rad: standard deviation per shot of a random walk
     # The camera: kick/ball_observations after each kick (turtle_kick/nodes/observation_publisher.py).
     observation_rate: 50.0          # Hz (0: no camera)
     observation_noise: 0.015        # m, RMS per coordinate (1.06 cm across the ray, 2.12 along)

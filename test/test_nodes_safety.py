@@ -171,7 +171,8 @@ def test_diagnostics_report_a_dead_sensor_before_any_target(ros):
         assert status_of(parts['static map'])['fingerprint'] == parts['static map'].message
         assert 'vx rms' in status_of(parts['static map'])
         assert status_of(parts['shots'])['fired'] == '0'
-        assert parts['learned correction'].message == 'none'
+        assert parts['learned correction'].message.startswith('0 shots learned')
+        assert 'estimates' in status_of(parts['learned correction'])
     finally:
         if hardware is not None:
             hardware.close()

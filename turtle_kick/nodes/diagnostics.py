@@ -11,8 +11,8 @@ kick_planner
     ``readiness`` (OK ready / WARN not ready yet, e.g. a stale sensor or the cooldown / ERROR
     another publisher on ``kicker/duty_cycle_cmd``), ``sensors`` (each sensor's age and rate),
     ``static map`` (fingerprint, box and fit quality), ``shots`` (fired, and refused by phase
-    and reason), ``learned correction`` (:attr:`Diagnostics.learned_correction`: empty until
-    an online-learning step fills it; level OK with the message ``none`` while empty).
+    and reason), ``learned correction`` (the online correction's state: shots learned, whether
+    it is applied and why not, its estimates and their sigmas).
 kicker_sim
     ``readiness`` (the capacitor charge), ``sensors`` (the age and rate of what it publishes),
     ``robot`` (the parameters' fingerprint), ``shots`` (kicks, and duty-cycle commands refused
@@ -21,6 +21,7 @@ kicker_sim
 from __future__ import annotations
 
 from collections import Counter, deque
+import json
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -94,13 +95,13 @@ class Diagnostics:
     Publish ``parts(now)`` on /diagnostics every :data:`PERIOD`.
 
     ``parts`` returns ``[(part, level, message, values)]`` with level 'ok', 'warn' or 'error'.
-    With ``learned_correction`` a part of that name is added from :attr:`learned_correction`.
+    With ``learned_correction`` (a callable returning the online correction's state as a dict)
+    a part of that name is added.
     """
 
-    def __init__(self, node, parts, learned_correction: bool = False):
+    def __init__(self, node, parts, learned_correction=None):
         self.node, self.parts = node, parts
-        #: What an online-learning step has learned (name -> value); empty: nothing yet.
-        self.learned_correction: dict | None = {} if learned_correction else None
+        self.learned_correction = learned_correction
         self.publisher = node.create_publisher(DiagnosticArray, TOPIC, QOS)
         self.timer = node.create_timer(PERIOD, self.publish)
 
@@ -109,8 +110,14 @@ class Diagnostics:
         clock = self.node.get_clock().now()
         parts = list(self.parts(clock.nanoseconds * 1e-9))
         if self.learned_correction is not None:
-            learned = self.learned_correction
-            parts.append((LEARNED_CORRECTION, 'ok', 'active' if learned else 'none', learned))
+            learned = self.learned_correction()
+            state = ('applied' if learned.get('active') else 'not applied') + (
+                f": {learned['reason']}" if learned.get('reason') else '')
+            message = f"{learned.get('shots', 0)} shots learned, {state}"
+            values = {key: (json.dumps(value, separators=(',', ':'))
+                            if isinstance(value, dict) else value)
+                      for key, value in learned.items()}
+            parts.append((LEARNED_CORRECTION, 'ok', message, values))
         name = self.node.get_fully_qualified_name()
         statuses = []
         for part, level, message, values in parts:

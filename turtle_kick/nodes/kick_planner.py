@@ -47,6 +47,7 @@ from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
 from turtle_kick.nodes.shot_logger import ShotLogger
+from turtle_kick.nodes.shot_learning import PARAMETERS as LEARNING_PARAMETERS, ShotLearning
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -83,7 +84,7 @@ PARAMETERS = (
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
           'the impact go into its shot log', 's', 0.1, 30.0),
-)
+) + LEARNING_PARAMETERS
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
              'cooldown'}
@@ -123,9 +124,10 @@ class KickPlanner(Node):
         self.duplicates = DuplicateGuard(self, self.pub[topics.DUTY_CYCLE_CMD],
                                          self._on_duplicates)
         self.diagnostics = Diagnostics(self, lambda now: planner_parts(self, now),
-                                       learned_correction=True)
+                                       lambda: self.learning.correction.summary())
         self.shot_logger = (ShotLogger(self, self.p['shot_log_dir'], self.p['shot_log_window'])
                             if self.p['shot_log_dir'] else None)
+        self.learning = ShotLearning(self, static_map, self.robot, self.planner, self.p)
         self.get_logger().info(
             f'ready: map {static_map.fingerprint}, frame {self.p["frame_id"]}, '
             f'{self.p["bounces"]} bounce(s), cooldown {self.p["cooldown"]:g} s')
@@ -265,6 +267,15 @@ class KickPlanner(Node):
                            f'{self.lever_angle:.4f} rad')
         self.get_logger().info(f'fired at {refined.target}: duty {refined.duty_cycle:.4f}, '
                                f'predicted miss {1000 * refined.predicted_miss:.1f} mm')
+        self.learning.fired(refined, now)
+
+    def publish_learning(self, level: str, message: str, code: str) -> None:
+        """Publish what a shot's observations did to the learned correction."""
+        self._publish_status(level, message, 'learned', code)
+
+    def destroy_node(self):
+        self.learning.close()
+        return super().destroy_node()
 
     def _finish(self, state: str) -> None:
         self.state = state
@@ -329,6 +340,8 @@ class KickPlanner(Node):
     def _publish_status(self, level, message, phase, code, target=None, plan=None) -> None:
         values = {'phase': phase, 'status': code, 'target': target}
         self.shots.count(phase, code)
+        if hasattr(self, 'learning'):
+            values['correction'] = self.learning.summary()
         if plan is not None:
             values.update(bounces=plan.bounces, lever_angle=plan.lever_angle,
                           duty_cycle=plan.duty_cycle, aim_yaw=plan.aim_yaw,
