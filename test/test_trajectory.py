@@ -137,7 +137,8 @@ def test_closest_approach_matches_a_dense_search(q0, px, py, pz):
     trajectory = Trajectory(q0, BALL)
     landing = float(trajectory.bounce_time(trajectory.landing))
     roll_speed = np.linalg.norm(trajectory.rolling_velocity)
-    roll_time = 2 * (np.hypot(px, py) + 1.0) / max(roll_speed, 1e-3)     # past the point
+    rest = np.hypot(*(trajectory.state_at(landing)[:2] - [px, py]))
+    roll_time = 2 * (rest + 1.0) / max(roll_speed, 1e-3)     # rolled past the point
     times = np.concatenate([np.linspace(0, landing, 300_001),
                             np.linspace(landing, landing + roll_time, 300_001)])
     path = trajectory.states_at(times)
