@@ -51,8 +51,9 @@ def params_file(node: str):
 
 def start(node: str, namespace: str, *files, **parameters):
     """
-    Start an installed node with its shipped parameter file, then ``files``, then
-    ``parameters``.
+    Start an installed node with its shipped parameter file and the given overrides.
+
+    The shipped parameter file comes first, then ``files``, then ``parameters``.
     """
     return start_node(node, namespace, [params_file(node), *files], parameters)
 
@@ -117,7 +118,11 @@ class RosTestNode:
 
     def wait_for(self, namespace: str, name: str, predicate=lambda m: True, start: int = 0,
                  count: int = 1, timeout: float = TIMEOUT) -> list:
-        """The first ``count`` messages from index ``start`` on that satisfy ``predicate``."""
+        """
+        Return the first ``count`` messages that satisfy ``predicate``.
+
+        Only the messages from index ``start`` on count.
+        """
         topic = f'{namespace}/{name}'
         with self.condition:
             if not self.condition.wait_for(
@@ -168,9 +173,11 @@ class RosTestNode:
 
     def handshake(self, namespace: str, sensors: bool = False) -> None:
         """
-        Wait until the kick_planner in ``namespace`` answers targets (a target in a frame of
-        its own name comes back rejected) and, with ``sensors``, until it receives fresh sensor
-        values: a target too far away then comes back out_of_reach, not stale_sensors.
+        Wait until the kick_planner in ``namespace`` answers targets.
+
+        It answers when a target in a frame of its own name comes back rejected. With
+        ``sensors``, also wait until it receives fresh sensor values: a target too far away then
+        comes back out_of_reach, not stale_sensors.
         """
         if f'{namespace}/{topics.STATUS}' not in self.records:
             self.record(namespace, topics.STATUS)
@@ -193,10 +200,12 @@ class RosTestNode:
 
 class FakeHardware:
     """
-    The kicker's drivers, stood in for by the test node: potentiometers, capacitor voltage
-    and a lever that follows its command at once (plus ``lever_offset``), published at 200 Hz.
-    Set ``potentiometers``, ``voltage`` or ``lever_offset`` to None to stop that sensor;
-    ``lever_jitter`` [rad] makes the lever shake so that it never settles.
+    Stand in for the kicker's drivers on the test node.
+
+    Publishes potentiometers, capacitor voltage and a lever that follows its command at once
+    (plus ``lever_offset``) at 200 Hz. Set ``potentiometers``, ``voltage`` or ``lever_offset``
+    to None to stop that sensor; ``lever_jitter`` [rad] makes the lever shake so that it never
+    settles.
     """
 
     def __init__(self, ros: RosTestNode, namespace: str, potentiometers, voltage: float = 400.0):
@@ -212,6 +221,7 @@ class FakeHardware:
 
     def _publish(self) -> None:
         self.ticks += 1
+
         def send(name, value):
             self.ros.publish(self.namespace, name, messages.float64(value))
         if self.potentiometers is not None:
@@ -234,7 +244,7 @@ class FakeHardware:
 
 # -- shots ------------------------------------------------------------------------------------
 def decision_after(ros, namespace, start):
-    """The first decision after status index ``start``: fired, rejected or aborted."""
+    """Return the first decision after status index ``start``: fired, rejected or aborted."""
     return ros.wait_for(namespace, topics.STATUS, phase_is('fired', 'rejected', 'aborted'),
                         start)[0]
 
@@ -245,7 +255,11 @@ def counts(ros, namespace) -> tuple[int, int]:
 
 
 def fires_once(ros, namespace, xyz=VALID_TARGET):
-    """A valid target fires exactly once, and the planner is ready again after the cooldown."""
+    """
+    Check that a valid target fires exactly once.
+
+    The planner must also be ready again after the cooldown.
+    """
     duty, statuses = counts(ros, namespace)
     ros.publish(namespace, topics.TARGET, target(xyz))
     decision = decision_after(ros, namespace, statuses)
@@ -268,8 +282,10 @@ def rejects(ros, namespace, message, code, reason, level):
 
 def shoot(ros, namespace, xyz):
     """
-    Publish one target; returns the impact point once the planner is ready again, or the
-    reason of a shot that did not fire.
+    Publish one target and return the outcome of the shot.
+
+    Returns the impact point once the planner is ready again, or the reason of a shot that did
+    not fire.
     """
     impacts = ros.count(namespace, topics.IMPACT)
     statuses = ros.count(namespace, topics.STATUS)

@@ -58,4 +58,5 @@ def test_build_map_writes_a_loadable_map(run_cli, tmp_path):
     data = json.loads(out.stdout)
     assert data['terms'] == 225 and data['quality']['vz']['r2'] > 0.9
     saved = json.loads((tmp_path / 'map.json').read_text())
-    assert saved['format'] == 'turtle_kick.static_map' and np.shape(saved['coefficients']) == (225, 9)
+    assert (saved['format'] == 'turtle_kick.static_map'
+            and np.shape(saved['coefficients']) == (225, 9))

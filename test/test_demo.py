@@ -1,7 +1,8 @@
 """
-``turtle-kick demo`` end to end over DDS in a short mode: the ideal run hits every target within
-2 cm, compensation beats the paper's uncompensated planner, the PNGs are real images of the
-documented size, and the same seed repeats a run.
+Test ``turtle-kick demo`` end to end over DDS in a short mode.
+
+The ideal run hits every target within 2 cm, compensation beats the paper's uncompensated
+planner, the PNGs are real images of the documented size, and the same seed repeats a run.
 """
 import json
 import os
@@ -19,7 +20,7 @@ SETTINGS = ('ideal', 'paper', 'paper-compensated')
 
 
 def run_demo(output_dir, *extra):
-    """The demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads)."""
+    """Run the demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads)."""
     out = subprocess.run([sys.executable, '-m', 'turtle_kick', 'demo', '--shots', str(SHOTS),
                           '--seed', str(SEED), '--settings', *SETTINGS, '--output-dir',
                           str(output_dir), '--json', *extra],
@@ -68,7 +69,8 @@ def test_the_same_seed_repeats_the_numbers(runs):
     for name in SETTINGS:
         for a, b in zip(first[name]['targets'], second[name]['targets']):
             assert b['duty_cycles'] == pytest.approx(a['duty_cycles'], abs=1e-9)
-            assert [p is None for p in b['impact_points']] == [p is None for p in a['impact_points']]
+            assert ([p is None for p in b['impact_points']]
+                    == [p is None for p in a['impact_points']])
             for p, q in zip(a['impact_points'], b['impact_points']):
                 assert q == (None if p is None else pytest.approx(p, abs=1e-9))
             assert b['hits'] == a['hits']

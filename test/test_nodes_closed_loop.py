@@ -1,6 +1,8 @@
 """
-kick_planner + kicker_sim closed over real DDS: the paper's 12 targets hit within 2 cm, one
-duty-cycle command each; two robots in two namespaces keep to themselves.
+Test kick_planner + kicker_sim closed over real DDS.
+
+The paper's 12 targets hit within 2 cm, one duty-cycle command each; two robots in two
+namespaces keep to themselves.
 """
 import numpy as np
 import pytest
@@ -16,7 +18,8 @@ RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_VEL
 def robots():
     """Two robots, each a kick_planner and a kicker_sim, in /robot1 and /robot2."""
     processes = [start(node, namespace, **parameters) for namespace in ROBOTS
-                 for node, parameters in (('kick_planner', FAST_PLANNER), ('kicker_sim', FAST_SIM))]
+                 for node, parameters in (('kick_planner', FAST_PLANNER),
+                                          ('kicker_sim', FAST_SIM))]
     ros = RosTestNode('closed_loop_test')
     try:
         for process in processes:

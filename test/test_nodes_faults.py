@@ -1,6 +1,7 @@
 """
-The second planning step corrects the two largest error sources of the paper (section V-B):
-with the lever settling 2 degrees off its command and the capacitor charged 5 % low, the duty
+Check that the second planning step corrects the paper's two largest error sources (section V-B).
+
+With the lever settling 2 degrees off its command and the capacitor charged 5 % low, the duty
 cycle re-solved for the measured lever angle and voltage keeps every impact within 3 cm.
 """
 import math

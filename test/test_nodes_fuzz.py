@@ -1,7 +1,8 @@
 """
-1,000 random bad messages on every input of kick_planner, in bursts at 1 kHz, while the
-stand-in hardware keeps streaming good sensor values: no crash, no command, and the planner
-still fires (once) at the valid target that follows.
+Send 1,000 random bad messages on every input of kick_planner, in bursts at 1 kHz.
+
+Meanwhile the stand-in hardware keeps streaming good sensor values: no crash, no command, and
+the planner still fires (once) at the valid target that follows.
 """
 import math
 import time
@@ -35,7 +36,7 @@ def bad_number(rng):
 
 
 def bad_target(rng):
-    """A target that must never fire: non-finite or huge, behind, or in a wrong frame."""
+    """Return a target that must never fire: non-finite or huge, behind, or in a wrong frame."""
     xyz = [float(v) for v in rng.uniform((3.0, -1.0, 0.3), (6.0, 1.0, 1.5))]
     kind = rng.integers(4)
     if kind == 0:

@@ -1,7 +1,9 @@
 """
-Node parameters: declared with a description, unit and range, shipped in config/*.yaml,
-loaded with --params-file in any namespace; out-of-range values are refused; the tunable ones
-change at runtime through the parameter services, validated with the reason of a refusal.
+Test the node parameters.
+
+They are declared with a description, unit and range, shipped in config/*.yaml, loaded with
+--params-file in any namespace; out-of-range values are refused; the tunable ones change at
+runtime through the parameter services, validated with the reason of a refusal.
 """
 import math
 import subprocess
@@ -41,7 +43,7 @@ def test_the_shipped_parameter_file_holds_every_parameter_with_its_default(node)
     ('kicker_sim', 'lever_error', 0.5), ('kicker_sim', 'ball_offset_x', 0.09),
 ])
 def test_a_bad_parameter_stops_the_node_at_start_with_one_clear_line(node, parameter, value,
-                                                                      tmp_path):
+                                                                     tmp_path):
     out = subprocess.run([node_executable(node), *ros_arguments(parameters={parameter: value})],
                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert out.returncode == 2, out.stderr
@@ -71,7 +73,8 @@ def test_a_params_file_applies_in_a_namespace_and_runtime_changes_are_validated(
             return call(client.set_parameters([Parameter(name, value=value)])).results[0]
         assert values('cooldown', 'max_sensor_age') == [7.5, 0.2]
         descriptor = call(client.describe_parameters(['max_sensor_age'])).descriptors[0]
-        assert descriptor.type == ParameterType.PARAMETER_DOUBLE and '[s]' in descriptor.description
+        assert (descriptor.type == ParameterType.PARAMETER_DOUBLE
+                and '[s]' in descriptor.description)
         assert (descriptor.floating_point_range[0].from_value,
                 descriptor.floating_point_range[0].to_value) == (0.001, 10.0)
         # Accepted at runtime: a tunable parameter within its range.

@@ -1,6 +1,8 @@
 """
-kick_planner refuses what it cannot shoot: a status with the reason, no duty-cycle command,
-and the node still fires at the next valid target. The test node stands in for the hardware.
+Check that kick_planner refuses what it cannot shoot.
+
+A refusal is a status with the reason and no duty-cycle command, and the node still fires at
+the next valid target. The test node stands in for the hardware.
 """
 import math
 import time
@@ -33,7 +35,7 @@ PLANNER = {**FAST_PLANNER, 'settle_timeout': 0.5}
 
 @pytest.fixture(scope='module')
 def rig():
-    """A planner on stand-in hardware in /reject, and one without any sensors in /blind."""
+    """Start a planner on stand-in hardware in /reject, and one without any sensors in /blind."""
     processes = [start('kick_planner', namespace, **PLANNER) for namespace in (NAMESPACE, BLIND)]
     ros = RosTestNode('rejections_test')
     try:

@@ -1,15 +1,17 @@
 """
-kicker_sim on its own, driven by the test as a planner would drive it: lever dynamics with a
-steady error, potentiometers, a capacitor that a kick empties, the shot's outputs, the seed.
+Test kicker_sim on its own, driven by the test as a planner would drive it.
+
+Covered: lever dynamics with a steady error, potentiometers, a capacitor that a kick empties,
+the shot's outputs, the seed.
 """
 import numpy as np
 import pytest
 from ros_harness import BALL, RosTestNode, start, stop_all, target
 from turtle_kick.nodes import messages, topics
 
-SIMS = {'/sim_a': dict(seed=1, capacitor_spread=0.05, lever_error=0.02),
-        '/sim_b': dict(seed=1, capacitor_spread=0.05),
-        '/sim_c': dict(seed=2, capacitor_spread=0.05)}
+SIMS = {'/sim_a': {'seed': 1, 'capacitor_spread': 0.05, 'lever_error': 0.02},
+        '/sim_b': {'seed': 1, 'capacitor_spread': 0.05},
+        '/sim_c': {'seed': 2, 'capacitor_spread': 0.05}}
 RECORDED = (topics.CAPACITOR_VOLTAGE, topics.BALL_VELOCITY, topics.BALL_PATH, topics.IMPACT)
 
 

@@ -20,7 +20,8 @@ from turtle_kick.planner import (
 from turtle_kick.static_map_file import load_checked_map
 
 PAPER_TARGETS = [(d, 0.0, h) for d in (3.5, 4.5, 5.5, 6.5) for h in (0.551, 1.008, 1.510)]
-BOUNCE_TARGETS = [((5.0, 0.0, 0.4), 1), ((6.5, 0.3, 0.5), 1), ((7.0, 0.0, 0.3), 2), ((8.0, -0.4, 0.35), 2)]
+BOUNCE_TARGETS = [((5.0, 0.0, 0.4), 1), ((6.5, 0.3, 0.5), 1), ((7.0, 0.0, 0.3), 2),
+                  ((8.0, -0.4, 0.35), 2)]
 NOW = 100.0
 OFFSET = (0.01, 0.0)
 
@@ -163,7 +164,8 @@ def test_sensor_problems_are_reported(shipped):
     assert fresh.plan((5, 0, 1), 0, NOW).status == STALE_SENSORS          # never received
     planner = ready_planner(shipped)
     assert planner.plan((5, 0, 1), 0, NOW + 1.0).status == STALE_SENSORS   # too old
-    lowest = [robot.handler.volt_range(lever)[0 if robot.handler.gain[lever] > 0 else 1] for lever in (0, 1)]
+    lowest = [robot.handler.volt_range(lever)[0 if robot.handler.gain[lever] > 0 else 1]
+              for lever in (0, 1)]
     planner.set_potentiometers(*lowest, NOW)
     no_ball = planner.plan((5, 0, 1), 0, NOW)
     assert no_ball.status == NO_BALL and no_ball.reason

@@ -54,7 +54,7 @@ def _ament_share_dir() -> Path | None:
 
 
 def config_dir() -> Path:
-    """The directory holding the package's parameter files (see the module docstring)."""
+    """Return the directory holding the package's parameter files (see the module docstring)."""
     override = os.environ.get(ENV_CONFIG_DIR)
     if override:
         return Path(override)
@@ -74,7 +74,7 @@ def config_dir() -> Path:
 
 
 def resolve(name_or_path: str | os.PathLike) -> Path:
-    """A file path as given if it exists, else the file of that name in :func:`config_dir`."""
+    """Return a path as given if it exists, else the file of that name in :func:`config_dir`."""
     path = Path(name_or_path)
     if path.is_file():
         return path
@@ -151,7 +151,11 @@ def load_section(cls: type[T], section: str, file: str | os.PathLike) -> T:
 
 
 def fingerprint(*params: Any) -> str:
-    """A short stable hash of parameter dataclasses, to tie built artefacts to their inputs."""
+    """
+    Return a short stable hash of parameter dataclasses.
+
+    It ties built artefacts to their inputs.
+    """
     payload = json.dumps([[type(p).__name__, dataclasses.asdict(p)] for p in params],
                          sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]

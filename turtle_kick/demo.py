@@ -139,9 +139,10 @@ class Options:
 
 def isolate_dds() -> Path | None:
     """
-    Keep DDS on this machine and on a domain of its own; returns the ROS log directory it
-    created (None if the user set ROS_LOG_DIR). Must run before rclpy is imported: the node
-    processes inherit the environment.
+    Keep DDS on this machine and on a domain of its own.
+
+    Returns the ROS log directory it created (None if the user set ROS_LOG_DIR). Must run
+    before rclpy is imported: the node processes inherit the environment.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     theirs = os.environ.get('ROS_DOMAIN_ID')
@@ -154,7 +155,11 @@ def isolate_dds() -> Path | None:
 
 
 def node_parameters(name: str, options: Options) -> dict:
-    """The ``-p`` overrides of both nodes for setting ``name``: {node: {parameter: value}}."""
+    """
+    Return the ``-p`` overrides of both nodes for setting ``name``.
+
+    The result is {node: {parameter: value}}.
+    """
     setting = SETTINGS[name]
     planner = {**PAPER_BALL, **FAST_PLANNER, **setting.planner, 'bounces': options.bounces,
                'shot_log_dir': str(Path(options.output_dir).resolve() / 'shots' / name)}
@@ -174,7 +179,7 @@ def _check_parameters(node: str, declared, overrides: dict) -> None:
 
 
 def _start(node: str, namespace: str, parameters: dict) -> NodeProcess:
-    """The installed ``node`` with its shipped parameter file, then ``parameters``."""
+    """Start the installed ``node`` with its shipped parameter file, then ``parameters``."""
     return start_node(node, namespace, [config_dir() / f'{node}.yaml'], parameters)
 
 
@@ -187,7 +192,8 @@ def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
     from turtle_kick.demo_client import DemoClient  # rclpy: after isolate_dds()
     namespace = f'/demo_{os.getpid()}_{name.replace("-", "_")}'
     parameters = node_parameters(name, options)
-    processes = [_start(node, namespace, parameters[node]) for node in ('kick_planner', 'kicker_sim')]
+    processes = [_start(node, namespace, parameters[node])
+                 for node in ('kick_planner', 'kicker_sim')]
     client = None
     bar.set_description(name)
     try:
@@ -272,8 +278,9 @@ def _trajectory_plot(name: str, records, stats, ball: Ball, path: Path) -> Path 
 
 def run(options: Options) -> dict:
     """
-    Run the experiment; writes the PNGs and summary.json to ``options.output_dir`` and
-    returns the summary.
+    Run the experiment and return the summary.
+
+    Writes the PNGs and summary.json to ``options.output_dir``.
     """
     started = time.monotonic()
     log_dir = isolate_dds()

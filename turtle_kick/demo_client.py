@@ -117,8 +117,10 @@ class DemoClient:
     def _wait(self, topic: str, start: int, what: str, predicate=lambda m: True,
               count: int = 1, timeout: float = TIMEOUT, required: bool = True):
         """
-        The ``count``-th message on ``topic`` from index ``start`` on that satisfies
-        ``predicate``; NoAnswer (or None if not ``required``) after ``timeout``.
+        Wait for the ``count``-th message on ``topic`` that satisfies ``predicate``.
+
+        Messages count from index ``start`` on; NoAnswer (or None if not ``required``) after
+        ``timeout``.
         """
         def matching():
             return [m for m in self.records[topic][start:] if predicate(m)]

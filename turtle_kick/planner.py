@@ -98,11 +98,13 @@ class Planner:
 
     def __init__(self, static_map: StaticMap, robot: Robot = Robot(),
                  limits: AimLimits = AimLimits(), settings: PlannerSettings = PlannerSettings()):
-        self.static_map, self.robot, self.limits, self.settings = static_map, robot, limits, settings
+        self.static_map, self.robot, self.limits, self.settings = (static_map, robot, limits,
+                                                                   settings)
         self._potentiometers = _Reading()
         self._lever = _Reading()
         self._lever_history: deque = deque()   # (stamp, angle), the last settle_time of them
-        self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)   # nominal until one arrives
+        # nominal until one arrives
+        self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)
         self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
         self._inverters: dict = {}
         self.correction_terms = np.zeros((3, 9))   # learned, added to the reduced map
@@ -226,12 +228,16 @@ class Planner:
         except (TypeError, ValueError):
             values = np.array([])
         if values.size != 3:
-            return self._reject((np.nan,) * 3, bounces, INVALID_TARGET, 'a target has 3 coordinates')
+            return self._reject((np.nan,) * 3, bounces, INVALID_TARGET,
+                                'a target has 3 coordinates')
         if not np.all(np.isfinite(values)):
-            return self._reject(values, bounces, INVALID_TARGET, 'target coordinates must be finite')
-        if not isinstance(bounces, (int, np.integer)) or not 0 <= bounces <= self.settings.max_bounces:
             return self._reject(values, bounces, INVALID_TARGET,
-                                f'bounces must be a whole number in [0, {self.settings.max_bounces}]')
+                                'target coordinates must be finite')
+        if (not isinstance(bounces, (int, np.integer))
+                or not 0 <= bounces <= self.settings.max_bounces):
+            return self._reject(values, bounces, INVALID_TARGET,
+                                'bounces must be a whole number in '
+                                f'[0, {self.settings.max_bounces}]')
         if values[0] <= 0:
             return self._reject(values, bounces, OUT_OF_REACH, 'target behind the robot')
         return values
@@ -279,11 +285,13 @@ class Planner:
     @functools.lru_cache(maxsize=64)
     def _ball_offset(self, volts):
         """
-        Ball offset (2,) from the nominal position for potentiometer volts, or why there is
-        no ball (eq. 18).
+        Return the ball offset (2,) from the nominal position for potentiometer volts.
+
+        If there is no ball, return why instead (eq. 18).
         """
         try:
-            centre, _ = ball_from_potentiometers(self.robot.handler, self.robot.ball.radius, *volts)
+            centre, _ = ball_from_potentiometers(self.robot.handler, self.robot.ball.radius,
+                                                 *volts)
         except HandlerError as error:
             return str(error)
         return centre[:2] - self._nominal
@@ -306,9 +314,11 @@ class Planner:
             self._inverters[key] = inverter
         return inverter
 
-    def _answer(self, target, bounces, solution: Solution | None, reason, offset, voltage) -> ShotPlan:
-        base = dict(target=tuple(float(v) for v in target), bounces=int(bounces),
-                    ball_offset=(float(offset[0]), float(offset[1])), capacitor_voltage=float(voltage))
+    def _answer(self, target, bounces, solution: Solution | None, reason, offset,
+                voltage) -> ShotPlan:
+        base = {'target': tuple(float(v) for v in target), 'bounces': int(bounces),
+                'ball_offset': (float(offset[0]), float(offset[1])),
+                'capacitor_voltage': float(voltage)}
         learned = ' with the learned correction' if np.any(self.correction_terms) else ''
         if solution is None:
             return ShotPlan(OUT_OF_REACH, reason + learned, **base)
@@ -320,7 +330,8 @@ class Planner:
                             **base)
         if solution.miss > self.settings.max_predicted_miss:
             bound = f' ({", ".join(solution.on_bound)} at its limit)' if solution.on_bound else ''
-            return ShotPlan(OUT_OF_REACH, f'the best input in U misses by {100 * solution.miss:.1f} cm'
+            return ShotPlan(OUT_OF_REACH,
+                            f'the best input in U misses by {100 * solution.miss:.1f} cm'
                             f'{bound}{learned}', **base)
         return ShotPlan(OK, '', lever_angle=solution.lever_angle, duty_cycle=solution.duty_cycle,
                         aim_yaw=solution.aim_yaw, ball_state=solution.ball_state,
@@ -330,8 +341,10 @@ class Planner:
 
 def predicted_path(plan: ShotPlan, ball, samples: int = 120, after_target: float = 0.3):
     """
-    Sampled path of a planned shot up to shortly after the target: ``(times (M,),
-    states (M, 9), bounces (B, 3))`` with the bounce positions before the end.
+    Sample the path of a planned shot up to shortly after the target.
+
+    Returns ``(times (M,), states (M, 9), bounces (B, 3))`` with the bounce positions before
+    the end.
     """
     trajectory = ball_path(plan.ball_state, ball)
     end = plan.time_of_arrival + after_target

@@ -48,7 +48,7 @@ def _save(figure: Figure, path) -> Path:
 
 
 def _ellipse(mean, covariance, colour) -> Ellipse:
-    """The one-standard-deviation ellipse of a 2-D Gaussian (the paper's ref. [17])."""
+    """Return the one-standard-deviation ellipse of a 2-D Gaussian (the paper's ref. [17])."""
     variances, axes = np.linalg.eigh(covariance)
     major = axes[:, 1]
     width, height = 2.0 * np.sqrt(np.maximum(variances[::-1], 0.0))
@@ -103,7 +103,8 @@ def impact_figure(path, targets, impacts, hit_radius: float | None = None,
                Line2D([], [], color='0.3', marker='*', ls='', markersize=10, label='mean impact'),
                Line2D([], [], color='0.3', label='one standard deviation')]
     if hit_radius:
-        handles.append(Line2D([], [], color='0.6', ls=':', label=f'hit: within {hit_radius:.3g} m'))
+        handles.append(Line2D([], [], color='0.6', ls=':',
+                              label=f'hit: within {hit_radius:.3g} m'))
     figure.legend(handles=handles, loc='outside lower center', ncols=len(handles), frameon=False)
     if title:
         figure.suptitle(title)
@@ -114,9 +115,11 @@ def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actu
                       labels=('predicted', 'simulated'), target=None, title: str = '',
                       airless=None) -> Path:
     """
-    Fig. 10: side view (horizontal distance from the robot centre, the base_link origin, vs
-    height) of a predicted path (N, 3) and, optionally, the actual one (M, 3) with, below, the
-    absolute error: each actual position's smallest distance to the predicted path. Bounce
+    Plot Fig. 10: the side view of a predicted path and, optionally, the actual one.
+
+    The side view shows the horizontal distance from the robot centre, the base_link origin,
+    vs height of a predicted path (N, 3) and, optionally, the actual one (M, 3) with, below,
+    the absolute error: each actual position's smallest distance to the predicted path. Bounce
     points (B, 3) and a ``target`` (3,) are marked; ``airless`` (K, 3), dashed, is the
     predicted kick flown without air.
     """
@@ -163,9 +166,10 @@ def trajectory_figure(path, predicted, actual=None, predicted_bounces=None, actu
 def map_figure(path, duty_cycles, lever_angles, values, value_label: str, points=None,
                title: str = '') -> Path:
     """
-    Fig. 9: one initial-state component as a surface over duty cycle (n,) and lever angle
-    (m,), ``values`` (n, m); ``points`` (K, 3) of (duty cycle, lever angle, value), e.g. the
-    interaction model's shots, are drawn as dots.
+    Plot Fig. 9: one initial-state component as a surface over duty cycle and lever angle.
+
+    The duty cycle is (n,), the lever angle (m,), ``values`` (n, m); ``points`` (K, 3) of
+    (duty cycle, lever angle, value), e.g. the interaction model's shots, are drawn as dots.
     """
     duty, lever = np.meshgrid(duty_cycles, lever_angles, indexing='ij')
     values = np.asarray(values, dtype=float)

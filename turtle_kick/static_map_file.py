@@ -23,7 +23,8 @@ def load_map_box(file: str = 'map.yaml') -> MapBox:
 
 
 #: The model code a map's shots come from: a change to any of it calls for a new map.
-INTERACTION_MODEL = ('kicker', 'lever', 'solenoid', 'contact', 'hybrid_rk4', 'handling', 'properties')
+INTERACTION_MODEL = ('kicker', 'lever', 'solenoid', 'contact', 'hybrid_rk4', 'handling',
+                     'properties')
 
 
 def model_source_hash() -> str:
@@ -39,7 +40,9 @@ BALL_FIELDS_IN_Q0 = ('mass', 'radius', 'alpha')
 
 def map_fingerprint(robot: Robot, box: MapBox, form) -> str:
     """
-    Ties a map to the robot and ball parameters, the box, the basis it was fitted with and
+    Return the fingerprint that ties a map to everything it was built from.
+
+    It covers the robot and ball parameters, the box, the basis the map was fitted with and
     the interaction model's code.
 
     Of the ball it covers only what shapes q0 (:data:`BALL_FIELDS_IN_Q0`): the air and the
@@ -51,23 +54,24 @@ def map_fingerprint(robot: Robot, box: MapBox, form) -> str:
             f'{model_source_hash()}-{basis}')
 
 
-
 def default_map_path() -> Path:
     return config.config_dir() / MAP_FILE
 
 
-def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml', box_file='map.yaml'):
+def load_checked_map(path=None, robot_file='robot.yaml', ball_file='ball.yaml',
+                     box_file='map.yaml'):
     """
-    The map at ``path`` (default: the shipped one), checked against the loaded parameters.
+    Return the map at ``path`` (default: the shipped one), checked against the loaded parameters.
 
-    Returns ``(map, robot)``; raises :class:`~turtle_kick.model.map.static_map.StaticMapError` for a
-    map built from other parameters and ConfigError for bad parameter files.
+    Returns ``(map, robot)``; raises :class:`~turtle_kick.model.map.static_map.StaticMapError`
+    for a map built from other parameters and ConfigError for bad parameter files.
     """
     robot = load_robot(robot_file, ball_file)
     box = load_map_box(box_file)
     path = Path(path) if path else default_map_path()
     if not path.is_file():
-        raise static_map.StaticMapError(f'no static map at {path}; build one with `turtle-kick build-map`')
+        raise static_map.StaticMapError(f'no static map at {path}; '
+                                        'build one with `turtle-kick build-map`')
     loaded = static_map.load(path)
     expected = map_fingerprint(robot, box, loaded.form)
     if loaded.correction:

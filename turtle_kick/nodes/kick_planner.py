@@ -46,8 +46,8 @@ from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
-from turtle_kick.nodes.shot_logger import ShotLogger
 from turtle_kick.nodes.shot_learning import PARAMETERS as LEARNING_PARAMETERS, ShotLearning
+from turtle_kick.nodes.shot_logger import ShotLogger
 from turtle_kick.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.static_map_file import load_checked_map
 
@@ -116,7 +116,8 @@ class KickPlanner(Node):
             topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.AIM_YAW,
             topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH, topics.MARKERS, topics.STATUS)}
         topics.subscription(self, topics.LEFT_POTENTIOMETER, lambda m: self.on_potentiometer(0, m))
-        topics.subscription(self, topics.RIGHT_POTENTIOMETER, lambda m: self.on_potentiometer(1, m))
+        topics.subscription(self, topics.RIGHT_POTENTIOMETER,
+                            lambda m: self.on_potentiometer(1, m))
         topics.subscription(self, topics.LEVER_ANGLE, self.on_lever_angle)
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
@@ -142,10 +143,13 @@ class KickPlanner(Node):
     @property
     def other_planners(self) -> list[str]:
         return self.duplicates.current
+
     def destroy_node(self):
+        """Finish the learning step in progress and the open shot log, then destroy the node."""
+        self.learning.close()
         if self.shot_logger is not None:
             self.shot_logger.close()   # the shot whose window is still open, too
-        super().destroy_node()
+        return super().destroy_node()
 
     # -- sensors -------------------------------------------------------------------------------
     def _finite(self, message, what: str) -> bool:
@@ -273,10 +277,6 @@ class KickPlanner(Node):
         """Publish what a shot's observations did to the learned correction."""
         self._publish_status(level, message, 'learned', code)
 
-    def destroy_node(self):
-        self.learning.close()
-        return super().destroy_node()
-
     def _finish(self, state: str) -> None:
         self.state = state
         self.pending = None
@@ -327,7 +327,7 @@ class KickPlanner(Node):
         return Header(stamp=self.get_clock().now().to_msg(), frame_id=self.p['frame_id'])
 
     def _publish_plan(self, plan: ShotPlan, phase: str, message: str) -> None:
-        """What the plan predicts: ball velocity, path, markers, and the status."""
+        """Publish what the plan predicts: ball velocity, path, markers, and the status."""
         header = self._header()
         self.pub[topics.PLANNED_BALL_VELOCITY].publish(
             messages.twist_stamped(plan.ball_state, header))

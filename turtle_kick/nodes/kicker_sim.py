@@ -63,7 +63,8 @@ PARAMETERS = (
           '(0: instant)', 's', 0.0, 10.0),
     Param('lever_error', 0.0, 'steady error of the lever: it settles at the command plus this',
           'rad', -0.2, 0.2),
-    Param('lever_noise', 0.0, 'standard deviation of the lever angle measurement', 'rad', 0.0, 0.1),
+    Param('lever_noise', 0.0, 'standard deviation of the lever angle measurement', 'rad',
+          0.0, 0.1),
     Param('initial_lever_angle', 0.0, 'lever angle at start-up', 'rad', -1.5708, 1.5708),
     Param('ball_offset_x', 0.0, 'ball offset from the centred, retracted position, forward',
           'm', -0.1, 0.1),
@@ -164,7 +165,11 @@ class KickerSim(Node):
         return self.charged * -math.expm1(-elapsed / self.p['recharge_time_constant'])
 
     def _noise(self, name: str) -> float:
-        """A normal draw with the standard deviation of parameter ``name`` (0 if that is 0)."""
+        """
+        Return a normal draw with the standard deviation of parameter ``name``.
+
+        The draw is 0 if that standard deviation is 0.
+        """
         return float(self.rng[name].normal(0.0, self.p[name])) if self.p[name] else 0.0
 
     def publish_lever(self) -> None:

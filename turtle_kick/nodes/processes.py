@@ -22,7 +22,9 @@ PACKAGE = 'turtle_kick'
 
 def node_executable(name: str) -> str:
     """
-    The installed executable ``name``: the console script next to the interpreter (pip), else
+    Return the installed executable ``name``.
+
+    That is the console script next to the interpreter (pip), else
     ``<prefix>/lib/turtle_kick/<name>``, the ament layout that ``ros2 run`` uses (colcon).
     """
     found = shutil.which(name, path=str(Path(sys.executable).parent))
@@ -96,7 +98,8 @@ class NodeProcess:
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.wait()
-            raise RuntimeError(f'{self.command[0]} ignored SIGINT for {timeout:g} s:\n{self.log()}')
+            raise RuntimeError(f'{self.command[0]} ignored SIGINT for {timeout:g} s:\n'
+                               f'{self.log()}')
 
 
 def start_node(name: str, namespace: str | None = None, params_files=(), parameters=None,

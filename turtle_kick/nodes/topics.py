@@ -97,14 +97,18 @@ def _full(name: str, namespace: str) -> str:
 
 
 def publisher(node, name: str, namespace: str = ''):
-    """A publisher on ``name`` (below ``namespace``, if given) with the contract's type and QoS."""
+    """
+    Create a publisher on ``name`` with the contract's type and QoS.
+
+    The topic is below ``namespace``, if given.
+    """
     message_type, qos = TOPICS[name]
     events = PublisherEventCallbacks(use_default_callbacks=False)
     return node.create_publisher(message_type, _full(name, namespace), qos, event_callbacks=events)
 
 
 def subscription(node, name: str, callback, namespace: str = ''):
-    """A subscription to ``name`` (below ``namespace``) with the contract's type and QoS."""
+    """Create a subscription to ``name`` (below ``namespace``) with the contract's type and QoS."""
     message_type, qos = TOPICS[name]
     events = SubscriptionEventCallbacks(use_default_callbacks=qos is not SENSOR)
     return node.create_subscription(message_type, _full(name, namespace), callback, qos,

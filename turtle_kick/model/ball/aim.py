@@ -85,7 +85,11 @@ def _fallback(distance, h, g, v):
 
 
 def _direct(offset, distance, h, ball: Ball, limits: AimLimits):
-    """k = 0: apex shot, else the low fallback-speed shot. Returns (v_h, v_z, T, apex, ok)."""
+    """
+    Compute the k = 0 shot: apex shot, else the low fallback-speed shot.
+
+    Returns (v_h, v_z, T, apex, ok).
+    """
     g, v = ball.gravity, limits.fallback_speed
     with np.errstate(divide='ignore', invalid='ignore'):
         vz_apex = np.sqrt(np.maximum(2 * g * h, 0.0))
@@ -100,7 +104,7 @@ def _direct(offset, distance, h, ball: Ball, limits: AimLimits):
 
 
 def _after_bounces(offset, h, k, spin, ball: Ball, vz0, rising):
-    """k >= 1: launch horizontal velocity and arrival time for launch v_z0 on one branch."""
+    """Compute, for k >= 1, launch horizontal velocity and arrival time for v_z0 on one branch."""
     g, eps, a, r = ball.gravity, ball.restitution, ball.alpha, ball.radius
     u = eps ** k * vz0
     root = np.sqrt(np.maximum(u * u - 2 * g * h, 0.0))
@@ -115,9 +119,10 @@ def _after_bounces(offset, h, k, spin, ball: Ball, vz0, rising):
 
 
 def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
-    """k >= 1: the launch with the lowest speed through the target on arc k."""
+    """Find, for k >= 1, the launch with the lowest speed through the target on arc k."""
     eps = ball.restitution
-    vz_min = np.maximum(np.sqrt(2 * ball.gravity * np.maximum(h, 0.0)), ball.rolling_speed) / eps ** k
+    vz_min = (np.maximum(np.sqrt(2 * ball.gravity * np.maximum(h, 0.0)), ball.rolling_speed)
+              / eps ** k)
     grid = np.linspace(0.0, 1.0, 48)
 
     def speed(vz0, rising):
@@ -154,11 +159,12 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
 def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         ball_position=(0.0, 0.0), spin=(0.0, 0.0, 0.0)) -> AimResult:
     """
-    Initial ball state whose path passes through ``target`` (..., 3) after ``bounces`` bounces.
+    Compute the initial ball state whose path passes through ``target`` after ``bounces`` bounces.
 
-    ``ball_position`` (..., 2) is where the ball lies on the floor, ``spin`` (..., 3) the spin
-    the kick is assumed to give (only bounces feel it). Raises ValueError for non-finite input
-    or a negative bounce count; an unreachable target is a result with ``reachable`` False.
+    ``target`` is (..., 3). ``ball_position`` (..., 2) is where the ball lies on the floor,
+    ``spin`` (..., 3) the spin the kick is assumed to give (only bounces feel it). Raises
+    ValueError for non-finite input or a negative bounce count; an unreachable target is a
+    result with ``reachable`` False.
     """
     target = np.asarray(target, dtype=float)
     ball_position = np.asarray(ball_position, dtype=float)

@@ -81,7 +81,7 @@ def friction_bounce(q, ball: Ball) -> np.ndarray:
 
 
 def bounce_matrix(ball: Ball) -> np.ndarray:
-    """The 9x9 state transition B of eq. (13), so that q+ = B q- (eq. 12), in base_link."""
+    """Return the 9x9 state transition B of eq. (13), so that q+ = B q- (eq. 12), in base_link."""
     return grip_bounce(np.eye(9), ball).T
 
 

@@ -26,12 +26,12 @@ def propagate(q, t, gravity: float) -> np.ndarray:
 
 def time_to_floor(z, vz, radius: float, gravity: float) -> tuple[np.ndarray, np.ndarray]:
     """
-    Time until the ball centre, at height ``z`` moving up at ``vz``, comes down to z = R_b,
-    and its impact speed there.
+    Return the time until the ball centre comes down to z = R_b, and its impact speed there.
 
-    Solves z + vz t - g t^2 / 2 = R_b for its later root, so a ball on the floor moving up
-    returns 2 vz / g. Returns ``(t, speed)`` of the broadcast shape; speed >= 0. Raises
-    ValueError for a ball below the floor (z < R_b).
+    The ball centre is at height ``z``, moving up at ``vz``. Solves z + vz t - g t^2 / 2 = R_b
+    for its later root, so a ball on the floor moving up returns 2 vz / g. Returns
+    ``(t, speed)`` of the broadcast shape; speed >= 0. Raises ValueError for a ball below the
+    floor (z < R_b).
     """
     height = np.asarray(z, dtype=float) - radius
     if np.any(height < -1e-12 * max(radius, 1.0)):

@@ -33,22 +33,24 @@ def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.n
     """
     distance = np.asarray(distance, dtype=float)
     t1 = traj.first_impact_time
-    start = traj.q0[..., 0:2] - (traj.q0[..., 0:2] if center is None else np.asarray(center, float))
+    start = traj.q0[..., 0:2] - (traj.q0[..., 0:2] if center is None
+                                 else np.asarray(center, float))
     v0 = traj.q0[..., 3:5]
     bounce = start + v0 * t1[..., None]
     v1 = traj.rolling_velocity
     s0 = first_root_after(np.sum(v0 * v0, -1), 2 * np.sum(start * v0, -1),
-                           np.sum(start * start, -1) - distance ** 2, 0.0)
+                          np.sum(start * start, -1) - distance ** 2, 0.0)
     s1 = first_root_after(np.sum(v1 * v1, -1), 2 * np.sum(bounce * v1, -1),
-                           np.sum(bounce * bounce, -1) - distance ** 2, 0.0)
+                          np.sum(bounce * bounce, -1) - distance ** 2, 0.0)
     return np.where(s0 <= t1, s0, t1 + s1)
 
 
 def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndarray]:
     """
-    First time the ball centre reaches the vertical plane through ``point`` with horizontal
-    ``normal`` (pointing the way the ball travels), and the state then. ((...), (..., 9)).
-    An integrated path (air) answers it itself.
+    Return the first time the ball centre reaches a vertical plane, and the state then.
+
+    The plane goes through ``point`` with horizontal ``normal`` (pointing the way the ball
+    travels). ((...), (..., 9)). An integrated path (air) answers it itself.
     """
     if not isinstance(traj, Trajectory):
         return traj.plane_crossing(point, normal)
@@ -71,8 +73,10 @@ def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndar
 
 def closest_approach(traj: Trajectory, point, max_arcs: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """
-    Time and distance of the ball centre's closest approach to a 3-D ``point`` over the first
-    ``max_arcs`` arcs and the roll after them. ((...), (...)).
+    Return the time and distance of the ball centre's closest approach to a 3-D ``point``.
+
+    The approach is sought over the first ``max_arcs`` arcs and the roll after them.
+    ((...), (...)).
 
     On each arc the squared distance is a quartic in tau; its stationary points are the real
     roots of a cubic, found as companion-matrix eigenvalues for the whole batch at once.

@@ -58,9 +58,12 @@ class Trajectory:
         self.ball = ball
         # One contiguous array per component: the batch arithmetic below runs on them.
         x, y, z, vx, vy, vz, wx, wy, self._wz0 = np.moveaxis(self.q0, -1, 0)
-        self._kick_position, self._kick_velocity, self._kick_spin = (x, y, z), (vx, vy, vz), (wx, wy)
-        self.first_impact_time, self.impact_speed = time_to_floor(z, vz, ball.radius, ball.gravity)
-        self._first_bounce_point = (x + vx * self.first_impact_time, y + vy * self.first_impact_time)
+        self._kick_position, self._kick_velocity, self._kick_spin = (
+            (x, y, z), (vx, vy, vz), (wx, wy))
+        self.first_impact_time, self.impact_speed = time_to_floor(z, vz, ball.radius,
+                                                                  ball.gravity)
+        self._first_bounce_point = (x + vx * self.first_impact_time,
+                                    y + vy * self.first_impact_time)
         # Flight changes neither the horizontal velocity nor the spin, so the first bounce acts
         # on them as they were at the kick; later grip bounces keep them (module docstring).
         vx1, vy1, wx1, wy1 = tangential_bounce(vx, vy, wx, wy, ball)
@@ -122,7 +125,8 @@ class Trajectory:
             x = (t - self.first_impact_time) / (self._bounce_spacing * eps)
             guess = np.floor(np.log1p(-np.minimum(x, 1.0)) / np.log(eps)) + 1.0
         guess = np.where(np.isfinite(guess), guess, self.landing)
-        k = np.where(t < self.first_impact_time, 0, np.minimum(guess, self.landing)).astype(np.int64)
+        k = np.where(t < self.first_impact_time, 0,
+                     np.minimum(guess, self.landing)).astype(np.int64)
         # The logarithm may be one off next to a bounce time: settle on the exact times.
         power, t_k = self._geometric(k)
         late = (k > 0) & (t_k > t)
@@ -137,14 +141,23 @@ class Trajectory:
         return k, power, t_k
 
     def arc_index(self, t) -> np.ndarray:
-        """Number of bounces at or before time t (the arc the ball is on), clipped to the landing."""
+        """
+        Return the number of bounces at or before time t (the arc the ball is on).
+
+        The number is clipped to the landing.
+        """
         return self.locate(np.asarray(t, dtype=float))[0]
 
     def arc_state(self, k, tau) -> np.ndarray:
-        """State at time tau after bounce k (after the kick for k = 0): corrected eq. (17). (..., 9)."""
+        """
+        Return the state at time tau after bounce k (after the kick for k = 0).
+
+        Corrected eq. (17). (..., 9).
+        """
         k = np.minimum(np.asarray(k), self.landing)
         power, t_k = self._geometric(k)
-        return self.state_on_arc(k, power, np.where(k == 0, 0.0, t_k), np.asarray(tau, dtype=float))
+        return self.state_on_arc(k, power, np.where(k == 0, 0.0, t_k),
+                                 np.asarray(tau, dtype=float))
 
     def state_on_arc(self, k, power, t_k, tau) -> np.ndarray:
         """State at tau after t_k on arc k, given eps^k (from :meth:`locate`). (..., 9)."""
@@ -152,7 +165,8 @@ class Trajectory:
         shape = np.broadcast_shapes(self.batch_shape, k.shape, tau.shape)
         kicked = k == 0
         rolling = k >= self.landing
-        u = np.where(rolling, 0.0, np.where(kicked, self._kick_velocity[2], power * self.impact_speed))
+        u = np.where(rolling, 0.0,
+                     np.where(kicked, self._kick_velocity[2], power * self.impact_speed))
         t = t_k + tau
         base = np.where(kicked, self._kick_position[2], ball.radius)
         out = np.empty((9,) + shape)
@@ -164,7 +178,8 @@ class Trajectory:
         else:
             factor = 1.0
         for axis in (0, 1):
-            out[3 + axis] = np.where(kicked, self._kick_velocity[axis], self._rolling_velocity[axis])
+            out[3 + axis] = np.where(kicked, self._kick_velocity[axis],
+                                     self._rolling_velocity[axis])
             out[axis] = (np.where(kicked, self._kick_position[axis], self._line_origin[axis])
                          + out[3 + axis] * t)
             out[3 + axis] *= factor
@@ -186,7 +201,8 @@ class Trajectory:
 
     def states_at(self, times) -> np.ndarray:
         """States at each of the times (M,) for every state of the batch: (..., M, 9)."""
-        return Trajectory(self.q0[..., None, :], self.ball).state_at(np.asarray(times, dtype=float))
+        return Trajectory(self.q0[..., None, :], self.ball).state_at(
+            np.asarray(times, dtype=float))
 
     def apex(self, k) -> tuple[np.ndarray, np.ndarray]:
         """Time and centre height of the highest point of arc k (its start if it only falls)."""
@@ -194,7 +210,8 @@ class Trajectory:
         u = np.maximum(self.rebound_speed(k), 0.0)
         rise = u / self.ball.gravity
         start = self.bounce_time(k)
-        height = np.where(k == 0, self._kick_position[2], self.ball.radius) + u * u / (2 * self.ball.gravity)
+        height = (np.where(k == 0, self._kick_position[2], self.ball.radius)
+                  + u * u / (2 * self.ball.gravity))
         return start + rise, height
 
 

@@ -47,8 +47,9 @@ def _group_exponents(indices, degree, n_inputs):
 
 def exponents(form, n_inputs: int = len(INPUTS)) -> np.ndarray:
     """
-    Exponents (n_terms, n_inputs) of the product basis of ``form``: every product of one
-    monomial from each group.
+    Return the exponents of the product basis of ``form``: (n_terms, n_inputs).
+
+    The basis holds every product of one monomial from each group.
     """
     terms = np.zeros((1, n_inputs), dtype=np.int64)
     for indices, degree in form:
@@ -69,7 +70,7 @@ def monomials(x, powers) -> np.ndarray:
 
 
 def scale(u, lower, upper) -> np.ndarray:
-    """Inputs (..., n) to [-1, 1] over the box [lower, upper]."""
+    """Scale inputs (..., n) to [-1, 1] over the box [lower, upper]."""
     return (2.0 * np.asarray(u, dtype=float) - (upper + lower)) / (upper - lower)
 
 
@@ -87,7 +88,7 @@ class StaticMap:
 
     @property
     def base_fingerprint(self) -> str:
-        """The fingerprint of the model-built map this one is (or is a correction of)."""
+        """Return the fingerprint of the model-built map this one is (or is a correction of)."""
         return self.correction.get('base_fingerprint', self.fingerprint)
 
     @cached_property
@@ -95,13 +96,14 @@ class StaticMap:
         return exponents(self.form)
 
     def predict(self, u) -> np.ndarray:
-        """Initial ball states (..., 9) for inputs (..., 5)."""
+        """Predict the initial ball states (..., 9) for inputs (..., 5)."""
         return monomials(scale(u, self.lower, self.upper), self.powers) @ self.coefficients
 
     def reduce(self, offset_x: float, offset_y: float, voltage: float) -> 'ReducedMap':
         """
-        The map with the ball offset and voltage fixed: eq. (25)'s P for the duty cycle and
-        lever angle alone.
+        Return the map with the ball offset and voltage fixed.
+
+        This is eq. (25)'s P for the duty cycle and lever angle alone.
         """
         powers = self.powers
         pair_powers, slot = self._pairs
@@ -113,15 +115,16 @@ class StaticMap:
 
     @cached_property
     def _pairs(self):
-        """The distinct (duty, lever) exponent pairs and, for every term, which pair it has."""
+        """Return the distinct (duty, lever) exponent pairs and which pair every term has."""
         pairs, slot = np.unique(self.powers[:, :2], axis=0, return_inverse=True)
         return pairs, slot.ravel()
 
     def to_dict(self, inputs_info: dict | None = None) -> dict:
         return {
             'format': FORMAT, 'version': VERSION,
-            'description': 'q0 = C^T b(s), s = (2u - (upper + lower)) / (upper - lower); b = products '
-                           'of monomials, one per group, each group of bounded total degree',
+            'description': 'q0 = C^T b(s), s = (2u - (upper + lower)) / (upper - lower); '
+                           'b = products of monomials, one per group, each group of bounded '
+                           'total degree',
             'inputs': [{'name': name, 'lower': float(lo), 'upper': float(hi)}
                        for name, lo, hi in zip(INPUTS, self.lower, self.upper)],
             'outputs': list(OUTPUTS),
@@ -203,7 +206,7 @@ class ReducedMap:
         return ReducedMap(self.powers, coefficients, self.lower, self.upper)
 
     def jacobian(self, u) -> np.ndarray:
-        """d q0 / d (duty cycle, lever angle), analytic: (..., 9, 2)."""
+        """Return d q0 / d (duty cycle, lever angle), analytic: (..., 9, 2)."""
         duty, lever, top = self._tables(u)
         p, q = self.powers[:, 0], self.powers[:, 1]
         lowered = np.maximum(top - 1, 0)
@@ -261,8 +264,9 @@ def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:
 
 def fit_quality(static_map: StaticMap, inputs, states) -> dict:
     """
-    Per component on held-out shots: R^2, RMS error, and the RMS error as a share of the RMS
-    ball speed.
+    Compute the fit quality per component on held-out shots.
+
+    Per component: R^2, RMS error, and the RMS error as a share of the RMS ball speed.
     """
     predicted = static_map.predict(inputs)
     states = np.asarray(states, dtype=float)
@@ -272,6 +276,7 @@ def fit_quality(static_map: StaticMap, inputs, states) -> dict:
     with np.errstate(divide='ignore', invalid='ignore'):
         r2 = np.where(spread > 0, 1.0 - np.sum(error ** 2, axis=0) / spread, np.nan)
     speed = float(np.sqrt(np.mean(np.sum(states[:, 3:6] ** 2, axis=1))))
-    return {name: {'r2': float(r2[i]), 'rms': float(rms[i]),
-                   'rms_over_speed': float(rms[i] / speed) if speed > 0 else None}
-            for i, name in enumerate(OUTPUTS)} | {'rms_speed': speed, 'shots': int(states.shape[0])}
+    return ({name: {'r2': float(r2[i]), 'rms': float(rms[i]),
+                    'rms_over_speed': float(rms[i] / speed) if speed > 0 else None}
+             for i, name in enumerate(OUTPUTS)}
+            | {'rms_speed': speed, 'shots': int(states.shape[0])})

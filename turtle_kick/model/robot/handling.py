@@ -71,7 +71,7 @@ class BallHandler:
             raise ValueError('potentiometer gains must be non-zero')
 
     def volt_range(self, lever: int) -> tuple[float, float]:
-        """The potentiometer voltages [V] of ``lever`` that map into ``angle_range``."""
+        """Return the potentiometer voltages [V] of ``lever`` that map into ``angle_range``."""
         ends = [(a - self.offset[lever]) / self.gain[lever] for a in self.angle_range]
         return min(ends), max(ends)
 
@@ -183,8 +183,10 @@ def ball_from_potentiometers(handler: BallHandler, radius: float, left_volts, ri
 def potentiometers_from_offset(handler: BallHandler, radius: float, offset_xy
                                ) -> tuple[np.ndarray, ...]:
     """
-    The (left, right) potentiometer voltages a ball at ``offset_xy`` (..., 2) from the
-    nominal position produces: the forward direction, for the simulator.
+    Return the (left, right) potentiometer voltages a ball at ``offset_xy`` produces.
+
+    ``offset_xy`` (..., 2) is from the nominal position. This is the forward direction, for the
+    simulator.
     """
     ball_xy = nominal_ball_position(handler, radius)[:2] + np.asarray(offset_xy, float)
     angles = [lever_angle(handler, radius, lever, ball_xy) for lever in range(2)]

@@ -120,8 +120,9 @@ def kick(robot: Robot, duty_cycle, lever_angle, ball_offset_x=0.0, ball_offset_y
     """
     if capacitor_voltage is None:
         capacitor_voltage = robot.solenoid.nominal_voltage
-    inputs = dict(duty_cycle=duty_cycle, lever_angle=lever_angle, ball_offset_x=ball_offset_x,
-                  ball_offset_y=ball_offset_y, capacitor_voltage=capacitor_voltage)
+    inputs = {'duty_cycle': duty_cycle, 'lever_angle': lever_angle,
+              'ball_offset_x': ball_offset_x, 'ball_offset_y': ball_offset_y,
+              'capacitor_voltage': capacitor_voltage}
     robot.inputs.check(**inputs)
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in inputs.values()))
     shape = arrays[0].shape
@@ -224,7 +225,7 @@ class _ShotSystem:
             y[VOLTAGE] = 0.0
 
     def _release(self, rows, y, modes, t, ids):
-        """The ball leaves the tip: record q0 and its time, end the contact."""
+        """Let the ball leave the tip: record q0 and its time, end the contact."""
         self.release_state[:, ids[rows]] = y[BALL][:, rows]
         self.release_time[ids[rows]] = t[rows]
         modes[CONTACT] = np.where(rows, 0.0, modes[CONTACT])

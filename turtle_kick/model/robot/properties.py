@@ -16,8 +16,8 @@ class InputBox:
     """
     The reachable robot inputs U (eq. 23): inclusive (min, max) of each input.
 
-    Duty cycle [1], lever angle theta_1 [rad] (see :mod:`turtle_kick.model.robot.lever`), ball offset
-    x and y [m] from the nominal centred, fully retracted ball, capacitor voltage [V].
+    Duty cycle [1], lever angle theta_1 [rad] (see :mod:`turtle_kick.model.robot.lever`), ball
+    offset x and y [m] from the nominal centred, fully retracted ball, capacitor voltage [V].
     """
 
     duty_cycle: tuple[float, float] = (0.0, 1.0)
