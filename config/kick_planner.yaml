@@ -21,7 +21,7 @@
     max_target_age: 1.0       # s: older target stamps are rejected (a zero stamp means now)
     shot_log_dir: ""          # directory for one rosbag2 (MCAP) bag per fired shot; empty: none
     shot_log_window: 1.5      # s after a fire of observations (and impact) in its shot log
-    learn: false              # learn a correction of the map from each shot's observed flight
+    learn: true               # learn a correction of the map from each shot's observed flight
     forgetting: 0.9           # per shot: the correction's memory is 1 / (1 - forgetting) = 10 shots
     learn_window: 1.2         # s: observations this long after a fire belong to its shot
-    correction_file: ""       # empty: <map>.correction.json next to the map
+    correction_file: ""       # empty: $ROS_HOME/turtle_kick/correction_<map>.json (~/.ros)

@@ -8,6 +8,8 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ['ROS_DOMAIN_ID'] = os.environ.get('TURTLE_KICK_TEST_DOMAIN_ID',
                                              str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='turtle_kick_roslog_'))
+# Learned corrections (kick_planner's default learn:=true) stay in the test run's own ROS home.
+os.environ['ROS_HOME'] = tempfile.mkdtemp(prefix='turtle_kick_roshome_')
 
 import pytest  # noqa: E402
 

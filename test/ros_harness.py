@@ -35,7 +35,8 @@ VALID_TARGET = (4.5, 0.0, 1.008)
 FAR_TARGET = (40.0, 0.0, 1.0)    # always out of reach
 #: Faster recharging than the defaults, so that a test shoots every ~0.8 s. The ROS-contract
 #: tests run in the paper's world and model (no air: plans in ~1 ms); test_nodes_air flies air.
-FAST_PLANNER = {'cooldown': 0.5, 'settle_timeout': 1.0, 'ball_file': 'ball_paper.yaml'}
+FAST_PLANNER = {'cooldown': 0.5, 'settle_timeout': 1.0, 'ball_file': 'ball_paper.yaml',
+                'learn': False}
 FAST_SIM = {'recharge_time_constant': 0.1, 'ball_file': 'ball_paper.yaml'}
 WARN, ERROR = DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 _HANDLER, _RADIUS = load_robot().handler, load_robot().ball.radius

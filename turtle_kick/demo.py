@@ -58,7 +58,9 @@ PAPER_ERRORS = {'lever_error': -math.radians(2.0), 'capacitor_voltage_error': -0
 #: independent of timing, so that a seed repeats a run), a 2 ms recharge and a 50 ms cooldown,
 #: so that a shot takes ~0.1 s instead of the real ~2 s.
 FAST_SIM = {'lever_time_constant': 0.0, 'recharge_time_constant': 0.002}
-FAST_PLANNER = {'cooldown': 0.05, 'settle_time': 0.02, 'check_rate': 500.0}
+FAST_PLANNER = {'cooldown': 0.05, 'settle_time': 0.02, 'check_rate': 500.0,
+                # the paper's experiment, without online learning (its own settings below)
+                'learn': False}
 #: The paper's experiment runs in the paper's world and model (no air, concrete: the targets
 #: after bounces are laid out for its eps_z); the air settings below override it.
 PAPER_BALL = {'ball_file': 'ball_paper.yaml'}

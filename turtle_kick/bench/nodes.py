@@ -72,7 +72,8 @@ def run(quick: bool) -> list[Measurement]:
     count, idle_seconds = (100, 2.0) if quick else (1000, 5.0)
 
     # The paper's ball (no air): with air a plan integrates paths for ~0.1 s (README, Speed).
-    planner = start_node('kick_planner', NAMESPACE, parameters={'ball_file': 'ball_paper.yaml'})
+    planner = start_node('kick_planner', NAMESPACE,
+                         parameters={'ball_file': 'ball_paper.yaml', 'learn': False})
     echo = NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(NAMESPACE)])
     context = Context()
     rclpy.init(context=context)

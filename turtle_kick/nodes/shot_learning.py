@@ -11,16 +11,18 @@ outcome is published on ``kick/status`` (phase ``learned``, status ``learned`` o
 (:meth:`ShotLearning.summary`). None of this is on the path target -> lever command: it runs
 after the fire, from a timer.
 
-The correction is loaded at start from ``correction_file`` (empty: ``<map>.correction.json`` next
-to the map; a file learned on another map is not loaded, the log says why) and saved there after
-each learned shot and on shutdown.
+The correction is loaded at start from ``correction_file`` (empty: one file per map under
+``$ROS_HOME/turtle_kick``, :func:`default_correction_path`; a file learned on another map is not
+loaded, the log says why) and saved there after each learned shot and on shutdown.
 """
 from __future__ import annotations
 
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
+import hashlib
 import json
 import math
+import os
 from pathlib import Path
 import threading
 import traceback
@@ -34,18 +36,31 @@ from turtle_kick.model.map.online_correction import (
 )
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import Param
-from turtle_kick.static_map_file import default_map_path
 
 PARAMETERS = (
-    Param('learn', False, 'learn a correction of the map from the observed flight of each fired '
+    Param('learn', True, 'learn a correction of the map from the observed flight of each fired '
           'shot (kick/ball_observations) and use it in both planning steps'),
     Param('forgetting', 0.9, 'forgetting factor of the learned correction per shot (memory '
           '1 / (1 - forgetting) shots)', '1', 0.5, 1.0),
     Param('learn_window', 1.2, 'observations up to this long after a fire belong to its shot',
           's', 0.2, 10.0),
     Param('correction_file', '', 'learned correction, loaded at start and saved after each '
-          'learned shot and on shutdown; empty: <map>.correction.json next to the map'),
+          'learned shot and on shutdown; empty: $ROS_HOME/turtle_kick/ (default ~/.ros), one '
+          'file per map fingerprint'),
 )
+def default_correction_path(fingerprint: str) -> Path:
+    """
+    Return where a map's learned correction lives unless ``correction_file`` names a place.
+
+    Under ``$ROS_HOME/turtle_kick`` (ROS's per-user state, ``~/.ros`` by default), not next to
+    the map: an installed package's share directory is not the place for state written at run
+    time. The name carries the map's fingerprint, so another map never starts from it.
+    """
+    home = Path(os.environ.get('ROS_HOME') or Path.home() / '.ros')
+    digest = hashlib.sha256(fingerprint.encode()).hexdigest()[:12]
+    return home / 'turtle_kick' / f'correction_{digest}.json'
+
+
 #: Time after the window before the track is used: late observations are still arriving.
 LATENCY = 0.1
 
@@ -55,9 +70,8 @@ class ShotLearning:
 
     def __init__(self, node, static_map, robot, planner, params: dict):
         self.node, self.planner, self.p = node, planner, params
-        map_path = Path(params['map_file']) if params['map_file'] else default_map_path()
         self.path = (Path(params['correction_file']) if params['correction_file']
-                     else map_path.with_suffix('.correction.json'))
+                     else default_correction_path(static_map.fingerprint))
         settings = CorrectionSettings(forgetting=params['forgetting'])
         self.correction = self._load(static_map, settings)
         self.learner = ShotLearner(static_map, robot.ball, self.correction,
