@@ -155,3 +155,15 @@ def test_a_correction_that_needs_inputs_outside_the_box_gives_no_command(world):
     assert ros.count(LEARN, topics.DUTY_CYCLE_CMD) == fires
     miss, _ = shot(ros, camera, LEARN, (3.5, 0.0, 0.551))     # alive, and still fires
     assert miss is not None
+
+
+def test_learning_is_on_by_default_and_keeps_one_correction_per_map_under_ros_home(
+        monkeypatch, tmp_path):
+    """Check the shipped default (learn on) and where a correction lives when no file is named."""
+    from turtle_kick.nodes.shot_learning import default_correction_path, PARAMETERS
+
+    assert {param.name: param.default for param in PARAMETERS}['learn'] is True
+    monkeypatch.setenv('ROS_HOME', str(tmp_path))
+    one, other = default_correction_path('map-a'), default_correction_path('map-b')
+    assert one.parent == tmp_path / 'turtle_kick' and one != other
+    assert default_correction_path('map-a') == one
