@@ -77,8 +77,11 @@ def run(quick: bool) -> list[Measurement]:
     bounce_times = _plan_times(planner, volts, _targets(count // 4, 1, rng), 1)
     air_map, air_robot = load_checked_map()                  # ball.yaml: real air on turf
     air_planner = Planner(air_map, air_robot)
-    air_times = _plan_times(air_planner, volts, _targets(max(count // 20, 20), 0, rng), 0)
-    air_bounce = _plan_times(air_planner, volts, _targets(max(count // 40, 20), 1, rng), 1)
+    air_targets = _targets(max(count // 4, 50), 0, rng)
+    air_times = _plan_times(air_planner, volts, air_targets, 0)
+    air_cpu_times = _plan_times(air_planner, volts, air_targets, 0, time.process_time)
+    air_bounce = _plan_times(air_planner, volts, _targets(max(count // 40, 20), 1, rng), 1,
+                             time.process_time)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
@@ -86,7 +89,10 @@ def run(quick: bool) -> list[Measurement]:
         *_rows('plan, fresh target, CPU time of this process', cpu_times, (0.3, 1.0)),
         *_rows('plan, fresh target after 1 bounce', bounce_times),
         *_rows('plan with air (ball.yaml), fresh target', air_times, (0.3, 1.0)),
-        *_rows('plan with air (ball.yaml), fresh target after 1 bounce', air_bounce),
+        *_rows('plan with air (ball.yaml), fresh target, CPU time of this process',
+               air_cpu_times, (0.3, 1.0)),
+        *_rows('plan with air (ball.yaml), fresh target after 1 bounce, CPU time',
+               air_bounce),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',

@@ -31,6 +31,7 @@ import operator
 import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.aim import aim, AimLimits
+from turtle_kick.model.ball.air_path_point import air_range_point
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
@@ -48,6 +49,8 @@ _HIT = 2e-4
 _VZ_WEIGHT = 0.1
 #: A Newton step longer than this share of the box counts as ill-conditioned.
 _MAX_STEP = 0.1
+#: Most air evaluations of the defect correction per solve (the air, issue 10).
+_AIR_ITERATIONS = 8
 
 
 @dataclass(frozen=True)
@@ -172,12 +175,18 @@ class Inverter:
         self._span = reduced.upper - reduced.lower
         low, high = self._first_step_box
         self._inside_first_step = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
-        # The inner loop: closed-form paths with analytic gradients for the paper's ball;
-        # finite differences of path_at_range for any other.
-        fast = closed_form(ball)
+        # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
+        # air the same airless loop plus a correction of the height error that the air
+        # evaluation of one path sets (defect correction, :meth:`_air_corrected`).
+        self._in_air = getattr(ball, 'in_air', False)
+        fast = closed_form(ball) or self._in_air
         self._path_point = path_point if fast else finite_difference_point
         self._grid_paths = GridPaths(self.grid_states, ball) if fast else None
         self._last_point = (None, None)                      # (key, _point's answer)
+        self._correction = 0.0                               # added to the airless e(u)
+        self._last_correction = {}                           # bounces -> last correction
+        self._last_air = (None, None)                        # (key, air_range_point's answer)
+        self._exact = False          # in air: the integrated paths, differenced (the fallback)
         self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
         self._airless_ball = ball.airless()
 
@@ -225,15 +234,16 @@ class Inverter:
         The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
         the path misses arc k.
         """
-        key = (u[0], u[1], bounces, *target)
+        key = (u[0], u[1], bounces, self._correction, self._exact, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
         q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
-        path = self._path_point(q, target, bounces, self.ball)
+        path_point_of = finite_difference_point if self._exact else self._path_point
+        path = path_point_of(q, target, bounces, self.ball)
         found = None
         if path.valid:
             gradient = path.gradient
-            found = (path.height_error,
+            found = (path.height_error + self._correction,
                      (sum(map(operator.mul, gradient, d_duty)),
                       sum(map(operator.mul, gradient, d_lever))),
                      q, (d_duty[5], d_lever[5]), path)
@@ -242,7 +252,7 @@ class Inverter:
 
     def _start(self, desired, target, bounces, box):
         """Return the grid point nearest to solving the direct route's equations, on arc k."""
-        if self._grid_paths is not None:
+        if self._grid_paths is not None and not self._exact:
             error, valid = self._grid_paths.height_error(target, bounces)
         else:
             error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
@@ -251,6 +261,8 @@ class Inverter:
         valid = valid & inside
         if not valid.any():
             return None
+        if self._correction:
+            error = error + self._correction
         cost = error ** 2 + (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
         return self.grid_inputs[np.argmin(np.where(valid, cost, np.inf))]
 
@@ -315,30 +327,115 @@ class Inverter:
 
     def solve_duty(self, lever_angle: float, target, bounces: int, duty_cycle: float):
         """
-        The second step of a shot: the duty cycle for a lever angle that is now fixed, over
-        the whole box.
+        Solve the second step of a shot: the duty cycle for a lever angle now fixed.
+
+        Over the whole box.
         """
         lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
         target = tuple(float(v) for v in target)
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
-        for _ in range(10):                                  # Newton on e(d)
-            found = self._point((duty, lever), target, bounces)
-            if found is None or abs(found[0]) < _HIT or found[1][0] == 0:
-                break
-            duty = min(max(duty - found[0] / found[1][0], lower[0]), upper[0])
-        return self.evaluate((duty, lever), target, bounces, 'direct')
+
+        def newton(u):                                       # Newton on e(d)
+            duty = u[0]
+            for _ in range(10):
+                found = self._point((duty, lever), target, bounces)
+                if found is None or abs(found[0]) < _HIT or found[1][0] == 0:
+                    break
+                duty = min(max(duty - found[0] / found[1][0], lower[0]), upper[0])
+            return (duty, lever)
+
+        if not self._in_air:
+            return self.evaluate(newton((duty, lever)), target, bounces, 'direct')
+        u = self._air_corrected(newton, (duty, lever), target, bounces, (lower, upper), free=0)
+        return self._air_fallback(self.evaluate(u, target, bounces, 'direct'), newton,
+                                  (duty, lever), target, bounces, None)
+
+    def _air_fallback(self, solution, solve, u, target, bounces, box):
+        """
+        Return ``solution``, or the fallback's where the defect correction did not hit.
+
+        The fallback: ``solve(u)`` on the integrated paths with finite differences (issue 10's
+        loop: slow, but never worse).
+        """
+        if solution is not None and solution.miss < _HIT:
+            return solution
+        self._exact = True
+        try:
+            exact = self.evaluate(solve(u), target, bounces, 'direct', box)
+        finally:
+            self._exact = False
+        if solution is None or (exact is not None and exact.miss < solution.miss):
+            return exact
+        return solution
+
+    def _air_corrected(self, solve, u, target, bounces: int, box, free=None):
+        """
+        Solve e_air(u) = 0 by defect correction on the airless loop: u = ``solve(u)``.
+
+        ``solve`` zeroes the airless e(u) plus the correction c; the air evaluation of that
+        one path (:func:`~turtle_kick.model.ball.air_path_point.air_range_point`) gives the
+        defect d = e_air - e_airless there, and the next c is the zero of the secant model
+        e_airless + d_n + m (e_airless - e_airless_n) of the defects seen so far (m = 0 at
+        first: c = d_n), until the air misses by less than ``_HIT``. The first c is the last
+        solve's for this arc count (the air effect changes slowly over the targets).
+        """
+        self._correction = self._last_correction.get(bounces, 0.0)
+        seen = None                                          # (e_airless, d) of the last step
+        try:
+            for _ in range(_AIR_ITERATIONS):
+                u = solve(u)
+                found = None if u is None else self._point(tuple(u), target, bounces)
+                if found is not None and abs(found[0]) >= _HIT:
+                    # The solve stopped short (its v_z0 condition against the new height):
+                    # the shortest step that zeroes e, in the box.
+                    row = found[1] if free is None else tuple(
+                        v if i == free else 0.0 for i, v in enumerate(found[1]))
+                    step = _shortest_step(row, found[0])
+                    moved = tuple(min(max(float(v) + d, lo), hi)
+                                  for v, d, lo, hi in zip(u, step, *box))
+                    if self._point(moved, target, bounces) is not None:
+                        u, found = moved, self._point(moved, target, bounces)
+                if found is None:
+                    return u
+                air = self._air_point(tuple(u), found[2], target, bounces)
+                if not air.valid or abs(air.height_error) < _HIT:
+                    break
+                airless = found[0] - self._correction
+                defect = air.height_error - airless
+                slope = 0.0
+                if seen is not None and abs(airless - seen[0]) > 1e-6:
+                    slope = min(max((defect - seen[1]) / (airless - seen[0]), -0.5), 0.5)
+                seen = (airless, defect)
+                self._correction = (defect - slope * airless) / (1.0 + slope)
+            self._last_correction[bounces] = self._correction
+            return u
+        finally:
+            self._correction = 0.0
+
+    def _air_point(self, u, q, target, bounces):
+        """Return the air model's path of input u (state q) at the target's range, cached."""
+        key = (u[0], u[1], bounces, *target)
+        if self._last_air[0] != key:
+            self._last_air = (key, air_range_point(q, target, bounces, self.ball))
+        return self._last_air[1]
 
     def evaluate(self, u, target, bounces: int, route: str, box=None) -> Solution | None:
         """
-        What inputs u do to the ball; None if the path never reaches the target on arc k.
-        ``box`` is the one u was solved in (default: the whole map), for ``on_bound``.
+        Return what inputs u do to the ball; None if the path never reaches arc k's target.
+
+        ``box`` is the one u was solved in (default: the whole map), for ``on_bound``. In air
+        the miss, yaw and time are the air model's.
         """
         u, target = (float(u[0]), float(u[1])), tuple(float(v) for v in target)
         found = self._point(u, target, bounces)
         if found is None:
             return None
         error, yaw, t, _, _ = found[4]
+        if self._in_air:
+            error, yaw, t, valid = self._air_point(u, found[2], target, bounces)
+            if not valid:
+                return None
         return Solution(u[0], u[1], yaw, rotate(found[2], yaw), t, abs(error),
                         self._on_bound(u, self._full_box if box is None else box), route)
 
@@ -360,10 +457,21 @@ class Inverter:
         if route == 'paper':
             u = self._paper_solve(desired.ball_state, box)
         else:
-            u = self._start(desired.ball_state, target, bounces, box)
-            if u is not None:
-                u = self._direct_solve(u, target, bounces, desired.ball_state[5], box)
+            def direct(u):
+                if u is None:                                # the grid start
+                    u = self._start(desired.ball_state, target, bounces, box)
+                    if u is None:
+                        return None
+                return self._direct_solve(u, target, bounces, desired.ball_state[5], box)
+
+            if self._in_air:
+                u = self._air_corrected(direct, None, target, bounces,
+                                        tuple(side.tolist() for side in box))
+            else:
+                u = direct(None)
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
+        if self._in_air and route == 'direct':
+            solution = self._air_fallback(solution, direct, None, target, bounces, box)
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''

@@ -1,0 +1,120 @@
+"""
+The planner's air evaluation of one path, and the plans with air it makes possible.
+
+Truth: :class:`~turtle_kick.model.ball.air_trajectory.AirTrajectory` (through
+``air_path_at_range``), itself tested against scipy's solve_ivp to 1e-6 m (test_air.py).
+"""
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+from turtle_kick.config import load_section
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air_path_point import air_range_point
+from turtle_kick.model.ball.air_trajectory import AirTrajectory
+from turtle_kick.model.map import inversion
+from turtle_kick.model.map.air_range import air_path_at_range
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.planner import OK, Planner
+from turtle_kick.static_map_file import load_checked_map
+
+TURF = load_section(Ball, 'ball', 'ball.yaml')
+CONCRETE = load_section(Ball, 'ball', 'ball_concrete.yaml')
+PAPER_TARGETS = [(d, 0.0, h) for d in (3.5, 4.5, 5.5, 6.5) for h in (0.551, 1.008, 1.510)]
+#: Targets after bounces that the airless aim's v_z0* lets the air model reach (see README).
+BOUNCE_TARGETS = [((4.5, -0.3, 0.15), 1), ((5.5, 0.0, 0.15), 1), ((5.0, 0.2, 0.12), 2)]
+NOW = 100.0
+
+
+def _near_an_arc_end(state, t, bounces, ball):
+    """Whether the crossing at t lies within 2 ms of the start or end of arc k."""
+    path = AirTrajectory(state, ball)
+    ends = [float(path.bounce_time(bounces)), float(path.bounce_time(bounces + 1))]
+    return any(abs(t - end) < 2e-3 for end in ends if np.isfinite(end))
+
+
+@settings(max_examples=60, deadline=None)
+@given(speed=st.floats(2.0, 12.0), elevation=st.floats(0.05, 1.2), heading=st.floats(-0.3, 0.3),
+       spin=st.tuples(*[st.floats(-30.0, 30.0)] * 3), lift=st.floats(0.0, 0.05),
+       target=st.tuples(st.floats(2.0, 9.0), st.floats(-1.0, 1.0), st.floats(0.1, 1.6)),
+       bounces=st.integers(0, 2), turf=st.booleans())
+def test_air_range_point_is_air_path_at_range_to_a_tenth_of_a_millimetre(
+        speed, elevation, heading, spin, lift, target, bounces, turf):
+    ball = TURF if turf else CONCRETE
+    q0 = np.array([0.3 * np.cos(heading), 0.3 * np.sin(heading), ball.radius + lift,
+                   speed * np.cos(elevation) * np.cos(heading),
+                   speed * np.cos(elevation) * np.sin(heading), speed * np.sin(elevation),
+                   *spin])
+    found = air_path_at_range(q0, np.array(target), bounces, ball)
+    error, yaw, t, valid = (float(v) for v in found)
+    point = air_range_point(q0, target, bounces, ball)
+    if point.valid != bool(valid):
+        # Only where the crossing sits at an arc's end may the two integrations disagree.
+        crossing = t if valid else point.time
+        assert np.isfinite(crossing) and _near_an_arc_end(q0, crossing, bounces, ball)
+        return
+    if valid:
+        assert abs(point.height_error - error) < 1e-4
+        assert abs(point.yaw - yaw) * np.hypot(*target[:2]) < 1e-4
+        assert abs(point.time - t) < 1e-4
+
+
+def test_air_range_point_refuses_a_ball_below_the_floor():
+    with pytest.raises(ValueError, match='below the floor'):
+        air_range_point([0.3, 0, 0.5 * TURF.radius, 8, 0, 3, 0, 0, 0], (5, 0, 1), 0, TURF)
+
+
+@pytest.fixture(scope='module')
+def in_air():
+    """Load the shipped map with the shipped ball: real air on FIFA turf."""
+    return load_checked_map()
+
+
+def _planner(shipped):
+    static_map, robot = shipped
+    planner = Planner(static_map, robot)
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
+    planner.set_potentiometers(float(volts[0]), float(volts[1]), NOW)
+    return planner
+
+
+def _true_miss(plan, ball):
+    """Miss of the planned ball state at the target's range, by AirTrajectory."""
+    error, yaw, _, valid = air_path_at_range(plan.ball_state, np.array(plan.target),
+                                             plan.bounces, ball)
+    assert valid, 'the planned path does not meet the target on the planned arc'
+    return float(np.hypot(error, yaw * np.hypot(*plan.target[:2])))
+
+
+@pytest.mark.parametrize('target, bounces', [(t, 0) for t in PAPER_TARGETS] + BOUNCE_TARGETS)
+def test_plans_with_air_hit_within_a_millimetre_by_the_air_model(in_air, target, bounces):
+    planner = _planner(in_air)
+    plan = planner.plan(target, bounces, NOW)
+    assert plan.status == OK, plan.reason
+    assert _true_miss(plan, in_air[1].ball) < 1e-3
+    for stamp in np.linspace(NOW - 0.1, NOW, 11):
+        planner.set_lever_angle(plan.lever_angle, stamp)
+    fired = planner.refine(plan, NOW)                       # the second step, solve_duty
+    assert fired.status == OK, fired.reason
+    assert _true_miss(fired, in_air[1].ball) < 1e-3
+
+
+def test_plans_with_air_on_the_paper_targets_need_no_integrated_batches(in_air, monkeypatch):
+    """The defect correction alone: never the finite-difference fallback for these targets."""
+    def refuse(*args):
+        raise AssertionError('the slow fallback ran')
+
+    monkeypatch.setattr(inversion, 'finite_difference_point', refuse)
+    monkeypatch.setattr(inversion, 'air_path_at_range', refuse)
+    planner = _planner(in_air)
+    for target in PAPER_TARGETS:
+        assert planner.plan(target, 0, NOW).status == OK
+
+
+def test_the_papers_ball_never_evaluates_the_air(monkeypatch):
+    def refuse(*args):
+        raise AssertionError('air evaluated for a ball without air')
+
+    monkeypatch.setattr(inversion, 'air_range_point', refuse)
+    planner = _planner(load_checked_map(ball_file='ball_paper.yaml'))
+    for target in PAPER_TARGETS[::3]:
+        assert planner.plan(target, 0, NOW).status == OK

@@ -1,0 +1,216 @@
+"""
+One path in real air at a target's range, in plain floats: the planner's air evaluation.
+
+:func:`~turtle_kick.model.map.air_range.air_path_at_range` integrates batches with
+:class:`~turtle_kick.model.ball.air_trajectory.AirTrajectory` (8th order, ~1e-6 m); on one state
+its numpy calls cost ~10 ms. :func:`air_range_point` answers the same question for one state in
+~0.05 ms: the classic fourth-order Runge-Kutta scheme on v' = a(v, t) (the force law of
+:mod:`turtle_kick.model.ball.air`, called on floats) with the position by the same quadrature,
+in equal steps of at most ``max_step`` up to an estimate of the event (the floor, or the target's
+range), then Newton's method on the event with one more step of the scheme if it is far and a
+third-order Taylor step onto it. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against a
+~1 s flight, so a few steps keep it within 0.1 mm of ``AirTrajectory`` (tested). The bounce is
+the grip-slip one (:func:`~turtle_kick.model.ball.bounce.friction_bounce_components`), the spin
+decays from each arc's start as in ``AirTrajectory``, and a ball that lands (rolls) at or before
+bounce k never meets the range on arc k (as ``air_path_at_range``).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air import acceleration, drag_coefficient, spin_axis_and_rate
+from turtle_kick.model.ball.bounce import friction_bounce_components
+
+#: Longest step of the scheme [s]; see the module docstring.
+MAX_STEP = 0.2
+#: A Newton correction of the event time longer than this [s] takes a step of the scheme.
+_TAYLOR_REACH = 0.02
+
+
+class RangePoint(NamedTuple):
+    """Where one path meets the target's range: the contract of ``air_path_at_range``."""
+
+    height_error: float
+    yaw: float
+    time: float
+    valid: bool
+
+
+def _if(condition, a, b):
+    return a if condition else b
+
+
+class _Arc:
+    """One flight arc from (t0, p, v) with the spin w, integrated in floats."""
+
+    def __init__(self, t0, p, v, w, ball: Ball):
+        self.ball, self.t0 = ball, t0
+        self.axis, self.rate = spin_axis_and_rate(*w, math.sqrt)
+        self.w = w
+        self.t, self.p, self.v = t0, p, v
+        self.a = self._accel(t0, v)
+        self.a_before, self.h = self.a, 0.0
+        self.jerk = (0.0, 0.0, 0.0)
+
+    def _accel(self, t, v):
+        decay = math.exp(-(t - self.t0) / self.ball.spin_decay_time)
+        return acceleration(v[0], v[1], v[2], self.axis, self.rate * decay, self.ball,
+                            math.exp, math.sqrt)
+
+    def step(self, h):
+        """Advance by h with the classic Runge-Kutta scheme."""
+        t, (px, py, pz), (vx, vy, vz), k1 = self.t, self.p, self.v, self.a
+        half = 0.5 * h
+        v2 = (vx + half * k1[0], vy + half * k1[1], vz + half * k1[2])
+        k2 = self._accel(t + half, v2)
+        v3 = (vx + half * k2[0], vy + half * k2[1], vz + half * k2[2])
+        k3 = self._accel(t + half, v3)
+        v4 = (vx + h * k3[0], vy + h * k3[1], vz + h * k3[2])
+        k4 = self._accel(t + h, v4)
+        sixth = h / 6.0
+        self.p = (px + sixth * (vx + 2.0 * (v2[0] + v3[0]) + v4[0]),
+                  py + sixth * (vy + 2.0 * (v2[1] + v3[1]) + v4[1]),
+                  pz + sixth * (vz + 2.0 * (v2[2] + v3[2]) + v4[2]))
+        self.v = (vx + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+                  vy + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+                  vz + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]))
+        self.t = t + h
+        self.a_before, self.h = k1, h
+        self.a = self._accel(self.t, self.v)
+
+    def run(self, duration, max_step):
+        """Advance by ``duration`` in equal steps of at most ``max_step``."""
+        if duration <= 0:
+            return
+        steps = max(1, math.ceil(duration / max_step))
+        h = duration / steps
+        for _ in range(steps):
+            self.step(h)
+
+    def taylor(self, dt):
+        """Return (p, v) a short dt on: third order, the jerk from the last step's ends."""
+        a, p, v, j = self.a, self.p, self.v, self.jerk
+        return (tuple(p[c] + dt * (v[c] + dt * (0.5 * a[c] + dt * j[c] / 6.0)) for c in range(3)),
+                tuple(v[c] + dt * (a[c] + 0.5 * dt * j[c]) for c in range(3)))
+
+    def settle(self, residual):
+        """
+        Put the arc on the zero of ``residual(p, v) -> (value, rate)``.
+
+        Newton's method: a step of the scheme while the correction is long, then Newton on the
+        Taylor polynomial (no more force evaluations) and one Taylor step onto the zero.
+        """
+        for _ in range(4):
+            value, rate = residual(self.p, self.v)
+            dt = -value / rate if rate != 0 else 0.0
+            if abs(dt) <= _TAYLOR_REACH:
+                break
+            self.step(dt)
+        if self.h:
+            self.jerk = tuple((self.a[c] - self.a_before[c]) / self.h for c in range(3))
+        for _ in range(3):
+            value, rate = residual(*self.taylor(dt))
+            dt -= value / rate if rate != 0 else 0.0
+        self.p, self.v = self.taylor(dt)
+        self.t += dt
+
+    def spin(self):
+        """Return the spin now (decayed since the arc's start)."""
+        keep = math.exp(-(self.t - self.t0) / self.ball.spin_decay_time)
+        return tuple(c * keep for c in self.w)
+
+
+def _floor_residual(radius):
+    def residual(p, v):
+        return p[2] - radius, v[2]
+    return residual
+
+
+def _range_residual(target_range):
+    def residual(p, v):
+        r = math.hypot(p[0], p[1])
+        return r - target_range, (p[0] * v[0] + p[1] * v[1]) / max(r, 1e-12)
+    return residual
+
+
+def _time_to_floor(arc):
+    """Return the vacuum time to the floor from the arc's current state."""
+    ball = arc.ball
+    vz = arc.v[2]
+    return (vz + math.sqrt(vz * vz + 2.0 * ball.gravity * max(arc.p[2] - ball.radius, 0.0))
+            ) / ball.gravity
+
+
+def _time_to_range(arc, target_range):
+    """
+    Estimate the time to the range: straight-line flight slowed at the drag rate.
+
+    v_h(t) = v_h e^(-lambda t) with lambda = k C_d(|v|) |v| covers d = v_h (1 - e^(-lambda t))
+    / lambda; inf if the horizontal speed never gets there.
+    """
+    x, y, vx, vy, vz = arc.p[0], arc.p[1], arc.v[0], arc.v[1], arc.v[2]
+    speed_sq = vx * vx + vy * vy
+    if speed_sq == 0:
+        return math.inf
+    b = x * vx + y * vy
+    disc = b * b - speed_sq * (x * x + y * y - target_range * target_range)
+    if disc < 0:
+        return math.inf
+    s = (-b + math.sqrt(disc)) / speed_sq                   # vacuum: the later root
+    if s <= 0:
+        return 0.0
+    speed = math.sqrt(speed_sq + vz * vz)
+    rate = arc.ball.air_constant * drag_coefficient(speed, arc.ball, math.exp) * speed
+    shrink = rate * s
+    return -math.log1p(-shrink) / rate if shrink < 0.9 else s * 3.0
+
+
+def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_STEP):
+    """
+    Height error, yaw, time and validity of one path (9 floats) in air at the target's range.
+
+    The numbers of :func:`~turtle_kick.model.map.air_range.air_path_at_range` for one state, to
+    ~0.1 mm: the first time the ball centre is the target's range from the robot centre, valid
+    if that is on arc ``bounces``.
+    """
+    x, y, z, vx, vy, vz, wx, wy, wz = (float(c) for c in q0)
+    tx, ty, tz = (float(c) for c in target)
+    target_range = math.hypot(tx, ty)
+    if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
+        raise ValueError('ball centre below the floor (z < R_b)')
+    invalid = RangePoint(math.nan, math.nan, math.inf, False)
+    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+    if math.hypot(x, y) >= target_range:                    # already there: arc 0 at t = 0
+        if bounces:
+            return invalid
+        return RangePoint(z - tz, _yaw(tx, ty, x, y), 0.0, True)
+    floor = _floor_residual(ball.radius)
+    for _ in range(bounces):
+        arc.run(_time_to_floor(arc), max_step)
+        arc.settle(floor)
+        if math.hypot(arc.p[0], arc.p[1]) >= target_range:
+            return invalid                                  # reached it on an earlier arc
+        (bx, by, _), (hx, hy, hz), (sx, sy, sz) = arc.p, arc.v, arc.spin()
+        ux, uy, rx, ry, _ = friction_bounce_components(hx, hy, hz, sx, sy, ball, math.sqrt,
+                                                       _if)
+        uz = -ball.restitution * hz
+        if uz < ball.rolling_speed:
+            return invalid                                  # lands: rolls from here
+        arc = _Arc(arc.t, (bx, by, ball.radius), (ux, uy, uz),
+                   (rx, ry, ball.spin_z_restitution * sz), ball)
+    to_range = _time_to_range(arc, target_range)
+    if not to_range < 1.5 * _time_to_floor(arc) + 0.1:
+        return invalid                                      # the floor comes long before
+    arc.run(to_range, max_step)
+    arc.settle(_range_residual(target_range))
+    px, py, pz = arc.p
+    if pz < ball.radius:
+        return invalid                                      # bounced before the range
+    return RangePoint(pz - tz, _yaw(tx, ty, px, py), arc.t, True)
+
+
+def _yaw(tx, ty, px, py):
+    """Return the turn that lines the crossing (px, py) up with the target, in [-pi, pi)."""
+    return (math.atan2(ty, tx) - math.atan2(py, px) + math.pi) % (2.0 * math.pi) - math.pi
