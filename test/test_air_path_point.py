@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from turtle_kick.config import load_section
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.air_path_point import air_range_point
+from turtle_kick.model.ball.air import acceleration
+from turtle_kick.model.ball.air_path_point import _Arc, air_range_point
 from turtle_kick.model.ball.air_trajectory import AirTrajectory
 from turtle_kick.model.map import inversion
 from turtle_kick.model.map.air_range import air_path_at_range
@@ -56,6 +57,20 @@ def test_air_range_point_is_air_path_at_range_to_a_tenth_of_a_millimetre(
         assert abs(point.height_error - error) < 1e-4
         assert abs(point.yaw - yaw) * np.hypot(*target[:2]) < 1e-4
         assert abs(point.time - t) < 1e-4
+
+
+@settings(max_examples=200, deadline=None)
+@given(velocity=st.tuples(*[st.floats(-25.0, 25.0)] * 3),
+       spin=st.tuples(*[st.floats(-60.0, 60.0)] * 3), elapsed=st.floats(0.0, 3.0))
+def test_the_scalar_force_law_is_air_acceleration(velocity, spin, elapsed):
+    """One definition: the arc's bound constants give air.py's acceleration to 1e-12."""
+    arc = _Arc(0.0, (0.0, 0.0, 1.0), velocity, spin, TURF)
+    rate = float(np.linalg.norm(spin))
+    axis = tuple(np.asarray(spin) / (rate + 1e-300))
+    expected = acceleration(*velocity, axis, rate * np.exp(-elapsed / TURF.spin_decay_time),
+                            TURF)
+    np.testing.assert_allclose(arc._accel(elapsed, velocity), expected, rtol=1e-12,
+                               atol=1e-12)
 
 
 def test_air_range_point_refuses_a_ball_below_the_floor():

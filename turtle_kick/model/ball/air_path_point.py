@@ -4,8 +4,9 @@ One path in real air at a target's range, in plain floats: the planner's air eva
 :func:`~turtle_kick.model.map.air_range.air_path_at_range` integrates batches with
 :class:`~turtle_kick.model.ball.air_trajectory.AirTrajectory` (8th order, ~1e-6 m); on one state
 its numpy calls cost ~10 ms. :func:`air_range_point` answers the same question for one state in
-~0.05 ms: the classic fourth-order Runge-Kutta scheme on v' = a(v, t) (the force law of
-:mod:`turtle_kick.model.ball.air`, called on floats) with the position by the same quadrature,
+~0.03 ms: the classic fourth-order Runge-Kutta scheme on v' = a(v, t) (the force law of
+:mod:`turtle_kick.model.ball.air` with the arc's constants bound, tested equal to it to 1e-12)
+with the position by the same quadrature,
 in equal steps of at most ``max_step`` up to an estimate of the event (the floor, or the target's
 range), then Newton's method on the event with one more step of the scheme if it is far and a
 third-order Taylor step onto it. The drag time scale 1 / (k C_d |v|) ~ 3 s is long against a
@@ -20,7 +21,7 @@ import math
 from typing import NamedTuple
 
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.air import acceleration, drag_coefficient, spin_axis_and_rate
+from turtle_kick.model.ball.air import drag_coefficient, spin_axis_and_rate
 from turtle_kick.model.ball.bounce import friction_bounce_components
 
 #: Longest step of the scheme [s]; see the module docstring.
@@ -50,14 +51,29 @@ class _Arc:
         self.axis, self.rate = spin_axis_and_rate(*w, math.sqrt)
         self.w = w
         self.t, self.p, self.v = t0, p, v
+        # air.acceleration's law with this arc's constants bound (tested equal to 1e-12).
+        self._law = (ball.air_constant, ball.gravity, ball.drag_coefficient_supercritical,
+                     ball.drag_coefficient_subcritical - ball.drag_coefficient_supercritical,
+                     ball.drag_crisis_speed, 1.0 / ball.drag_crisis_width,
+                     ball.lift_coefficient_max, ball.radius / ball.lift_spin_ratio_scale,
+                     1.0 / ball.spin_decay_time)
         self.a = self._accel(t0, v)
         self.a_before, self.h = self.a, 0.0
         self.jerk = (0.0, 0.0, 0.0)
 
     def _accel(self, t, v):
-        decay = math.exp(-(t - self.t0) / self.ball.spin_decay_time)
-        return acceleration(v[0], v[1], v[2], self.axis, self.rate * decay, self.ball,
-                            math.exp, math.sqrt)
+        """Return :func:`~turtle_kick.model.ball.air.acceleration` at velocity v, time t."""
+        k, g, cd_high, cd_step, crisis, inverse_width, cl_max, ratio, inverse_tau = self._law
+        vx, vy, vz = v
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        drag = k * (cd_high + cd_step / (1.0 + math.exp((speed - crisis) * inverse_width))
+                    ) * speed
+        rate = self.rate * math.exp(-(t - self.t0) * inverse_tau)
+        lift = k * cl_max * (1.0 - math.exp(-ratio * rate / (speed + 1e-300))) * speed
+        ex, ey, ez = self.axis
+        return (lift * (ey * vz - ez * vy) - drag * vx,
+                lift * (ez * vx - ex * vz) - drag * vy,
+                lift * (ex * vy - ey * vx) - drag * vz - g)
 
     def step(self, h):
         """Advance by h with the classic Runge-Kutta scheme."""

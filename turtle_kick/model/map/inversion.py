@@ -35,6 +35,7 @@ from turtle_kick.model.ball.air_path_point import air_range_point
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after
+from turtle_kick.model.map.air_defects import AirDefects
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
 from turtle_kick.model.map.path_gradient import closed_form, path_point, PathPoint
@@ -51,6 +52,9 @@ _VZ_WEIGHT = 0.1
 _MAX_STEP = 0.1
 #: Most air evaluations of the defect correction per solve (the air, issue 10).
 _AIR_ITERATIONS = 8
+#: A path in air this close to the target [m] by the air evaluation counts as through it
+#: (that evaluation is within 0.05 mm of AirTrajectory: the plan misses by < 0.6 mm).
+_AIR_HIT = 5e-4
 
 
 @dataclass(frozen=True)
@@ -187,6 +191,7 @@ class Inverter:
         self._last_correction = {}                           # bounces -> last correction
         self._last_air = (None, None)                        # (key, air_range_point's answer)
         self._exact = False          # in air: the integrated paths, differenced (the fallback)
+        self._defects = AirDefects(reduced, ball) if self._in_air else None
         self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
         self._airless_ball = ball.airless()
 
@@ -234,20 +239,23 @@ class Inverter:
         The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
         the path misses arc k.
         """
-        key = (u[0], u[1], bounces, self._correction, self._exact, *target)
+        key = (u[0], u[1], bounces, self._exact, *target)
         if self._last_point[0] == key:
-            return self._last_point[1]
-        q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
-        path_point_of = finite_difference_point if self._exact else self._path_point
-        path = path_point_of(q, target, bounces, self.ball)
-        found = None
-        if path.valid:
-            gradient = path.gradient
-            found = (path.height_error + self._correction,
-                     (sum(map(operator.mul, gradient, d_duty)),
-                      sum(map(operator.mul, gradient, d_lever))),
-                     q, (d_duty[5], d_lever[5]), path)
-        self._last_point = (key, found)
+            found = self._last_point[1]
+        else:
+            q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
+            path_point_of = finite_difference_point if self._exact else self._path_point
+            path = path_point_of(q, target, bounces, self.ball)
+            found = None
+            if path.valid:
+                gradient = path.gradient
+                found = (path.height_error,
+                         (sum(map(operator.mul, gradient, d_duty)),
+                          sum(map(operator.mul, gradient, d_lever))),
+                         q, (d_duty[5], d_lever[5]), path)
+            self._last_point = (key, found)
+        if self._correction and found is not None:           # in air (defect correction)
+            return (found[0] + self._correction,) + found[1:]
         return found
 
     def _start(self, desired, target, bounces, box):
@@ -307,6 +315,10 @@ class Inverter:
                     # The two conditions are nearly parallel here: a full step would throw u
                     # across the box to move v_z0 a little. Hit first: the shortest step that
                     # zeroes e.
+                    if self._in_air and not self._exact and abs(r[0]) < _HIT:
+                        # In air v_z0* is the airless aim's, and the air shot needs another:
+                        # it hits already, and the backtracking would only fail.
+                        return np.array(u)
                     step = _shortest_step(rows[0], r[0])
             wanted = (u[0] + step[0], u[1] + step[1])
             clipped = clip(wanted)
@@ -358,7 +370,7 @@ class Inverter:
         The fallback: ``solve(u)`` on the integrated paths with finite differences (issue 10's
         loop: slow, but never worse).
         """
-        if solution is not None and solution.miss < _HIT:
+        if solution is not None and solution.miss < _AIR_HIT:
             return solution
         self._exact = True
         try:
@@ -383,23 +395,13 @@ class Inverter:
         self._correction = self._last_correction.get(bounces, 0.0)
         seen = None                                          # (e_airless, d) of the last step
         try:
+            u = solve(u)
             for _ in range(_AIR_ITERATIONS):
-                u = solve(u)
                 found = None if u is None else self._point(tuple(u), target, bounces)
-                if found is not None and abs(found[0]) >= _HIT:
-                    # The solve stopped short (its v_z0 condition against the new height):
-                    # the shortest step that zeroes e, in the box.
-                    row = found[1] if free is None else tuple(
-                        v if i == free else 0.0 for i, v in enumerate(found[1]))
-                    step = _shortest_step(row, found[0])
-                    moved = tuple(min(max(float(v) + d, lo), hi)
-                                  for v, d, lo, hi in zip(u, step, *box))
-                    if self._point(moved, target, bounces) is not None:
-                        u, found = moved, self._point(moved, target, bounces)
                 if found is None:
                     return u
                 air = self._air_point(tuple(u), found[2], target, bounces)
-                if not air.valid or abs(air.height_error) < _HIT:
+                if not air.valid or abs(air.height_error) < _AIR_HIT:
                     break
                 airless = found[0] - self._correction
                 defect = air.height_error - airless
@@ -408,10 +410,33 @@ class Inverter:
                     slope = min(max((defect - seen[1]) / (airless - seen[0]), -0.5), 0.5)
                 seen = (airless, defect)
                 self._correction = (defect - slope * airless) / (1.0 + slope)
+                u = self._shortest_steps(u, target, bounces, box, free) or solve(u)
             self._last_correction[bounces] = self._correction
             return u
         finally:
             self._correction = 0.0
+
+    def _shortest_steps(self, u, target, bounces, box, free):
+        """
+        Zero the corrected e(u) from a u near its zero: shortest steps, in the box.
+
+        A new correction moves the zero by millimetres, and u already meets the v_z0 condition
+        (which only picks the arc): the shortest step keeps it. Along input ``free`` only, if
+        given. None if a step leaves arc k or three do not reach the zero.
+        """
+        u = tuple(float(v) for v in u)
+        for _ in range(3):
+            found = self._point(u, target, bounces)
+            if found is None:
+                return None
+            if abs(found[0]) < _HIT:
+                return u
+            row = found[1] if free is None else tuple(
+                v if i == free else 0.0 for i, v in enumerate(found[1]))
+            step = _shortest_step(row, found[0])
+            u = tuple(min(max(v + d, lo), hi) for v, d, lo, hi in zip(u, step, *box))
+        found = self._point(u, target, bounces)
+        return u if found is not None and abs(found[0]) < _HIT else None
 
     def _air_point(self, u, q, target, bounces):
         """Return the air model's path of input u (state q) at the target's range, cached."""
@@ -462,6 +487,9 @@ class Inverter:
                     u = self._start(desired.ball_state, target, bounces, box)
                     if u is None:
                         return None
+                    if self._in_air and not self._exact:     # the air's first correction
+                        defect = self._defects.defect(u, math.hypot(*target[:2]), bounces)
+                        self._correction = defect if math.isfinite(defect) else self._correction
                 return self._direct_solve(u, target, bounces, desired.ball_state[5], box)
 
             if self._in_air:
