@@ -359,9 +359,12 @@ class Inverter:
 
         if not self._in_air:
             return self.evaluate(newton((duty, lever)), target, bounces, 'direct')
-        u = self._air_corrected(newton, (duty, lever), target, bounces, (lower, upper), free=0)
-        return self._air_fallback(self.evaluate(u, target, bounces, 'direct'), newton,
-                                  (duty, lever), target, bounces, None)
+        solution = None
+        if bounces == 0:
+            u = self._air_corrected(newton, (duty, lever), target, bounces, (lower, upper),
+                                    free=0)
+            solution = self.evaluate(u, target, bounces, 'direct')
+        return self._air_fallback(solution, newton, (duty, lever), target, bounces, None)
 
     def _air_fallback(self, solution, solve, u, target, bounces, box):
         """
@@ -492,13 +495,18 @@ class Inverter:
                         self._correction = defect if math.isfinite(defect) else self._correction
                 return self._direct_solve(u, target, bounces, desired.ball_state[5], box)
 
-            if self._in_air:
+            if not self._in_air:
+                u = direct(None)
+            elif bounces == 0:
                 u = self._air_corrected(direct, None, target, bounces,
                                         tuple(side.tolist() for side in box))
             else:
-                u = direct(None)
+                # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
+                # a rebound the air does not give: the correction stalls on it (every one of
+                # 40 random targets), so issue 10's loop right away.
+                u = None
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
-        if self._in_air and route == 'direct':
+        if self._in_air and route == 'direct':             # the fallback, and k >= 1
             solution = self._air_fallback(solution, direct, None, target, bounces, box)
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
