@@ -21,6 +21,11 @@ Two routes:
 
 Both start from the best point of a grid over (d, theta) evaluated once per reduced map, and
 flag a solution that sits on a bound of U.
+
+In air (issue 10) the direct route before the first bounce runs the same airless loop with a
+correction of the height error that one integrated path in air sets (defect correction,
+:meth:`Inverter._air_corrected`); after a bounce, and where that does not hit, it solves on the
+integrated paths with finite differences.
 """
 from __future__ import annotations
 
