@@ -25,3 +25,8 @@ def run_cli():
         return subprocess.run([sys.executable, '-m', 'turtle_kick', *map(str, args)],
                               capture_output=True, text=True, timeout=120, check=check)
     return run
+
+
+def pytest_configure(config):
+    """Register the linter marker (ament_lint's own plugin does so on a ROS install)."""
+    config.addinivalue_line('markers', 'linter: a ROS code-style check (ament_flake8, ament_pep257)')

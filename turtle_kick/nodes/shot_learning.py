@@ -48,6 +48,8 @@ PARAMETERS = (
           'learned shot and on shutdown; empty: $ROS_HOME/turtle_kick/ (default ~/.ros), one '
           'file per map fingerprint'),
 )
+
+
 def default_correction_path(fingerprint: str) -> Path:
     """
     Return where a map's learned correction lives unless ``correction_file`` names a place.

@@ -124,7 +124,8 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
         rebound = eps ** bounces * s1
         start = t1 + 2 * s1 / (g * (1 - eps)) * (eps - eps ** bounces)        # t_k
         tau = t - start
-        valid = (before > t1) & (tau >= 0) & (tau < 2 * rebound / g) & (rebound >= ball.rolling_speed)
+        valid = ((before > t1) & (tau >= 0) & (tau < 2 * rebound / g)
+                 & (rebound >= ball.rolling_speed))
         height = ball.radius + (rebound - 0.5 * g * tau) * tau
         px, py = bx + vx1 * (t - t1), by + vy1 * (t - t1)
     valid = valid & np.isfinite(t)
@@ -169,13 +170,16 @@ class Inverter:
     def __init__(self, reduced: ReducedMap, ball: Ball, limits: AimLimits = AimLimits(),
                  grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0)):
         """
+        Prepare the inversion of one reduced map: its grid start and the first step's box.
+
         ``reserve``: how far the first step keeps (duty cycle, lever angle) from the box's
         upper duty bound and from both lever bounds, so the second step can still make up for
         a lever that settles off its command or a low capacitor.
         """
         self.reduced, self.ball, self.limits = reduced, ball, limits
         self._full_box = (reduced.lower, reduced.upper)
-        self._first_step_box = (reduced.lower + [0.0, reserve[1]], reduced.upper - np.asarray(reserve))
+        self._first_step_box = (reduced.lower + [0.0, reserve[1]],
+                                reduced.upper - np.asarray(reserve))
         duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
         lever = np.linspace(reduced.lower[1], reduced.upper[1], grid[1])
         self.grid_inputs = np.stack(np.meshgrid(duty, lever, indexing='ij'), -1).reshape(-1, 2)
@@ -211,7 +215,7 @@ class Inverter:
                      if abs(v - lo) < 1e-6 * (hi - lo) or abs(v - hi) < 1e-6 * (hi - lo))
 
     def desired_state(self, target, bounces: int, spin=(0.0, 0.0, 0.0)):
-        """q0* of the paper's route: :func:`aim` from the ball's position turned to face the target."""
+        """Return q0* of the paper's route: :func:`aim` from the ball turned to face the target."""
         heading = math.atan2(target[1], target[0])
         start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
         # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
@@ -474,7 +478,7 @@ class Inverter:
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
         """
-        Inputs for ``target`` (3,) in base_link after ``bounces`` bounces.
+        Solve for the inputs that put the ball through ``target`` (3,) after ``bounces`` bounces.
 
         Returns ``(solution, reason)``: a :class:`Solution` (None when unreachable) and why not.
         ``spin`` is the spin the paper's route assumes for q0*.
