@@ -29,4 +29,4 @@ def run_cli():
 
 def pytest_configure(config):
     """Register the linter marker (ament_lint's own plugin does so on a ROS install)."""
-    config.addinivalue_line('markers', 'linter: a ROS code-style check (ament_flake8, ament_pep257)')
+    config.addinivalue_line('markers', 'linter: a ROS code-style check (ament_flake8, pep257)')
