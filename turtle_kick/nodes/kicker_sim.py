@@ -120,7 +120,7 @@ class KickerSim(Node):
         self.kicked_at = None                 # a kick empties the capacitor
         self.updated = self.now()
         self.aim_yaw, self.plate = 0.0, None
-        self.shots, self.lever_walk = 0, 0.0   # drift: shots fired, random walk of the lever
+        self.lever_walk = 0.0                  # drift: the lever's random walk over the shots
         self.camera = observation_publisher.ObservationPublisher(self, self.p, self.p['frame_id'],
                                                                  self.p['seed'])
         self.pub = {topic: topics.publisher(self, topic) for topic in (
@@ -152,7 +152,7 @@ class KickerSim(Node):
     def _advance(self, now: float) -> None:
         """Move the lever towards its command from the last update to ``now``."""
         dt, self.updated = max(now - self.updated, 0.0), now
-        error = self.p['lever_error'] + self.p['lever_drift'] * self.shots + self.lever_walk
+        error = self.p['lever_error'] + self.p['lever_drift'] * self.shots.fired + self.lever_walk
         goal = float(np.clip(self.lever_command + error, *self.lever_range))
         tau = self.p['lever_time_constant']
         self.lever = goal + (self.lever - goal) * (math.exp(-dt / tau) if tau > 0 else 0.0)
@@ -219,7 +219,7 @@ class KickerSim(Node):
         voltage = self.capacitor_voltage(now)
         offset = (self.p['ball_offset_x'], self.p['ball_offset_y'])
         try:
-            coil = voltage * (1 + self.p['coil_drift'] * self.shots)
+            coil = voltage * (1 + self.p['coil_drift'] * self.shots.fired)
             shot = kick(self.robot, duty, self.lever, *offset, coil)
         except ValueError as error:
             self.get_logger().error(f'no kick: {error}')
@@ -232,7 +232,6 @@ class KickerSim(Node):
                                f'speed {shot.speed:.2f} m/s')
         self.aim_yaw = 0.0
         self.kicked_at, self.charged = now, self._charge_level()
-        self.shots += 1
         self.lever_walk += self._noise('lever_wander')
         self._publish_shot(q0)
 
