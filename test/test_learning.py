@@ -127,8 +127,8 @@ def test_short_noisy_and_non_finite_tracks_do_not_update_the_correction(shipped,
     result = learner.learn(shot, times, positions)
     assert not result.applied and ('too noisy' in result.reason or 'estimate' in result.reason)
     shot, (times, positions) = a_shot(shipped, rng)
-    positions[::2] = np.nan                   # NaN observations are dropped, not learned from
-    times[1::4] = np.inf
+    positions[::4] = np.nan                   # NaN observations are dropped, not learned from
+    times[1::8] = np.inf                      # (enough stay for the short first arc on turf)
     result = learner.learn(shot, times, positions)
     assert result.applied, result.reason
     assert np.all(np.isfinite(learner.correction.coefficients()))
