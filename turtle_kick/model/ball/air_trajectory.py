@@ -13,7 +13,8 @@ interpolant of (z, v_z, a_z) at the step's ends gives its time by Newton's metho
 step of the scheme from the step's start to that time gives the state there, a second-order
 Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for the next arc.
 
-Every row of a batch steps in lockstep with its own step size. A single state runs on floats
+Every row of a batch steps in lockstep with its own step size, on (3, N) blocks with the stages
+in one (stages, 3, N) array and the nodes preallocated. A single state runs on floats
 (``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
 as far as the questions asked need it. Between the steps the path is the same quintic Hermite
 interpolant (dense output); the spin keeps its axis and decays exponentially on an arc.
@@ -34,6 +35,10 @@ from turtle_kick.model.ball.rolling import rolled
 _TABLEAU_A = [[(j, float(a)) for j, a in enumerate(row) if a != 0] for row in DOP853.A]
 _TABLEAU_B = [(i, float(b)) for i, b in enumerate(DOP853.B) if b != 0]
 _TABLEAU_C = [float(c) for c in DOP853.C]
+#: The same tableau as arrays for a batch: each stage sum is one weighted sum over the stages.
+#: Since sum(b) = 1, the position's quadrature p + h sum_i b_i v_i is p + h v + h^2 (b A) k.
+_BATCH_A, _BATCH_B = np.array(DOP853.A, dtype=float), np.array(DOP853.B, dtype=float)
+_BATCH_BA = _BATCH_B @ _BATCH_A
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
@@ -50,19 +55,11 @@ class _Floats:
     def where(condition, a, b):
         return a if condition else b
 
-    @staticmethod
-    def every(flags):
-        return bool(flags)
-
 
 class _Arrays:
     """The arithmetic back end of a batch: numpy arrays of shape (N,)."""
 
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
-
-    @staticmethod
-    def every(flags):
-        return bool(np.all(flags))
 
 
 def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
@@ -92,6 +89,51 @@ def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
     return ((p[0] + h * px, p[1] + h * py, p[2] + h * pz), (vx + h * ax, vy + h * ay, vz + h * az))
 
 
+def _rk_block(t, p, v, accel, h, arc_start, axis, rate, ball):
+    """
+    Take one step of the tableau for a batch; return (p, v) at t + h, each (3, ...).
+
+    p, v, ``accel`` (at the step's start) and the unit spin ``axis`` are (3, ...) arrays; t, h,
+    ``arc_start`` and ``rate`` broadcast against (...). The stages live in one (stages, 3, ...)
+    array, so every stage sum is one product over the stages.
+    """
+    shape = np.shape(v)
+    stages = np.empty((len(_TABLEAU_C),) + shape)
+    stages[0] = accel
+    flat = stages.reshape(len(_TABLEAU_C), -1)
+    since = t - arc_start
+    for i in range(1, len(_TABLEAU_C)):
+        w = v + h * _combine(_BATCH_A[i, :i], flat[:i]).reshape(shape)
+        stages[i] = acceleration(w[0], w[1], w[2], axis,
+                                 rate * spin_decay(since + _TABLEAU_C[i] * h, ball), ball)
+    return (p + h * v + (h * h) * _combine(_BATCH_BA, flat).reshape(shape),
+            v + h * _combine(_BATCH_B, flat).reshape(shape))
+
+
+def _combine(weights, stages):
+    """
+    Return the weighted sum of the stages (rows) over the stages.
+
+    einsum's own loop, not BLAS: a threaded matrix-vector product is slower on a loaded machine.
+    """
+    return np.einsum('i,ij->j', weights, stages)
+
+
+def _step(t, p, v, accel, h, arc_start, spin, ball, xp):
+    """One step of the tableau on floats (3-tuples) or on a batch (3-tuples of arrays)."""
+    if xp is _Floats:
+        return _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp)
+    axis, rate = spin
+    p, v = _rk_block(t, _stack(p), _stack(v), _stack(accel), h, arc_start, _stack(axis), rate,
+                     ball)
+    return tuple(p), tuple(v)
+
+
+def _stack(components):
+    """Return three components (arrays or floats) as one (3, ...) array."""
+    return np.stack(np.broadcast_arrays(*components))
+
+
 def _quintic(p0, v0, a0, p1, v1, a1, h):
     """Coefficients c0..c5 in theta in [0, 1] of the quintic Hermite interpolant."""
     d, hv0, hv1, ha0, ha1 = p1 - p0, h * v0, h * v1, h * h * a0, h * h * a1
@@ -112,50 +154,67 @@ def _polyval(c, theta):
 
 def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     """
-    Integrate one arc from (t0, p, v); return its nodes (t, p, v, a: lists over nodes).
+    Integrate one arc from (t0, p, v); return its nodes (t, p, v, a), node index first.
 
     Steps h until every row not ``done`` is below the floor. A row that is down repeats its
     last node (a step of length 0) while the others go on; only the rows still up are stepped.
     """
+    if xp is not _Floats:
+        return _integrate_arc_block(t0, p, v, spin, h, done, ball, steps)
     axis, rate = spin
     t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
     nodes = ([t], [p], [v], [accel])
     down = done
     for _ in range(_MAX_STEPS_FACTOR * steps):
-        if xp.every(down):
+        if down:
             break
-        if xp is _Floats:
-            p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
-            t = t + h
-            accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
-                                 xp.exp, xp.sqrt)
-        else:
-            up = np.flatnonzero(~down)
-            t, p, v, accel = (_advance(t, p, v, accel, h, t0, axis, rate, up, ball))
+        p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
+        t = t + h
+        accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
+                             xp.exp, xp.sqrt)
         for values, value in zip(nodes, (t, p, v, accel)):
             values.append(value)
-        down = down | (p[2] < ball.radius)
+        down = p[2] < ball.radius
     return nodes
 
 
-def _advance(t, p, v, accel, h, t0, axis, rate, up, ball):
-    """One step of the rows ``up`` of a batch; the other rows keep their values."""
-    def sub(x):
-        return tuple(c[up] for c in x)
-    t_up, h_up, t0_up = t[up], h[up], np.broadcast_to(t0, t.shape)[up]
-    p_up, v_up = _rk_step(t_up, sub(p), sub(v), sub(accel), h_up, t0_up,
-                          (sub(axis), rate[up]), ball, _Arrays)
-    t_up = t_up + h_up
-    a_up = acceleration(*v_up, sub(axis), rate[up] * spin_decay(t_up - t0_up, ball), ball)
-    t = t.copy()
-    t[up] = t_up
-    out = [t]
-    for old, new in ((p, p_up), (v, v_up), (accel, a_up)):
-        merged = tuple(c.copy() for c in old)
-        for c, n in zip(merged, new):
-            c[up] = n
-        out.append(merged)
-    return out
+def _integrate_arc_block(t0, p, v, spin, h, done, ball: Ball, steps: int):
+    """
+    Integrate one arc of a batch; return its nodes as arrays (m, n) and (m, 3, n).
+
+    The nodes are preallocated; each step copies the last node and overwrites the rows still
+    up with their step (all rows at once while all are up, no indexing).
+    """
+    n = h.shape[0]
+    capacity = _MAX_STEPS_FACTOR * steps + 1
+    times, positions = np.empty((capacity, n)), np.empty((capacity, 3, n))
+    velocities, accelerations = np.empty((capacity, 3, n)), np.empty((capacity, 3, n))
+    axis, rate = _stack(spin[0]), spin[1]
+    start = np.broadcast_to(t0, (n,))
+    times[0], positions[0], velocities[0] = start, _stack(p), _stack(v)
+    accelerations[0] = acceleration(*velocities[0], axis, rate, ball)
+    down = np.array(done, dtype=bool)
+    count = 1
+    while count < capacity and not down.all():
+        s = count - 1
+        up = None if not down.any() else np.flatnonzero(~down)
+        pick = (lambda x: x) if up is None else (lambda x: x[..., up])
+        t_up, h_up, start_up, rate_up, axis_up = (pick(x) for x in (times[s], h, start, rate,
+                                                                  axis))
+        p_up, v_up = _rk_block(t_up, pick(positions[s]), pick(velocities[s]),
+                               pick(accelerations[s]), h_up, start_up, axis_up, rate_up, ball)
+        t_up = t_up + h_up
+        a_up = acceleration(*v_up, axis_up, rate_up * spin_decay(t_up - start_up, ball), ball)
+        for nodes, value in ((times, t_up), (positions, p_up), (velocities, v_up),
+                             (accelerations, a_up)):
+            if up is None:
+                nodes[count] = value
+            else:
+                nodes[count] = nodes[s]
+                nodes[count][..., up] = value
+        down |= positions[count, 2] < ball.radius
+        count += 1
+    return times[:count], positions[:count], velocities[:count], accelerations[:count]
 
 
 def _bracket(heights, radius, xp):
@@ -171,9 +230,8 @@ def _take(values, j, xp):
     """Node j (per row for arrays) of a list over nodes of values or 3-tuples."""
     if xp is _Floats:
         return values[j]
-    if isinstance(values[0], tuple):
-        return tuple(_take([v[c] for v in values], j, xp) for c in range(3))
-    return np.take_along_axis(np.stack(values), j[None], 0)[0]
+    rows = np.arange(values.shape[-1])
+    return values[j, rows] if values.ndim == 2 else tuple(values[j, c, rows] for c in range(3))
 
 
 def _impact(nodes, spin, ball: Ball, xp):
@@ -192,7 +250,7 @@ def _impact(nodes, spin, ball: Ball, xp):
         value, slope = _polyval(coefficients, theta)
         theta = theta - value / xp.where(slope != 0, slope, 1.0)
     # The re-start: one step of the scheme itself to the impact (the interpolant only times it).
-    p, v = _rk_step(t0, p0, v0, a0, theta * h, times[0], spin, ball, xp)
+    p, v = _step(t0, p0, v0, a0, theta * h, times[0], spin, ball, xp)
     t = t0 + theta * h
     # The interpolant's error left z a little off R: a second-order Taylor step onto the floor.
     axis, rate = spin
@@ -349,13 +407,11 @@ class AirTrajectory:
         spin = nspin[rows, i]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         # The scheme's own step from the node before t (full order, unlike an interpolant).
-        p, v = _rk_step(t0, tuple(npos[rows, i, c] for c in range(3)),
-                        tuple(nvel[rows, i, c] for c in range(3)),
-                        tuple(nacc[rows, i, c] for c in range(3)),
-                        np.where(rolling, 0.0, t - t0), t0, (axis, rate), self.ball, _Arrays)
+        p, v = _rk_block(t0, np.moveaxis(npos[rows, i], -1, 0), np.moveaxis(nvel[rows, i], -1, 0),
+                         np.moveaxis(nacc[rows, i], -1, 0), np.where(rolling, 0.0, t - t0), t0,
+                         np.array(axis), rate, self.ball)
         out = np.empty(t.shape + (9,))
-        for c in range(3):
-            out[..., c], out[..., 3 + c] = p[c], v[c]
+        out[..., 0:3], out[..., 3:6] = np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1)
         out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]
         if rolling.any():
             out = np.where(rolling[..., None], self._rolling(t), out)
