@@ -29,8 +29,8 @@ def random_kicks(n: int, ball: Ball, rng: np.random.Generator) -> np.ndarray:
     return q
 
 
-#: Rows per integration of a batch in air: larger ones fall out of the cache.
-AIR_CHUNK = 8192
+#: Rows per integration of a batch in air (of 1024 - 8192, 4096 was the fastest here).
+AIR_CHUNK = 4096
 
 
 def _air_states(q, ball: Ball, rng: np.random.Generator) -> np.ndarray:
@@ -43,6 +43,36 @@ def _air_states(q, ball: Ball, rng: np.random.Generator) -> np.ndarray:
         out[start:start + AIR_CHUNK] = path.state_at(rng.uniform(0.0, 1.0, horizon.shape)
                                                      * horizon)
     return out
+
+
+#: Sampling rate [Hz] of the paths in air, and the sample times evaluated at once.
+AIR_SAMPLE_RATE, AIR_SAMPLE_WINDOW = 100.0, 32
+#: Rows per integration when sampling paths: a window's stages stay in the cache (of 512 - 8192
+#: rows and 4 - 32 samples, 1024 x 32 was the fastest here).
+AIR_PATH_CHUNK = 1024
+
+
+def _air_path_samples(q, ball: Ball) -> int:
+    """
+    Integrate kicks q (N, 9) in air once each and sample every path at 100 Hz to bounce 3.
+
+    Return the number of samples taken before each kick's third bounce (or its landing): the
+    samples after it, which the chunk's common time grid also evaluates, are not counted. The
+    kicks are grouped by their flight time without air (closed form), so that a chunk's grid
+    fits most of its kicks.
+    """
+    airless = Trajectory(q, ball.airless())
+    order = np.argsort(airless.bounce_time(np.minimum(3, airless.landing)), kind='stable')
+    q, counted = q[order], 0
+    for start in range(0, q.shape[0], AIR_PATH_CHUNK):
+        path = AirTrajectory(q[start:start + AIR_PATH_CHUNK], ball)
+        horizon = path.bounce_time(3)
+        horizon = np.where(np.isfinite(horizon), horizon, path.landing_time)
+        times = np.arange(0.0, float(np.max(horizon)), 1.0 / AIR_SAMPLE_RATE)
+        for first in range(0, times.size, AIR_SAMPLE_WINDOW):
+            path.states_at(times[first:first + AIR_SAMPLE_WINDOW])
+        counted += int(np.sum(times[None, :] <= horizon[:, None]))
+    return counted
 
 
 def run(quick: bool) -> list[Measurement]:
@@ -67,6 +97,8 @@ def run(quick: bool) -> list[Measurement]:
     air_kicks = q[:n // 10] if quick else q
     single = air_kicks[0]
     air_batch = best_time(lambda: _air_states(air_kicks, air, rng), 1)
+    samples = []
+    air_paths = best_time(lambda: samples.append(_air_path_samples(air_kicks, air)), 1)
     air_single = per_call_times(lambda: AirTrajectory(single, air).bounce_time(3),
                                 20 if quick else 200)
     air_aim = per_call_times(lambda: aim(target, air, bounces=0, ball_position=(0.25, 0.0)),
@@ -76,6 +108,11 @@ def run(quick: bool) -> list[Measurement]:
                              f'{air_kicks.shape[0]:,} in chunks of {AIR_CHUNK}, a time within '
                              '3 bounces)',
                     air_kicks.shape[0] / air_batch, 'states/s', 1e6, 'higher'),
+        Measurement(SECTION, f'predict with air: states per second along the paths (batch of '
+                             f'{air_kicks.shape[0]:,} in chunks of {AIR_PATH_CHUNK} grouped by '
+                             'flight time, integrated once each, every path sampled at '
+                             f'{AIR_SAMPLE_RATE:.0f} Hz until its 3rd bounce, full order)',
+                    samples[0] / air_paths, 'states/s', 1e6, 'higher'),
         Measurement(SECTION, 'predict with air: one trajectory of 3 bounces, median',
                     statistics.median(air_single) * 1e3, 'ms', 1.0),
         Measurement(SECTION, 'aim k=0 with air: one call, median',

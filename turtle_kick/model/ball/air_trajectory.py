@@ -351,8 +351,8 @@ class AirTrajectory:
         block = [t]
         for values, value_hit in zip((positions, velocities, accelerations),
                                      (p_hit, v_hit, a_hit)):
-            block.append(np.reshape(np.moveaxis(np.array(values, dtype=float), 0, -1),
-                                    (3, self._n, count)).transpose(1, 2, 0))
+            block.append(np.asarray(values, dtype=float).reshape(count, 3, self._n)
+                         .transpose(2, 0, 1))
         w0 = np.column_stack(np.broadcast_arrays(*(np.reshape(w, -1) for w in spin)))
         block.append(w0[:, None, :] * spin_keep[..., None])
         after = np.arange(count)[None, :] > np.reshape(j, (-1, 1))
