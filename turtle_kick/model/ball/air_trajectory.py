@@ -103,9 +103,11 @@ def _rk_block(t, p, v, accel, h, arc_start, axis, rate, ball):
     flat = stages.reshape(len(_TABLEAU_C), -1)
     since = t - arc_start
     for i in range(1, len(_TABLEAU_C)):
-        w = v + h * _combine(_BATCH_A[i, :i], flat[:i]).reshape(shape)
-        stages[i] = acceleration(w[0], w[1], w[2], axis,
-                                 rate * spin_decay(since + _TABLEAU_C[i] * h, ball), ball)
+        w = _combine(_BATCH_A[i, :i], flat[:i]).reshape(shape)
+        w *= h
+        w += v
+        stages[i, 0], stages[i, 1], stages[i, 2] = acceleration(
+            w[0], w[1], w[2], axis, rate * spin_decay(since + _TABLEAU_C[i] * h, ball), ball)
     return (p + h * v + (h * h) * _combine(_BATCH_BA, flat).reshape(shape),
             v + h * _combine(_BATCH_B, flat).reshape(shape))
 
