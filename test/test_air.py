@@ -63,6 +63,18 @@ def test_the_air_path_is_the_entry_point_with_air():
     assert isinstance(ball_path(STATES, AIR), AirTrajectory)
 
 
+def test_times_broadcast_against_the_batch_answer_each_row_for_its_own_times():
+    # t (Q, N) against a batch (N,): column r holds the times of row r (numpy broadcasting).
+    times = np.array([[0.1, 0.5, 1.3, 2.2], [0.7, 1.9, 0.2, 3.5], [2.6, 0.05, 3.1, 0.9]])
+    path = AirTrajectory(STATES, AIR)
+    states, arcs = path.state_at(times), path.arc_index(times)
+    assert states.shape == (3, 4, 9) and arcs.shape == (3, 4)
+    for r, q in enumerate(STATES):
+        alone = AirTrajectory(q, AIR)
+        np.testing.assert_allclose(states[:, r], alone.states_at(times[:, r]), atol=1e-9)
+        assert list(arcs[:, r]) == [int(alone.arc_index(t)) for t in times[:, r]]
+
+
 def test_energy_falls_monotonically_in_flight_with_drag():
     ball = dataclasses.replace(AIR, lift_coefficient_max=0.0)
     for q in STATES[:3]:

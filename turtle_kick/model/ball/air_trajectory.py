@@ -42,6 +42,10 @@ _BATCH_BA = _BATCH_B @ _BATCH_A
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
+#: Longest step in units of |v_h| / g, the distance of |v|'s branch points from the real axis:
+#: 2.5 left 1.3e-6 m against solve_ivp on a 2 m/s lob from 1 m (|v_h| 1.5 m/s); 1.5 keeps
+#: 2.4e-7 m on 120 random slow kicks (1-3.5 m/s, up to 1 m high, any friction).
+_BRANCH_POINT_STEP = 1.5
 #: Shortest step [s]: where the horizontal speed vanishes (a vertical lob) |v| has a kink.
 _SHORTEST_STEP = 0.05
 
@@ -201,8 +205,8 @@ def _integrate_arc_block(t0, p, v, spin, h, done, ball: Ball, steps: int):
         s = count - 1
         up = None if not down.any() else np.flatnonzero(~down)
         pick = (lambda x: x) if up is None else (lambda x: x[..., up])
-        t_up, h_up, start_up, rate_up, axis_up = (pick(x) for x in (times[s], h, start, rate,
-                                                                  axis))
+        t_up, h_up, start_up, rate_up, axis_up = (
+            pick(x) for x in (times[s], h, start, rate, axis))
         p_up, v_up = _rk_block(t_up, pick(positions[s]), pick(velocities[s]),
                                pick(accelerations[s]), h_up, start_up, axis_up, rate_up, ball)
         t_up = t_up + h_up
@@ -312,7 +316,7 @@ class AirTrajectory:
         # |v| has branch points at the apex +- i |v_h| / g (complex time): steps of a few
         # |v_h| / g at most keep a slow lob as accurate as a fast kick.
         speed_h = xp.sqrt(self._v[0] ** 2 + self._v[1] ** 2)
-        longest = np.minimum(self.max_step, np.maximum(2.5 * speed_h / ball.gravity,
+        longest = np.minimum(self.max_step, np.maximum(_BRANCH_POINT_STEP * speed_h / ball.gravity,
                                                        _SHORTEST_STEP))
         steps = np.maximum(self.min_steps, np.ceil(t_est / longest))
         h = xp.where(done, 0.0, t_est / steps)
@@ -387,12 +391,21 @@ class AirTrajectory:
     # -- questions -------------------------------------------------------------------------
 
     def _flat_times(self, t):
-        """Return the times as (N, Q) and the shape to give the answer."""
+        """Return the times as (N, Q), each row's own, and the shape to give the answer."""
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
         shape = np.broadcast_shapes(self.batch_shape, t.shape)
-        return np.broadcast_to(t, shape).reshape(self._n, -1), shape
+        lead, batch = len(shape) - len(self.batch_shape), len(self.batch_shape)
+        rows_first = np.moveaxis(np.broadcast_to(t, shape), list(range(lead, lead + batch)),
+                                 list(range(batch)))
+        return rows_first.reshape(self._n, -1), shape
+
+    def _unflatten(self, values, shape):
+        """Return answers (N, Q, ...) per row in the broadcast ``shape`` (batch axes last)."""
+        lead, batch = len(shape) - len(self.batch_shape), len(self.batch_shape)
+        values = values.reshape(self.batch_shape + tuple(shape[:lead]) + values.shape[2:])
+        return np.moveaxis(values, list(range(batch)), list(range(lead, lead + batch)))
 
     def _states(self, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q)."""
@@ -435,7 +448,7 @@ class AirTrajectory:
     def state_at(self, t) -> np.ndarray:
         """State at time t >= 0 after the kick; t broadcasts against the batch shape. (..., 9)."""
         flat, shape = self._flat_times(t)
-        return self._states(flat).reshape(shape + (9,))
+        return self._unflatten(self._states(flat), shape)
 
     def states_at(self, times) -> np.ndarray:
         """States at each of the times (M,) for every state of the batch: (..., M, 9)."""
@@ -469,7 +482,7 @@ class AirTrajectory:
         flat, shape = self._flat_times(t)
         self._extend_until(np.max(flat, axis=1))
         table = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
-        return np.sum(table[:, None, :] <= flat[..., None], -1).reshape(shape)
+        return self._unflatten(np.sum(table[:, None, :] <= flat[..., None], -1), shape)
 
     def apex(self, k) -> tuple[np.ndarray, np.ndarray]:
         """Time and centre height of the highest point of arc k (its start if it only falls)."""
