@@ -106,8 +106,10 @@ def world():
         assert planner.stop() == 0
         ros.wait_until(lambda: len(find_shots([logs])) == SHOTS, f'{SHOTS} shot bags', 30.0)
         bags = find_shots([logs])
+        # The ball the world flies (FAST_SIM's ball_file) is the one the flights are fitted with.
         code = cli_main(['calibrate', *map(str, bags[:TRAIN]), '--fit', 'map',
-                         '--output', str(output), '--json'])
+                         '--ball-config', FAST_SIM['ball_file'], '--output', str(output),
+                         '--json'])
         assert code == 0
         calibrated = output / 'static_map_calibrated.json'
         planner = start('kick_planner', NAMESPACE, **PLANNER, map_file=str(calibrated))
