@@ -386,7 +386,9 @@ class Inverter:
             return solution
         self._exact = True
         try:
-            exact = self.evaluate(solve(u), target, bounces, 'direct', box)
+            found = solve(u)                               # None: no input reaches it
+            exact = None if found is None else self.evaluate(found, target, bounces, 'direct',
+                                                             box)
         finally:
             self._exact = False
         if solution is None or (exact is not None and exact.miss < solution.miss):
