@@ -39,6 +39,8 @@ FAST_PLANNER = {'cooldown': 0.5, 'settle_timeout': 1.0, 'ball_file': 'ball_paper
                 'learn': False}
 FAST_SIM = {'recharge_time_constant': 0.1, 'ball_file': 'ball_paper.yaml'}
 WARN, ERROR = DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+#: Seconds the handshake waits for an answer to one probe before it sends another.
+HANDSHAKE_RESEND = 3.0
 _HANDLER, _RADIUS = load_robot().handler, load_robot().ball.radius
 _HANGING = (_HANDLER.angle_range[0] + _HANDLER.no_ball_angle) / 2
 #: Potentiometer voltages [V] of a centred, retracted ball and of levers hanging free (no ball).
@@ -191,11 +193,17 @@ class RosTestNode:
         while True:
             start = self.count(namespace, topics.STATUS)
             self.publish(namespace, topics.TARGET, probe)
-            answer = self.wait_for(namespace, topics.STATUS, phase_is('rejected'), start)[0]
-            if expected(answer):
+            try:
+                answer = self.wait_for(namespace, topics.STATUS, phase_is('rejected'), start,
+                                       timeout=HANDSHAKE_RESEND)[0]
+            except AssertionError:
+                # A probe sent before the planner matched this publisher is lost: send again.
+                answer = None
+            if answer is not None and expected(answer):
                 return
             if time.monotonic() > deadline:
-                raise AssertionError(f'{namespace}: kick_planner not ready: {answer.message}')
+                why = answer.message if answer is not None else 'no answer to any probe'
+                raise AssertionError(f'{namespace}: kick_planner not ready: {why}')
             time.sleep(0.1)
 
 
