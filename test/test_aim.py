@@ -1,4 +1,5 @@
 """The inverse: targets -> initial ball states, round-tripped through the forward model."""
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 from turtle_kick.model.ball import Ball
@@ -78,3 +79,17 @@ def test_backspin_assumption_changes_the_kick_after_a_bounce():
     back = aim(target, BALL, bounces=1, ball_position=START, spin=(0.0, -30.0, 0.0))
     # Backspin brakes the ball at the bounce, so the kick must be faster forward.
     assert back.ball_state[3] > plain.ball_state[3]
+
+
+@settings(max_examples=300, deadline=None)
+@given(target=st.tuples(st.floats(-2.0, 20.0), st.floats(-3.0, 3.0), st.floats(-0.1, 4.0)),
+       start=st.tuples(st.floats(0.0, 0.4), st.floats(-0.1, 0.1)),
+       spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), bounces=st.integers(0, 3))
+def test_one_target_in_floats_is_the_batch_code(target, start, spin, bounces):
+    """The planner's single-target aim (plain floats) answers as the batch code to 1e-12."""
+    one = aim(np.array(target), BALL, bounces=bounces, ball_position=start, spin=spin)
+    batch = aim(np.array([target]), BALL, bounces=bounces, ball_position=start, spin=spin)
+    assert bool(one.reachable) == bool(batch.reachable[0])
+    assert one.reason == batch.reason[0] and one.strategy == batch.strategy[0]
+    np.testing.assert_allclose(one.ball_state, batch.ball_state[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(one.time_of_arrival, batch.time_of_arrival[0], rtol=1e-12)

@@ -24,6 +24,7 @@ most ``max_speed``; otherwise the lowest launch speed that passes through the ta
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from turtle_kick.model.ball import air_aim, Ball
@@ -179,6 +180,11 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
     if int(bounces) != bounces or bounces < 0:
         raise ValueError('bounces must be a whole number >= 0')
     bounces = int(bounces)
+    if target.shape == (3,) and ball_position.shape == (2,) and spin.shape == (3,):
+        one = _aim_one(target.tolist(), ball, limits, bounces, ball_position.tolist(),
+                       spin.tolist())
+        if one is not None:
+            return one
     offset = target[..., 0:2] - ball_position
     distance = np.hypot(offset[..., 0], offset[..., 1])
     h = target[..., 2] - ball.radius
@@ -201,11 +207,7 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         strategies = (LOWEST_SPEED, APEX)
         too_fast = f'needs more than {limits.max_speed:g} m/s for {bounces} bounce(s)'
 
-    reasons = (f'below the floor: the ball centre cannot go under {ball.radius:g} m',
-               'directly above the ball',
-               'behind the robot (target not in front of the ball)',
-               too_fast,
-               'needs a kick away from the target')
+    reasons = _reasons(ball, too_fast)
     failed = ((h < 0) * 1 + (distance < 1e-6) * 2 + (offset[..., 0] <= 0) * 4 + (~ok) * 8
               + ((v_h * offset).sum(-1) <= 0) * 16)
     code = _FIRST_FAILURE[failed]                      # the first reason that applies wins
@@ -219,6 +221,71 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         reason = np.array(('',) + reasons, dtype=object)[code]
         strategy = np.where(reachable, np.array(strategies, dtype=object)[apex.astype(int)], '')
     return AimResult(state, np.where(reachable, t, np.nan), reachable, strategy, reason)
+
+
+def _reasons(ball: Ball, too_fast: str) -> tuple[str, ...]:
+    """Return why a target is unreachable, in the order the first that applies wins."""
+    return (f'below the floor: the ball centre cannot go under {ball.radius:g} m',
+            'directly above the ball',
+            'behind the robot (target not in front of the ball)',
+            too_fast,
+            'needs a kick away from the target')
+
+
+def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position, spin):
+    """
+    Compute :func:`aim` for one target in plain floats: the planner's call (issue 11).
+
+    The same rules and answers as the batch code (tested equal); k = 0 and the apex shots of
+    k >= 1 only. None where the batch code's lowest-speed search decides (k >= 1, apex shot
+    too fast).
+    """
+    g, radius = ball.gravity, ball.radius
+    ox, oy = target[0] - ball_position[0], target[1] - ball_position[1]
+    distance, h = math.hypot(ox, oy), target[2] - radius
+    if bounces == 0:
+        too_fast = f'needs more than {limits.fallback_speed:g} m/s (too far or too high)'
+    else:
+        too_fast = f'needs more than {limits.max_speed:g} m/s for {bounces} bounce(s)'
+    failed = (h < 0, distance < 1e-6, ox <= 0)
+    if any(failed):
+        return _unreachable(_reasons(ball, too_fast)[failed.index(True)])
+    if bounces == 0:
+        vz = math.sqrt(2 * g * h)
+        apex = h > 0 and (g * distance / vz) ** 2 + vz * vz <= limits.max_speed ** 2
+        if apex:
+            vh = g * distance / vz
+        else:                                                # the lower fallback-speed shot
+            v = limits.fallback_speed
+            disc = v ** 4 - g * (g * distance * distance + 2 * v * v * h)
+            if disc < 0:
+                return _unreachable(too_fast)
+            tan = (v * v - math.sqrt(disc)) / (g * distance)
+            vh = v / math.sqrt(1.0 + tan * tan)
+            vz = vh * tan
+        scale = vh / distance
+        v_h, arrival = (ox * scale, oy * scale), distance / vh
+        strategy = APEX if apex else FALLBACK_DESCENDING
+    else:
+        eps, a = ball.restitution, ball.alpha
+        vz = math.sqrt(2 * g * h) / eps ** bounces
+        u = eps ** bounces * vz
+        tau = (u - math.sqrt(max(u * u - 2 * g * h, 0.0))) / g
+        first, arc_start = 2 * vz / g, 2 * vz / g * (1 - eps ** bounces) / (1 - eps)
+        since_first = arc_start - first + tau
+        lead, share = a * radius * since_first / (1 + a), first + since_first / (1 + a)
+        v_h = ((ox - lead * spin[1]) / share, (oy + lead * spin[0]) / share)
+        if not (h > 0 and math.hypot(math.hypot(*v_h), vz) <= limits.max_speed):
+            return None                                      # the lowest-speed search decides
+        arrival, strategy = arc_start + tau, APEX
+    if not v_h[0] * ox + v_h[1] * oy > 0:
+        return _unreachable(_reasons(ball, too_fast)[4])
+    state = np.array([*ball_position, radius, *v_h, vz, *spin])
+    return AimResult(state, arrival, True, strategy, '')
+
+
+def _unreachable(reason: str) -> AimResult:
+    return AimResult(np.full(9, np.nan), math.nan, False, '', reason)
 
 
 def _aim_in_air(target, ball: Ball, limits: AimLimits, bounces, ball_position, spin) -> AimResult:

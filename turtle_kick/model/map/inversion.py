@@ -278,10 +278,24 @@ class Inverter:
         valid = valid & inside
         if not valid.any():
             return None
-        if self._correction:
-            error = error + self._correction
-        cost = error ** 2 + (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
-        return self.grid_inputs[np.argmin(np.where(valid, cost, np.inf))]
+        error = np.where(valid, error, np.inf)
+        vz_cost = (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
+
+        def best(correction):
+            return self.grid_inputs[np.argmin((error + correction) ** 2 + vz_cost)]
+
+        u = best(self._correction)
+        if self._in_air and not self._exact:
+            # The air's first correction: the defect table's at the start, which it moves.
+            for _ in range(2):
+                defect = self._defects.defect(u, math.hypot(*target[:2]), bounces)
+                if not math.isfinite(defect):
+                    break
+                self._correction, previous = defect, u
+                u = best(defect)
+                if np.array_equal(u, previous):
+                    break
+        return u
 
     def _direct_solve(self, u, target, bounces: int, want_z: float, box):
         """
@@ -501,9 +515,6 @@ class Inverter:
                     u = self._start(desired.ball_state, target, bounces, box)
                     if u is None:
                         return None
-                    if self._in_air and not self._exact:     # the air's first correction
-                        defect = self._defects.defect(u, math.hypot(*target[:2]), bounces)
-                        self._correction = defect if math.isfinite(defect) else self._correction
                 return self._direct_solve(u, target, bounces, desired.ball_state[5], box)
 
             if not self._in_air:
