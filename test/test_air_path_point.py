@@ -118,7 +118,7 @@ def test_plans_with_air_on_the_paper_targets_need_no_integrated_batches(in_air, 
     def refuse(*args):
         raise AssertionError('the slow fallback ran')
 
-    monkeypatch.setattr(inversion, 'finite_difference_point', refuse)
+    monkeypatch.setattr(inversion, 'air_point_along', refuse)
     monkeypatch.setattr(inversion, 'air_path_at_range', refuse)
     planner = _planner(in_air)
     for target in PAPER_TARGETS:

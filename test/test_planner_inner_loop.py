@@ -4,14 +4,26 @@ import math
 import numpy as np
 import pytest
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.map import inversion
 from turtle_kick.model.map.grid_paths import GridPaths
 from turtle_kick.model.map.inversion import Inverter, path_at_range
-from turtle_kick.model.map.path_gradient import closed_form, path_point
+from turtle_kick.model.map.path_gradient import path_point, PathPoint
 from turtle_kick.static_map_file import load_checked_map
 
 BALL = Ball()
 TARGET = np.array([6.0, 0.5, 0.7])
+#: Steps of the finite differences of the path with respect to q0 (position, velocity, spin).
+Q_STEPS = np.array([1e-6] * 3 + [1e-6] * 3 + [1e-4] * 3)
+
+
+def finite_difference_point(q0, target, bounces: int, ball: Ball) -> PathPoint:
+    """Return path_point's answer with the gradient by forward differences of path_at_range."""
+    q0 = np.asarray(q0, dtype=float)
+    error, yaw, t, valid = path_at_range(np.vstack([q0, q0 + np.diag(Q_STEPS)]), target,
+                                         bounces, ball)
+    if not valid[0]:
+        return PathPoint(math.nan, math.nan, float(t[0]), False, (0.0,) * 9)
+    gradient = ((error[1:] - error[0]) / Q_STEPS).tolist()
+    return PathPoint(float(error[0]), float(yaw[0]), float(t[0]), True, tuple(gradient))
 
 
 def kicked_states(n, seed):
@@ -70,23 +82,14 @@ def test_grid_paths_agree_with_path_at_range(bounces):
         np.testing.assert_allclose(found[valid], error[valid], rtol=0, atol=1e-9)
 
 
-def test_closed_form_is_the_ball_without_air_only():
-    assert closed_form(BALL)
-
-    class InAir:
-        in_air = True
-
-    assert not closed_form(InAir())
-
-
 @pytest.fixture(scope='module')
 def inverters():
     static_map, robot = load_checked_map(ball_file='ball_paper.yaml')   # no air: closed form
-    assert closed_form(robot.ball)
+    assert not robot.ball.in_air
     reduced = static_map.reduce(0.01, 0.0, 400.0)
     fast = Inverter(reduced, robot.ball, reserve=(0.08, 0.05))
     slow = Inverter(reduced, robot.ball, reserve=(0.08, 0.05))
-    slow._path_point, slow._grid_paths = inversion.finite_difference_point, None
+    slow._path_point, slow._grid_paths = finite_difference_point, None
     return fast, slow
 
 

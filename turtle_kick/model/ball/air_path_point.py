@@ -37,6 +37,7 @@ class RangePoint(NamedTuple):
     yaw: float
     time: float
     valid: bool
+    vertical_velocity: float = math.nan     # of the ball there [m/s]: 0 at an arc's apex
 
 
 def _if(condition, a, b):
@@ -185,11 +186,11 @@ def _time_to_range(arc, target_range):
 
 def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_STEP):
     """
-    Height error, yaw, time and validity of one path (9 floats) in air at the target's range.
+    Return one path's (9 floats) height error, yaw, time and vertical velocity at the range.
 
     The numbers of :func:`~turtle_kick.model.map.air_range.air_path_at_range` for one state, to
     ~0.1 mm: the first time the ball centre is the target's range from the robot centre, valid
-    if that is on arc ``bounces``.
+    if that is on arc ``bounces``, and the ball's vertical velocity there.
     """
     x, y, z, vx, vy, vz, wx, wy, wz = (float(c) for c in q0)
     tx, ty, tz = (float(c) for c in target)
@@ -201,7 +202,7 @@ def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_
     if math.hypot(x, y) >= target_range:                    # already there: arc 0 at t = 0
         if bounces:
             return invalid
-        return RangePoint(z - tz, _yaw(tx, ty, x, y), 0.0, True)
+        return RangePoint(z - tz, _yaw(tx, ty, x, y), 0.0, True, vz)
     floor = _floor_residual(ball.radius)
     for _ in range(bounces):
         arc.run(_time_to_floor(arc), max_step)
@@ -224,7 +225,7 @@ def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_
     px, py, pz = arc.p
     if pz < ball.radius:
         return invalid                                      # bounced before the range
-    return RangePoint(pz - tz, _yaw(tx, ty, px, py), arc.t, True)
+    return RangePoint(pz - tz, _yaw(tx, ty, px, py), arc.t, True, arc.v[2])
 
 
 def _yaw(tx, ty, px, py):

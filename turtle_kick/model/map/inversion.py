@@ -24,8 +24,8 @@ flag a solution that sits on a bound of U.
 
 In air (issue 10) the direct route before the first bounce runs the same airless loop with a
 correction of the height error that one integrated path in air sets (defect correction,
-:meth:`Inverter._air_corrected`); after a bounce, and where that does not hit, it solves on the
-integrated paths with finite differences.
+:meth:`Inverter._air_corrected`); after a bounce, and where that does not hit, Newton runs on
+the air model's paths themselves from the airless solution (:meth:`Inverter._air_fallback`).
 """
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ import operator
 
 import numpy as np
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim, AimLimits
+from turtle_kick.model.ball.aim import aim, AimLimits, APEX
 from turtle_kick.model.ball.air_path_point import air_range_point
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import time_to_floor
@@ -43,12 +43,12 @@ from turtle_kick.model.ball.geometry import first_root_after
 from turtle_kick.model.map.air_defects import AirDefects
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
-from turtle_kick.model.map.path_gradient import closed_form, path_point, PathPoint
+from turtle_kick.model.map.path_gradient import path_point, PathPoint
 from turtle_kick.model.map.static_map import ReducedMap
 
 ROUTES = ('direct', 'paper')
-#: Steps of the finite differences of the path with respect to q0 (position, velocity, spin).
-_Q_STEPS = np.array([1e-6] * 3 + [1e-6] * 3 + [1e-4] * 3)
+#: Step [duty cycle, rad] of the finite differences of the path in air along the inputs.
+_U_STEP = 1e-4
 #: A path this close to the target [m] counts as through it.
 _HIT = 2e-4
 #: Weight [s] that makes a launch-speed error comparable to a miss in metres.
@@ -133,20 +133,34 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     return height - target[2], (yaw + np.pi) % (2 * np.pi) - np.pi, t, valid
 
 
-def finite_difference_point(q0, target, bounces: int, ball: Ball) -> PathPoint:
+def air_point_along(q0, directions, target, bounces: int, ball: Ball):
     """
-    Return :func:`~turtle_kick.model.map.path_gradient.path_point` for any ball.
+    Return the air model's path of q0 at the target's range and its slopes along ``directions``.
 
-    For the balls only ``path_at_range`` knows (air): the gradient by forward differences,
-    all ten paths in one vectorised call.
+    ``directions`` are the map's dq0/du (one per input): the slopes are those of the height
+    error and of the vertical velocity there in u, by one-sided differences of
+    :func:`~turtle_kick.model.ball.air_path_point.air_range_point` with steps of ``_U_STEP``
+    (a change of the error of about a millimetre: far above the scheme's jumps of ~1e-7 m
+    where its step count changes, far below the reach of the curvature). Returns
+    (RangePoint, height error slopes, vertical velocity slopes), the slopes None if the path
+    misses arc k.
     """
-    q0 = np.asarray(q0, dtype=float)
-    error, yaw, t, valid = path_at_range(np.vstack([q0, q0 + np.diag(_Q_STEPS)]), target,
-                                         bounces, ball)
-    if not valid[0]:
-        return PathPoint(math.nan, math.nan, float(t[0]), False, (0.0,) * 9)
-    gradient = ((error[1:] - error[0]) / _Q_STEPS).tolist()
-    return PathPoint(float(error[0]), float(yaw[0]), float(t[0]), True, tuple(gradient))
+    base = air_range_point(q0, target, bounces, ball)
+    if not base.valid:
+        return base, None, None
+    slopes = []
+    for direction in directions:
+        slope = (0.0, 0.0)
+        for step in (_U_STEP, -_U_STEP):                   # backwards off the end of arc k
+            moved = [a + step * b for a, b in zip(q0, direction)]
+            moved[2] = max(moved[2], ball.radius)
+            point = air_range_point(moved, target, bounces, ball)
+            if point.valid:
+                slope = ((point.height_error - base.height_error) / step,
+                         (point.vertical_velocity - base.vertical_velocity) / step)
+                break
+        slopes.append(slope)
+    return base, (slopes[0][0], slopes[1][0]), (slopes[0][1], slopes[1][1])
 
 
 def _solve_2x2(rows, r):
@@ -190,16 +204,16 @@ class Inverter:
         self._inside_first_step = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
         # air the same airless loop plus a correction of the height error that the air
-        # evaluation of one path sets (defect correction, :meth:`_air_corrected`).
+        # evaluation of one path sets (defect correction, :meth:`_air_corrected`), and where
+        # that is not enough Newton on the air model's paths (:meth:`_air_fallback`).
         self._in_air = getattr(ball, 'in_air', False)
-        fast = closed_form(ball) or self._in_air
-        self._path_point = path_point if fast else finite_difference_point
-        self._grid_paths = GridPaths(self.grid_states, ball) if fast else None
+        self._path_point = path_point
+        self._grid_paths = GridPaths(self.grid_states, ball)
         self._last_point = (None, None)                      # (key, _point's answer)
         self._correction = 0.0                               # added to the airless e(u)
         self._last_correction = {}                           # bounces -> last correction
         self._last_air = (None, None)                        # (key, air_range_point's answer)
-        self._exact = False          # in air: the integrated paths, differenced (the fallback)
+        self._exact = False          # in air: Newton on the air model's paths (the fallback)
         self._defects = AirDefects(reduced, ball) if self._in_air else None
         self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
         self._airless_ball = ball.airless()
@@ -243,25 +257,32 @@ class Inverter:
 
     def _point(self, u, target, bounces):
         """
-        Return e(u), de/du, q0(u) and d v_z0 / du at one input, in floats.
+        Return e(u), de/du, q0(u), d v_z0 / du and the path at one input, in floats.
 
-        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
-        the path misses arc k.
+        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. On the air
+        model's paths (the fallback) also the vertical velocity at the target's range and its
+        slopes in u. None if the path misses arc k.
         """
         key = (u[0], u[1], bounces, self._exact, *target)
         if self._last_point[0] == key:
             found = self._last_point[1]
         else:
             q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
-            path_point_of = finite_difference_point if self._exact else self._path_point
-            path = path_point_of(q, target, bounces, self.ball)
             found = None
-            if path.valid:
-                gradient = path.gradient
-                found = (path.height_error,
-                         (sum(map(operator.mul, gradient, d_duty)),
-                          sum(map(operator.mul, gradient, d_lever))),
-                         q, (d_duty[5], d_lever[5]), path)
+            if self._exact:                                  # the air model's own paths
+                path, slopes, vz_slopes = air_point_along(q, (d_duty, d_lever), target,
+                                                          bounces, self.ball)
+                if slopes is not None:
+                    found = (path.height_error, slopes, q, (d_duty[5], d_lever[5]),
+                             PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
+            else:
+                path = self._path_point(q, target, bounces, self.ball)
+                if path.valid:
+                    gradient = path.gradient
+                    found = (path.height_error,
+                             (sum(map(operator.mul, gradient, d_duty)),
+                              sum(map(operator.mul, gradient, d_lever))),
+                             q, (d_duty[5], d_lever[5]), path)
             self._last_point = (key, found)
         if self._correction and found is not None:           # in air (defect correction)
             return (found[0] + self._correction,) + found[1:]
@@ -269,7 +290,7 @@ class Inverter:
 
     def _start(self, desired, target, bounces, box):
         """Return the grid point nearest to solving the direct route's equations, on arc k."""
-        if self._grid_paths is not None and not self._exact:
+        if self._grid_paths is not None:
             error, valid = self._grid_paths.height_error(target, bounces)
         else:
             error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
@@ -284,26 +305,33 @@ class Inverter:
         def best(correction):
             return self.grid_inputs[np.argmin((error + correction) ** 2 + vz_cost)]
 
-        u = best(self._correction)
-        if self._in_air and not self._exact:
+        correction = self._correction
+        u = best(correction)
+        if self._in_air and bounces == 0:
             # The air's first correction: the defect table's at the start, which it moves.
             for _ in range(2):
                 defect = self._defects.defect(u, math.hypot(*target[:2]), bounces)
                 if not math.isfinite(defect):
                     break
-                self._correction, previous = defect, u
+                correction, previous = defect, u
                 u = best(defect)
                 if np.array_equal(u, previous):
                     break
+            if not self._exact:                              # the airless loop's correction
+                self._correction = correction
         return u
 
-    def _direct_solve(self, u, target, bounces: int, want_z: float, box):
+    def _direct_solve(self, u, target, bounces: int, want_z: float, box, real_apex=False):
         """
         Solve r(u) = [e(u), T (v_z0(u) - v_z0*)] = 0, T = 0.1 s, by Newton in floats.
 
         A backtracking line search keeps the path on arc k; where it runs into a bound of U,
-        Newton on e alone along the input that is still free. Returns u or None.
+        Newton on e alone along the input that is still free. ``real_apex``: on the air
+        model's paths the second condition is the apex rule itself, T v_z = 0 at the target
+        (the airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or
+        None.
         """
+        apex = real_apex and self._exact
         lower, upper = (tuple(float(v) for v in side) for side in box)
         span = self._span.tolist()
         free = None                                          # both inputs free
@@ -312,10 +340,11 @@ class Inverter:
             return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
 
         def residual(found):
-            error, gradient, q, d_vz, _ = found
+            error, gradient, q, d_vz = found[:4]
             if free is None:
-                return ((error, _VZ_WEIGHT * (q[5] - want_z)),
-                        (gradient, (_VZ_WEIGHT * d_vz[0], _VZ_WEIGHT * d_vz[1])))
+                arc, d_arc = (found[5], found[6]) if apex else (q[5] - want_z, d_vz)
+                return ((error, _VZ_WEIGHT * arc),
+                        (gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1])))
             return (error,), ((gradient[free],),)
 
         u = clip(float(v) for v in u)
@@ -338,7 +367,7 @@ class Inverter:
                     # The two conditions are nearly parallel here: a full step would throw u
                     # across the box to move v_z0 a little. Hit first: the shortest step that
                     # zeroes e.
-                    if self._in_air and not self._exact and abs(r[0]) < _HIT:
+                    if self._in_air and abs(r[0]) < _HIT:
                         # In air v_z0* is the airless aim's, and the air shot needs another:
                         # it hits already, and the backtracking would only fail.
                         return np.array(u)
@@ -393,8 +422,8 @@ class Inverter:
         """
         Return ``solution``, or the fallback's where the defect correction did not hit.
 
-        The fallback: ``solve(u)`` on the integrated paths with finite differences (issue 10's
-        loop: slow, but never worse).
+        The fallback: ``solve(u)`` with Newton on the air model's paths, differenced along the
+        inputs (:func:`air_point_along`: three air paths per step).
         """
         if solution is not None and solution.miss < _AIR_HIT:
             return solution
@@ -486,7 +515,7 @@ class Inverter:
             return None
         error, yaw, t, _, _ = found[4]
         if self._in_air:
-            error, yaw, t, valid = self._air_point(u, found[2], target, bounces)
+            error, yaw, t, valid, _ = self._air_point(u, found[2], target, bounces)
             if not valid:
                 return None
         return Solution(u[0], u[1], yaw, rotate(found[2], yaw), t, abs(error),
@@ -515,7 +544,8 @@ class Inverter:
                     u = self._start(desired.ball_state, target, bounces, box)
                     if u is None:
                         return None
-                return self._direct_solve(u, target, bounces, desired.ball_state[5], box)
+                return self._direct_solve(u, target, bounces, desired.ball_state[5], box,
+                                          real_apex=bounces > 0 and desired.strategy == APEX)
 
             if not self._in_air:
                 u = direct(None)
@@ -525,11 +555,12 @@ class Inverter:
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
-                # 40 random targets), so issue 10's loop right away.
-                u = None
+                # 40 random targets). The airless solution is the start of the fallback.
+                u = direct(None)
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
         if self._in_air and route == 'direct':             # the fallback, and k >= 1
-            solution = self._air_fallback(solution, direct, None, target, bounces, box)
+            solution = self._air_fallback(solution, direct, None if u is None else tuple(u),
+                                          target, bounces, box)
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''

@@ -38,16 +38,6 @@ class PathPoint(NamedTuple):
     gradient: tuple
 
 
-def closed_form(ball: Ball) -> bool:
-    """
-    Return whether :func:`path_point` describes this ball: the paper's, without air.
-
-    The same condition on which ``path_at_range`` takes its closed form; a ball in air needs
-    integrated paths, and the inverter then differentiates ``path_at_range`` instead.
-    """
-    return not getattr(ball, 'in_air', False)           # the air model's flag (issue 10)
-
-
 def _first_root_after_zero(a: float, b: float, c: float) -> float:
     """Smallest root s >= 0 of a s^2 + b s + c = 0 (a >= 0), inf if none (as geometry's)."""
     floor = -1e-15
