@@ -57,6 +57,8 @@ def test_air_range_point_is_air_path_at_range_to_a_tenth_of_a_millimetre(
         assert abs(point.height_error - error) < 1e-4
         assert abs(point.yaw - yaw) * np.hypot(*target[:2]) < 1e-4
         assert abs(point.time - t) < 1e-4
+        vertical = AirTrajectory(q0, ball).states_at(np.array([t]))[..., 5].item()
+        assert abs(point.vertical_velocity - vertical) < 1e-3
 
 
 @settings(max_examples=200, deadline=None)
@@ -133,3 +135,28 @@ def test_the_papers_ball_never_evaluates_the_air(monkeypatch):
     planner = _planner(load_checked_map(ball_file='ball_paper.yaml'))
     for target in PAPER_TARGETS[::3]:
         assert planner.plan(target, 0, NOW).status == OK
+
+
+#: Targets after one bounce: the airless solution's path misses arc 1 in air for the first two.
+AIR_BOUNCE_TARGETS = [(7.64, -0.25, 0.46), (7.56, -0.3, 0.3), (6.69, 0.0, 0.44),
+                      (5.29, -0.31, 0.26), (4.52, -0.13, 0.36)]
+
+
+@pytest.mark.parametrize('target', AIR_BOUNCE_TARGETS)
+def test_plans_with_air_after_a_bounce_put_the_real_apex_on_the_target(in_air, target,
+                                                                         monkeypatch):
+    """Newton on the scalar air paths, without the batched integrations, hits within 1 mm."""
+    def refuse(*args):
+        raise AssertionError('the batched air paths ran')
+
+    monkeypatch.setattr(inversion, 'air_path_at_range', refuse)
+    planner = _planner(in_air)
+    plan = planner.plan(target, 1, NOW)
+    assert plan.status == OK, plan.reason
+    monkeypatch.undo()
+    assert _true_miss(plan, in_air[1].ball) < 1e-3
+    if not plan.on_bound:
+        # The apex rule applied to the real apex: the ball arrives level.
+        t = plan.time_of_arrival
+        assert abs(AirTrajectory(plan.ball_state, in_air[1].ball).states_at(np.array([t]))
+                   [..., 5].item()) < 0.05

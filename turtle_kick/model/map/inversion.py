@@ -418,25 +418,50 @@ class Inverter:
             solution = self.evaluate(u, target, bounces, 'direct')
         return self._air_fallback(solution, newton, (duty, lever), target, bounces, None)
 
-    def _air_fallback(self, solution, solve, u, target, bounces, box):
+    def _air_fallback(self, solution, solve, u, target, bounces, box, restart=None):
         """
         Return ``solution``, or the fallback's where the defect correction did not hit.
 
         The fallback: ``solve(u)`` with Newton on the air model's paths, differenced along the
-        inputs (:func:`air_point_along`: three air paths per step).
+        inputs (:func:`air_point_along`: three air paths per step); where that does not hit
+        either, ``solve`` again from ``restart()`` if given. The best of them.
         """
         if solution is not None and solution.miss < _AIR_HIT:
             return solution
         self._exact = True
         try:
-            found = solve(u)                               # None: no input reaches it
-            exact = None if found is None else self.evaluate(found, target, bounces, 'direct',
-                                                             box)
+            for start in (lambda: u, restart):
+                if start is None:
+                    break
+                found = solve(start())                     # None: no input reaches it
+                exact = None if found is None else self.evaluate(found, target, bounces,
+                                                                 'direct', box)
+                if solution is None or (exact is not None and exact.miss < solution.miss):
+                    solution = exact
+                if solution is not None and solution.miss < _AIR_HIT:
+                    break
         finally:
             self._exact = False
-        if solution is None or (exact is not None and exact.miss < solution.miss):
-            return exact
         return solution
+
+    def _air_grid_start(self, target, bounces: int, box, want_z: float, real_apex: bool):
+        """
+        Return the best input of a coarse grid over ``box`` by the air model's paths, or None.
+
+        The fallback's second start, where the path of the airless solution misses arc k in
+        air: 13 x 9 air paths (~5 ms), the direct route's cost of each.
+        """
+        best, best_cost = None, math.inf
+        for duty in np.linspace(box[0][0], box[1][0], 13).tolist():
+            for lever in np.linspace(box[0][1], box[1][1], 9).tolist():
+                q = self.reduced.point(duty, lever)[0].tolist()
+                point = air_range_point(q, target, bounces, self.ball)
+                if point.valid:
+                    arc = point.vertical_velocity if real_apex else q[5] - want_z
+                    cost = point.height_error ** 2 + (_VZ_WEIGHT * arc) ** 2
+                    if cost < best_cost:
+                        best, best_cost = (duty, lever), cost
+        return best
 
     def _air_corrected(self, solve, u, target, bounces: int, box, free=None):
         """
@@ -539,13 +564,19 @@ class Inverter:
         if route == 'paper':
             u = self._paper_solve(desired.ball_state, box)
         else:
+            real_apex = bounces > 0 and desired.strategy == APEX
+
             def direct(u):
                 if u is None:                                # the grid start
                     u = self._start(desired.ball_state, target, bounces, box)
                     if u is None:
                         return None
                 return self._direct_solve(u, target, bounces, desired.ball_state[5], box,
-                                          real_apex=bounces > 0 and desired.strategy == APEX)
+                                          real_apex)
+
+            def air_grid_start():
+                return self._air_grid_start(target, bounces, box, desired.ball_state[5],
+                                            real_apex)
 
             if not self._in_air:
                 u = direct(None)
@@ -560,7 +591,7 @@ class Inverter:
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
         if self._in_air and route == 'direct':             # the fallback, and k >= 1
             solution = self._air_fallback(solution, direct, None if u is None else tuple(u),
-                                          target, bounces, box)
+                                          target, bounces, box, air_grid_start)
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''
