@@ -143,8 +143,8 @@ AIR_BOUNCE_TARGETS = [(7.64, -0.25, 0.46), (7.56, -0.3, 0.3), (6.69, 0.0, 0.44),
 
 
 @pytest.mark.parametrize('target', AIR_BOUNCE_TARGETS)
-def test_plans_with_air_after_a_bounce_put_the_real_apex_on_the_target(in_air, target,
-                                                                         monkeypatch):
+def test_plans_with_air_after_a_bounce_put_the_real_apex_on_the_target(
+        in_air, target, monkeypatch):
     """Newton on the scalar air paths, without the batched integrations, hits within 1 mm."""
     def refuse(*args):
         raise AssertionError('the batched air paths ran')

@@ -111,3 +111,18 @@ def test_levers_that_describe_no_single_ball_are_refused():
         handling.ball_position(HANDLER, RADIUS, -0.39, 0.2)
     with pytest.raises(HandlerError, match='cannot reach'):
         handling.lever_angle(HANDLER, RADIUS, 0, (0.6, 0.0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(left=st.floats(-1.0, 6.0), right=st.floats(-1.0, 6.0))
+def test_one_reading_in_floats_is_the_batch_code(left, right):
+    """The planner's single-reading conversion answers (and refuses) as the batch code."""
+    try:
+        centre, _ = handling.ball_from_potentiometers(HANDLER, RADIUS, left, right)
+    except HandlerError as error:
+        with pytest.raises(HandlerError) as caught:
+            handling.ball_from_potentiometers_one(HANDLER, RADIUS, left, right)
+        assert str(caught.value) == str(error)
+        return
+    one = handling.ball_from_potentiometers_one(HANDLER, RADIUS, left, right)
+    np.testing.assert_allclose(one, centre, rtol=0, atol=1e-12)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 from turtle_kick.model.ball.path import ball_path
-from turtle_kick.model.map.inversion import path_at_range, rotate
+from turtle_kick.model.map.inversion import Inverter, path_at_range, rotate
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.planner import (
@@ -200,3 +200,45 @@ def test_predicted_path_ends_past_the_target_with_the_bounces(shipped):
     assert times[-1] > plan.time_of_arrival and states.shape == (times.size, 9)
     assert bounces.shape[0] >= 2 and bounces.shape[1] == 3
     np.testing.assert_allclose(bounces[:, 2], shipped[1].ball.radius)
+
+
+@pytest.mark.parametrize('world', ['shipped', 'in_air'])
+@pytest.mark.parametrize('target, bounces', [(t, 0) for t in PAPER_TARGETS[::4]]
+                         + [((5.0, 0.3, 0.25), 1)])
+def test_a_borrowed_grid_start_solves_the_maps_own_equations(request, world, target, bounces):
+    """
+    An inverter that starts from a neighbour's grid (4 mm, 8 V away) solves its own map.
+
+    Both hit; without air both meet v_z0 = v_z0*. Which point of the solution curve Newton
+    ends on depends on its start where the two conditions are nearly parallel (the hit-first
+    step), so the inputs themselves may differ.
+    """
+    static_map, robot = request.getfixturevalue(world)
+    own_map = static_map.reduce(0.012, 0.001, 396.0)
+    neighbour = Inverter(static_map.reduce(0.008, -0.002, 404.0), robot.ball,
+                         reserve=(0.08, 0.05))
+    own = Inverter(own_map, robot.ball, reserve=(0.08, 0.05))
+    borrowed = Inverter(own_map, robot.ball, reserve=(0.08, 0.05), start_from=neighbour)
+    want = own.desired_state(np.array(target), bounces).ball_state[5]
+    for solution in (own.solve(target, bounces)[0], borrowed.solve(target, bounces)[0]):
+        assert solution is not None and solution.miss < 1e-3
+        np.testing.assert_allclose(solution.ball_state, rotate(own_map.predict(
+            [solution.duty_cycle, solution.lever_angle]), solution.aim_yaw), atol=1e-9)
+        if world == 'shipped':
+            assert abs(solution.ball_state[5] - want) <= 0.05
+
+
+def test_sensors_that_move_every_plan_share_one_grid_start(in_air):
+    """A new reduced map per plan (ball offset and voltage noise) borrows the grid start."""
+    static_map, robot = in_air
+    planner = Planner(static_map, robot)
+    rng = np.random.default_rng(1)
+    for i, target in enumerate(PAPER_TARGETS):
+        now = NOW + 0.01 * i
+        offset = (0.005 + rng.normal(0, 5e-4), rng.normal(0, 5e-4))
+        volts = potentiometers_from_offset(robot.handler, robot.ball.radius, offset)
+        planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
+        planner.set_capacitor_voltage(400.0 + rng.normal(0, 1.0), now)
+        plan = planner.plan(target, 0, now)
+        assert plan.status == OK and plan.predicted_miss < 1e-3
+    assert len(planner._inverters) == len(PAPER_TARGETS) and len(planner._start_inverters) == 1

@@ -27,7 +27,7 @@ from turtle_kick.model.map.inversion import Inverter, Solution
 from turtle_kick.model.map.static_map import StaticMap
 from turtle_kick.model.robot import Robot
 from turtle_kick.model.robot.handling import (
-    ball_from_potentiometers,
+    ball_from_potentiometers_one,
     HandlerError,
     nominal_ball_position,
 )
@@ -62,6 +62,10 @@ class PlannerSettings:
     # A reduced map is reused while the ball offset and voltage move less than this.
     offset_resolution: float = 2e-4      # m
     voltage_resolution: float = 0.5      # V
+    # The grid start and the air's defect table are shared over offsets and voltages this
+    # close (they only pick where Newton starts): a new reduced map then costs ~0.2 ms.
+    start_offset_resolution: float = 5e-3    # m
+    start_voltage_resolution: float = 10.0   # V
 
 
 @dataclass(frozen=True)
@@ -107,6 +111,7 @@ class Planner:
         self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)
         self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
         self._inverters: dict = {}
+        self._start_inverters: dict = {}           # the shared grid starts, without learning
         self.correction_terms = np.zeros((3, 9))   # learned, added to the reduced map
 
     # -- sensors -------------------------------------------------------------------------------
@@ -290,11 +295,11 @@ class Planner:
         If there is no ball, return why instead (eq. 18).
         """
         try:
-            centre, _ = ball_from_potentiometers(self.robot.handler, self.robot.ball.radius,
-                                                 *volts)
+            centre = ball_from_potentiometers_one(self.robot.handler, self.robot.ball.radius,
+                                                  *volts)
         except HandlerError as error:
             return str(error)
-        return centre[:2] - self._nominal
+        return np.array(centre[:2]) - self._nominal
 
     def _inverter(self, offset, voltage) -> Inverter:
         s = self.settings
@@ -310,8 +315,27 @@ class Planner:
             if np.any(self.correction_terms):
                 reduced = reduced.corrected(self.correction_terms)
             inverter = Inverter(reduced, self.robot.ball, self.limits,
-                                reserve=(s.duty_reserve, s.lever_reserve))
+                                reserve=(s.duty_reserve, s.lever_reserve),
+                                start_from=self._start_inverter(offset, voltage))
             self._inverters[key] = inverter
+        return inverter
+
+    def _start_inverter(self, offset, voltage) -> Inverter:
+        """Return the inverter whose grid start the reduced maps near (offset, voltage) share."""
+        s = self.settings
+        key = (round(offset[0] / s.start_offset_resolution),
+               round(offset[1] / s.start_offset_resolution),
+               round(voltage / s.start_voltage_resolution))
+        inverter = self._start_inverters.get(key)
+        if inverter is None:
+            if len(self._start_inverters) > 64:
+                self._start_inverters.clear()
+            reduced = self.static_map.reduce(key[0] * s.start_offset_resolution,
+                                             key[1] * s.start_offset_resolution,
+                                             key[2] * s.start_voltage_resolution)
+            inverter = Inverter(reduced, self.robot.ball, self.limits,
+                                reserve=(s.duty_reserve, s.lever_reserve))
+            self._start_inverters[key] = inverter
         return inverter
 
     def _answer(self, target, bounces, solution: Solution | None, reason, offset,

@@ -292,7 +292,7 @@ def _aim_in_air(target, ball: Ball, limits: AimLimits, bounces, ball_position, s
     """:func:`aim` with the air on: the airless aim refined on the path in air (air_aim)."""
     airless = ball.airless()
     first = aim(target, airless, limits, bounces, ball_position, spin)
-    shape = first.reachable.shape
+    shape = np.shape(first.reachable)
     n = int(np.prod(shape))
     target_flat = np.broadcast_to(target, shape + (3,)).reshape(n, 3)
     start = np.broadcast_to(ball_position, shape + (2,)).reshape(n, 2)
@@ -301,7 +301,7 @@ def _aim_in_air(target, ball: Ball, limits: AimLimits, bounces, ball_position, s
     distance = np.hypot(offset[:, 0], offset[:, 1])
     normal = offset / np.maximum(distance, 1e-12)[:, None]
     h = target_flat[:, 2] - ball.radius
-    reachable = first.reachable.reshape(n)
+    reachable = np.reshape(first.reachable, n)
     guess = first.ball_state.reshape(n, 9)
     state = np.full((n, 9), np.nan)
     is_apex = reachable & (np.asarray(first.strategy, dtype=object).reshape(n) == APEX)
@@ -344,7 +344,7 @@ def _aim_in_air(target, ball: Ball, limits: AimLimits, bounces, ball_position, s
                       np.asarray(first.reason, dtype=object).reshape(n)).astype(object)
     strategy = np.where(ok, strategies, '').astype(object)
     state = np.where(ok[:, None], state, np.nan)
-    if first.reachable.ndim == 0:
+    if np.ndim(first.reachable) == 0:
         return AimResult(state[0], arrival[0], bool(ok[0]), str(strategy[0]), str(reason[0]))
     return AimResult(state.reshape(shape + (9,)), arrival.reshape(shape), ok.reshape(shape),
                      strategy.reshape(shape), reason.reshape(shape))

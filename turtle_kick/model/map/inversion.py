@@ -182,41 +182,56 @@ class Inverter:
     """Eq. (23) for one reduced map: target -> (duty cycle, lever angle, yaw)."""
 
     def __init__(self, reduced: ReducedMap, ball: Ball, limits: AimLimits = AimLimits(),
-                 grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0)):
+                 grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0),
+                 start_from: 'Inverter | None' = None):
         """
         Prepare the inversion of one reduced map: its grid start and the first step's box.
 
         ``reserve``: how far the first step keeps (duty cycle, lever angle) from the box's
         upper duty bound and from both lever bounds, so the second step can still make up for
-        a lever that settles off its command or a low capacitor.
+        a lever that settles off its command or a low capacitor. ``start_from``: an inverter
+        of a nearby reduced map (another ball offset or voltage of the same map) whose grid
+        start, air defect table and last corrections this one reuses: they only pick where
+        Newton starts on this map, and a new one then costs ~20 us instead of ~0.6 ms (25 ms
+        with the air's table).
         """
         self.reduced, self.ball, self.limits = reduced, ball, limits
         self._full_box = (reduced.lower, reduced.upper)
         self._first_step_box = (reduced.lower + [0.0, reserve[1]],
                                 reduced.upper - np.asarray(reserve))
-        duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
-        lever = np.linspace(reduced.lower[1], reduced.upper[1], grid[1])
-        self.grid_inputs = np.stack(np.meshgrid(duty, lever, indexing='ij'), -1).reshape(-1, 2)
-        self.grid_states = reduced.predict(self.grid_inputs)
-        self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
         self._span = reduced.upper - reduced.lower
-        low, high = self._first_step_box
-        self._inside_first_step = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
+        self._in_air = getattr(ball, 'in_air', False)
+        if start_from is None:
+            duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
+            lever = np.linspace(reduced.lower[1], reduced.upper[1], grid[1])
+            self.grid_inputs = np.stack(np.meshgrid(duty, lever, indexing='ij'),
+                                        -1).reshape(-1, 2)
+            self.grid_states = reduced.predict(self.grid_inputs)
+            self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
+            low, high = self._first_step_box
+            self._inside_first_step = np.all((self.grid_inputs >= low)
+                                             & (self.grid_inputs <= high), 1)
+            self._grid_paths = GridPaths(self.grid_states, ball)
+            self._defects = AirDefects(reduced, ball) if self._in_air else None
+            self._last_correction = {}                       # bounces -> last correction
+            self._airless_ball = ball.airless()
+        else:
+            if not all(np.array_equal(a, b) for a, b in zip(start_from._first_step_box,
+                                                            self._first_step_box)):
+                raise ValueError('start_from must be an inverter of the same map and reserve')
+            for name in ('grid_inputs', 'grid_states', '_grid_speed_h', '_inside_first_step',
+                         '_grid_paths', '_defects', '_last_correction', '_airless_ball'):
+                setattr(self, name, getattr(start_from, name))
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
         # air the same airless loop plus a correction of the height error that the air
         # evaluation of one path sets (defect correction, :meth:`_air_corrected`), and where
         # that is not enough Newton on the air model's paths (:meth:`_air_fallback`).
-        self._in_air = getattr(ball, 'in_air', False)
         self._path_point = path_point
-        self._grid_paths = GridPaths(self.grid_states, ball)
         self._last_point = (None, None)                      # (key, _point's answer)
         self._correction = 0.0                               # added to the airless e(u)
-        self._last_correction = {}                           # bounces -> last correction
         self._last_air = (None, None)                        # (key, air_range_point's answer)
         self._exact = False          # in air: Newton on the air model's paths (the fallback)
-        self._defects = AirDefects(reduced, ball) if self._in_air else None
-        self._ball_range = float(np.hypot(*self.grid_states[0, 0:2]))
-        self._airless_ball = ball.airless()
+        self._ball_range = math.hypot(*reduced.point(*reduced.lower.tolist())[0, 0:2])
 
     @staticmethod
     def _clip(u, box):

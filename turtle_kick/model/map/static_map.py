@@ -15,6 +15,7 @@ duty cycle and lever angle collapses the map to the paper's matrix P of eq. (25)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import functools
 from functools import cached_property
 import itertools
 import json
@@ -105,19 +106,19 @@ class StaticMap:
 
         This is eq. (25)'s P for the duty cycle and lever angle alone.
         """
-        powers = self.powers
-        pair_powers, slot = self._pairs
+        pair_powers, pair_sum = self._pairs
         fixed = scale([0.0, 0.0, offset_x, offset_y, voltage], self.lower, self.upper)
-        weighted = monomials(fixed[2:], powers[:, 2:])[:, None] * self.coefficients     # (T, 9)
-        reduced = np.zeros((pair_powers.shape[0], self.coefficients.shape[1]))
-        np.add.at(reduced, slot, weighted)
+        weights = monomials(fixed[2:], self.powers[:, 2:])                          # (T,)
+        reduced = pair_sum @ (weights[:, None] * self.coefficients)
         return ReducedMap(pair_powers, reduced, self.lower[:2], self.upper[:2])
 
     @cached_property
     def _pairs(self):
-        """Return the distinct (duty, lever) exponent pairs and which pair every term has."""
+        """Return the distinct (duty, lever) exponent pairs and the 0/1 (P, T) sum over each."""
         pairs, slot = np.unique(self.powers[:, :2], axis=0, return_inverse=True)
-        return pairs, slot.ravel()
+        pair_sum = np.zeros((pairs.shape[0], self.powers.shape[0]))
+        pair_sum[slot.ravel(), np.arange(self.powers.shape[0])] = 1.0
+        return pairs, pair_sum
 
     def to_dict(self, inputs_info: dict | None = None) -> dict:
         return {
@@ -219,20 +220,14 @@ class ReducedMap:
     @cached_property
     def _point_tables(self):
         """
-        Return the per-map constants of :meth:`point`.
+        Return the per-map constants of :meth:`point` (shared by maps of the same powers and box).
 
         Where the monomials and their derivatives are in the flat list [1, s, .., s^P,
         0, 1, 2 s, .., P s^(P-1), 1, t, .., t^P, 0, 1, .., P t^(P-1)] of :meth:`point`, as the
         two factors of each of the (3, T) products.
         """
-        top = int(self.powers.max())
-        width = top + 1
-        p, q = self.powers[:, 0], self.powers[:, 1]
-        first = np.stack([p, width + p, p])                       # s^p, d s^p, s^p
-        second = np.stack([2 * width + q, 2 * width + q, 3 * width + q])   # t^q, t^q, d t^q
-        slopes = (2.0 / (self.upper - self.lower)).tolist()
-        middles = ((self.upper + self.lower) / 2.0).tolist()
-        return top, first, second, slopes, middles
+        return _point_tables(self.powers.tobytes(), self.powers.dtype.str, self.powers.shape,
+                             tuple(self.lower.tolist()), tuple(self.upper.tolist()))
 
     def point(self, duty_cycle: float, lever_angle: float) -> np.ndarray:
         """
@@ -252,6 +247,21 @@ class ReducedMap:
         d_pt = [0.0] + [n * slope_t * v for n, v in enumerate(pt[:-1], 1)]
         powers = np.array(ps + d_ps + pt + d_pt)
         return (powers[first] * powers[second]) @ self.coefficients
+
+
+@functools.lru_cache(maxsize=8)
+def _point_tables(powers: bytes, dtype: str, shape, lower: tuple, upper: tuple):
+    """Return :meth:`ReducedMap._point_tables` for powers (an array's bytes) and a box."""
+    powers = np.frombuffer(powers, dtype=dtype).reshape(shape)
+    lower, upper = np.array(lower), np.array(upper)
+    top = int(powers.max())
+    width = top + 1
+    p, q = powers[:, 0], powers[:, 1]
+    first = np.stack([p, width + p, p])                           # s^p, d s^p, s^p
+    second = np.stack([2 * width + q, 2 * width + q, 3 * width + q])   # t^q, t^q, d t^q
+    slopes = (2.0 / (upper - lower)).tolist()
+    middles = ((upper + lower) / 2.0).tolist()
+    return top, first, second, slopes, middles
 
 
 def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:

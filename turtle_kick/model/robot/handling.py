@@ -180,6 +180,52 @@ def ball_from_potentiometers(handler: BallHandler, radius: float, left_volts, ri
     return ball_position(handler, radius, *angles), angles
 
 
+def ball_from_potentiometers_one(handler: BallHandler, radius: float, left_volts: float,
+                                 right_volts: float) -> tuple[float, float, float]:
+    """
+    Return :func:`ball_from_potentiometers`'s ball centre for one reading, in plain floats.
+
+    The planner's call on every new reading (~10 us instead of ~110 us); the same numbers and
+    HandlerErrors as the batch code (tested equal).
+    """
+    readings = (float(left_volts), float(right_volts))
+    for lever, volts in enumerate(readings):                 # the batch code's order of checks
+        volt_low, volt_high = handler.volt_range(lever)
+        if not volt_low <= volts <= volt_high:
+            raise HandlerError(f'{LEVERS[lever]} potentiometer {volts:g} V is outside its '
+                               f'calibrated range [{volt_low:.3f}, {volt_high:.3f}] V')
+    angles = [handler.gain[lever] * volts + handler.offset[lever]
+              for lever, volts in enumerate(readings)]
+    low, high = handler.angle_range
+    for lever, angle in enumerate(angles):
+        if not low <= angle <= high or angle <= handler.no_ball_angle:
+            _check_angle(handler, lever, np.float64(angle))      # raises the batch code's error
+    centres, radii = [], []
+    reach = radius + handler.wheel_radius
+    hx, hy, hz = handler.hinge
+    for lever, angle in enumerate(angles):
+        arm = handler.arm_length * math.cos(angle)
+        centre = (hx + arm * math.cos(handler.yaw),
+                  _side(lever) * (hy - arm * math.sin(handler.yaw)))
+        squared = reach ** 2 - (hz + handler.arm_length * math.sin(angle) - radius) ** 2
+        if squared <= 0:
+            raise HandlerError(f'the {LEVERS[lever]} wheel is too high to touch a ball on the '
+                               f'floor')
+        centres.append(centre)
+        radii.append(math.sqrt(squared))
+    (x0, y0), (x1, y1) = centres
+    dx, dy = x1 - x0, y1 - y0
+    distance = math.hypot(dx, dy)
+    if distance > radii[0] + radii[1] or distance < abs(radii[0] - radii[1]):
+        raise HandlerError('the wheel spheres do not meet on the floor plane: the lever angles '
+                           'do not describe one ball')
+    along = (radii[0] ** 2 - radii[1] ** 2 + distance ** 2) / (2 * distance)
+    half_chord = math.sqrt(max(radii[0] ** 2 - along ** 2, 0.0))
+    ux, uy = dx / distance, dy / distance
+    nx, ny = (uy, -ux) if -uy < 0 else (-uy, ux)            # the solution in front (+x)
+    return (x0 + along * ux + half_chord * nx, y0 + along * uy + half_chord * ny, radius)
+
+
 def potentiometers_from_offset(handler: BallHandler, radius: float, offset_xy
                                ) -> tuple[np.ndarray, ...]:
     """
