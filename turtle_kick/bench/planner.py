@@ -13,6 +13,7 @@ from turtle_kick.planner import Planner
 from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fingerprint
 
 SECTION = 'planner'
+BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
 
 
 def reference_workload() -> float:
@@ -33,14 +34,31 @@ def reference_workload() -> float:
     return total
 
 
-def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter) -> np.ndarray:
-    """Milliseconds of planning each target fresh on ``clock``, sensors updated before each."""
+def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter,
+                jitter=None) -> np.ndarray:
+    """
+    Milliseconds of planning each target fresh on ``clock``, sensors updated before each.
+
+    ``jitter``: None (the same readings every time: one reduced map) or a generator that moves
+    the ball offset (sd 0.5 mm) and the capacitor voltage (sd 1 V) before each plan, as a real
+    handler and capacitor do: a new reduced map for (nearly) every plan.
+    """
     stamps = iter(np.arange(len(targets) * 4) * 1e-3)
+    count = len(targets)
+    readings = np.tile([float(volts[0]), float(volts[1]), 400.0], (count, 1))
+    if jitter is not None:                                 # made before the clock runs
+        offsets = BENCH_OFFSET + jitter.normal(0.0, 5e-4, (count, 2))
+        robot = planner.robot
+        readings[:, 0:2] = np.column_stack(potentiometers_from_offset(
+            robot.handler, robot.ball.radius, offsets))
+        readings[:, 2] += jitter.normal(0.0, 1.0, count)
+    readings = iter(readings.tolist())
 
     def plan_fresh_target(target=iter(targets)):
         now = next(stamps)
-        planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
-        planner.set_capacitor_voltage(400.0, now)
+        left, right, voltage = next(readings)
+        planner.set_potentiometers(left, right, now)
+        planner.set_capacitor_voltage(voltage, now)
         planner.plan(next(target), bounces, now)
 
     plan_fresh_target()                                    # builds the cached reduced map
@@ -70,7 +88,7 @@ def run(quick: bool) -> list[Measurement]:
     rng = np.random.default_rng(3)
     static_map, robot = load_checked_map(ball_file='ball_paper.yaml')
     planner = Planner(static_map, robot)
-    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, BENCH_OFFSET)
     targets = _targets(count, 0, rng)
     times = _plan_times(planner, volts, targets, 0)
     cpu_times = _plan_times(planner, volts, targets, 0, time.process_time)
@@ -82,6 +100,8 @@ def run(quick: bool) -> list[Measurement]:
     air_cpu_times = _plan_times(air_planner, volts, air_targets, 0, time.process_time)
     air_bounce = _plan_times(air_planner, volts, _targets(max(count // 40, 20), 1, rng), 1,
                              time.process_time)
+    moving = _plan_times(planner, volts, targets[: count // 2], 0, time.process_time, rng)
+    air_moving = _plan_times(air_planner, volts, air_targets, 0, time.process_time, rng)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
@@ -93,6 +113,10 @@ def run(quick: bool) -> list[Measurement]:
                air_cpu_times, (0.3, 1.0)),
         *_rows('plan with air (ball.yaml), fresh target after 1 bounce, CPU time',
                air_bounce),
+        *_rows('plan, fresh target and moving sensors (a new reduced map per plan), CPU time',
+               moving),
+        *_rows('plan with air (ball.yaml), fresh target and moving sensors, CPU time',
+               air_moving),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',
