@@ -11,6 +11,7 @@ Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
   given as a ratio to it, a figure that travels between machines.
 * The planner's CPU use while idle with the sensors streaming at 100 Hz (its utime + stime from
   /proc over a few seconds, in % of one core).
+* The latency again with the shipped ball (real air on turf) in a second planner.
 
 DDS stays on this machine and on a domain of its own, set before rclpy starts.
 """
@@ -71,9 +72,10 @@ def run(quick: bool) -> list[Measurement]:
     targets = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
     count, idle_seconds = (100, 2.0) if quick else (1000, 5.0)
 
-    # The paper's ball (no air): with air a plan integrates paths for ~0.1 s (README, Speed).
-    planner = start_node('kick_planner', NAMESPACE,
-                         parameters={'ball_file': 'ball_paper.yaml', 'learn': False})
+    # The paper's ball (no air) first, then the shipped ball (real air on turf).
+    planners = [start_node('kick_planner', NAMESPACE,
+                           parameters={'ball_file': 'ball_paper.yaml', 'learn': False})]
+    planner = planners[0]
     echo = NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(NAMESPACE)])
     context = Context()
     rclpy.init(context=context)
@@ -137,11 +139,23 @@ def run(quick: bool) -> list[Measurement]:
         end = start_wall + idle_seconds
         spin_until(lambda: time.monotonic() > end, idle_seconds + 5.0)
         cpu = (_cpu_seconds(planner.pid) - start_cpu) / (time.monotonic() - start_wall) * 100
+        planner.stop()                                     # then the shipped ball, in air
+        spin_until(lambda: target_publisher.get_subscription_count() == 0, 30.0)
+        planner = start_node('kick_planner', NAMESPACE, parameters={'learn': False})
+        planners.append(planner)
+        planner.wait_ready()
+        spin_until(lambda: target_publisher.get_subscription_count() > 0, 30.0)
+        end = time.monotonic() + 1.0
+        spin_until(lambda: time.monotonic() > end, 5.0)
+        for xyz in targets:
+            latency(xyz)
+        air_times = np.array([latency(targets[i % len(targets)]) for i in range(count)]) * 1e3
     finally:
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
-        planner.stop()
+        for process in planners:
+            process.stop()
         echo.stop()
     ratio = statistics.median(times) / statistics.median(echo_times)
     return [
@@ -155,6 +169,10 @@ def run(quick: bool) -> list[Measurement]:
                     float(np.percentile(echo_times, 99)), 'ms'),
         Measurement(SECTION, 'target -> lever-angle command latency / echo round trip, medians',
                     ratio, 'x'),
+        Measurement(SECTION, 'with air (ball.yaml): target -> lever-angle command latency, '
+                    f'median of {count}', statistics.median(air_times), 'ms', 2.0),
+        Measurement(SECTION, f'with air (ball.yaml): target -> lever-angle command latency, '
+                    f'p99 of {count}', float(np.percentile(air_times, 99)), 'ms', 5.0),
         Measurement(SECTION, 'kick_planner CPU while idle, sensors at 100 Hz', cpu,
                     '% of a core'),
     ]
