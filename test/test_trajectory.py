@@ -4,7 +4,7 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from turtle_kick.model.ball import automaton, Ball, geometry
+from turtle_kick.model.ball import automaton, Ball, geometry, trajectory
 from turtle_kick.model.ball.bounce import grip_bounce
 from turtle_kick.model.ball.trajectory import position_after_bounces, Trajectory
 
@@ -170,3 +170,18 @@ def test_apex_of_each_arc_is_the_highest_point():
         heights = trajectory.states_at(times)[:, 2]
         assert height == pytest.approx(heights.max(), abs=1e-7)
         assert trajectory.state_at(t_apex)[5] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_long_batch_in_chunks_gives_the_same_states():
+    """state_at on a batch longer than two chunks equals the one-pass evaluation exactly."""
+    rng = np.random.default_rng(4)
+    n = 2 * trajectory._CHUNK + 123
+    q0 = np.zeros((n, 9))
+    q0[:, 0], q0[:, 2] = 0.25, BALL.radius + rng.uniform(0.0, 0.5, n)
+    q0[:, 3:6] = rng.uniform([1, -2, -1], [12, 2, 8], (n, 3))
+    q0[:, 6:9] = rng.uniform(-40, 40, (n, 3))
+    path = Trajectory(q0, BALL)
+    t = rng.uniform(0.0, 3.0, n)
+    k, power, t_k = path.locate(t)
+    np.testing.assert_array_equal(path.state_at(t), path.state_on_arc(k, power, t_k, t - t_k))
+    np.testing.assert_array_equal(path.state_at(1.5), path.state_at(np.full(n, 1.5)))

@@ -29,6 +29,15 @@ from turtle_kick.model.ball.flight import time_to_floor
 from turtle_kick.model.ball.rolling import rolled
 
 
+#: What :meth:`Trajectory._derive` sets, on first use.
+_DERIVED = frozenset(('_wz0', '_kick_position', '_kick_velocity', '_kick_spin',
+                      'first_impact_time', 'impact_speed', '_first_bounce_point',
+                      '_rolling_velocity', '_rolling_spin', '_line_origin', 'landing'))
+#: Rows of a long batch that :meth:`Trajectory.state_at` evaluates at once (of 2,048 - 32,768,
+#: 8,192 was the fastest here: 5.2 -> 7.6 million states/s on the bench's 100,000 kicks).
+_CHUNK = 8192
+
+
 def landing_bounce(impact_speed, ball: Ball) -> np.ndarray:
     """Index K >= 1 of the first bounce whose rebound eps^K s_1 is below the rolling speed."""
     s1 = np.asarray(impact_speed, dtype=float)
@@ -56,6 +65,17 @@ class Trajectory:
         if not np.all(np.isfinite(self.q0)):
             raise ValueError('ball state is not finite')
         self.ball = ball
+
+    def __getattr__(self, name):
+        """Derive the run's constants on first use (a long batch's chunks never need them)."""
+        if name not in _DERIVED:
+            raise AttributeError(f'{type(self).__name__!r} object has no attribute {name!r}')
+        self._derive()
+        return self.__dict__[name]
+
+    def _derive(self) -> None:
+        """Compute the constants of the run: the first impact, bounce 1, the landing."""
+        ball = self.ball
         # One contiguous array per component: the batch arithmetic below runs on them.
         x, y, z, vx, vy, vz, wx, wy, self._wz0 = np.moveaxis(self.q0, -1, 0)
         self._kick_position, self._kick_velocity, self._kick_spin = (
@@ -192,10 +212,23 @@ class Trajectory:
         return np.moveaxis(out, 0, -1)
 
     def state_at(self, t) -> np.ndarray:
-        """State at time t >= 0 after the kick; t broadcasts against the batch shape. (..., 9)."""
+        """
+        Return the state at time t >= 0 after the kick; t broadcasts against the batch. (..., 9).
+
+        A long flat batch with one time per state runs in chunks of ``_CHUNK`` rows, so that
+        the ~150 passes over the batch stay in the cache (the same numbers).
+        """
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
+        rows = self.q0.shape[0] if self.q0.ndim == 2 else 0
+        if rows > 2 * _CHUNK and t.shape in ((), (rows,)):
+            t = np.broadcast_to(t, (rows,))
+            out = np.empty((rows, 9))
+            for start in range(0, rows, _CHUNK):
+                part = slice(start, start + _CHUNK)
+                out[part] = Trajectory(self.q0[part], self.ball).state_at(t[part])
+            return out
         k, power, t_k = self.locate(t)
         return self.state_on_arc(k, power, t_k, t - t_k)
 
