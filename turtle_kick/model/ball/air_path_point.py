@@ -108,9 +108,13 @@ class _Arc:
 
     def taylor(self, dt):
         """Return (p, v) a short dt on: third order, the jerk from the last step's ends."""
-        a, p, v, j = self.a, self.p, self.v, self.jerk
-        return (tuple(p[c] + dt * (v[c] + dt * (0.5 * a[c] + dt * j[c] / 6.0)) for c in range(3)),
-                tuple(v[c] + dt * (a[c] + 0.5 * dt * j[c]) for c in range(3)))
+        (ax, ay, az), (px, py, pz), (vx, vy, vz), (jx, jy, jz) = self.a, self.p, self.v, self.jerk
+        half, sixth = 0.5 * dt, dt / 6.0
+        return ((px + dt * (vx + dt * (0.5 * ax + sixth * jx)),
+                 py + dt * (vy + dt * (0.5 * ay + sixth * jy)),
+                 pz + dt * (vz + dt * (0.5 * az + sixth * jz))),
+                (vx + dt * (ax + half * jx), vy + dt * (ay + half * jy),
+                 vz + dt * (az + half * jz)))
 
     def settle(self, residual):
         """
@@ -126,7 +130,8 @@ class _Arc:
                 break
             self.step(dt)
         if self.h:
-            self.jerk = tuple((self.a[c] - self.a_before[c]) / self.h for c in range(3))
+            (ax, ay, az), (bx, by, bz), h = self.a, self.a_before, self.h
+            self.jerk = ((ax - bx) / h, (ay - by) / h, (az - bz) / h)
         for _ in range(3):
             value, rate = residual(*self.taylor(dt))
             dt -= value / rate if rate != 0 else 0.0

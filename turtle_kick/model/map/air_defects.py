@@ -21,6 +21,7 @@ from turtle_kick.model.map.path_gradient import path_point
 #: The coarse grid over (duty cycle, lever angle) and the ranges [m] of the table.
 GRID = (9, 5)
 RANGES = np.arange(1.5, 11.01, 0.5)
+_FIRST_RANGE, _RANGE_STEP, _RANGE_COUNT = float(RANGES[0]), 0.5, len(RANGES)
 
 
 class AirDefects:
@@ -58,20 +59,23 @@ class AirDefects:
         table = self._table(bounces)
         i, s = _cell(self._duty, u[0])
         j, t = _cell(self._lever, u[1])
-        position = (target_range - RANGES[0]) / 0.5
-        m = min(max(int(position) - 1, 0), len(RANGES) - 4)
+        position = (target_range - _FIRST_RANGE) / _RANGE_STEP
+        m = min(max(int(position) - 1, 0), _RANGE_COUNT - 4)
         x = position - m                                     # in [0, 3]: nodes m .. m + 3
-        cubic = (-(x - 1) * (x - 2) * (x - 3) / 6, x * (x - 2) * (x - 3) / 2,
-                 -x * (x - 1) * (x - 3) / 2, x * (x - 1) * (x - 2) / 6)
-        low = min(max(int(position), 0), len(RANGES) - 2)
+        c0, c1 = -(x - 1) * (x - 2) * (x - 3) / 6, x * (x - 2) * (x - 3) / 2
+        c2, c3 = -x * (x - 1) * (x - 3) / 2, x * (x - 1) * (x - 2) / 6
+        low = min(max(int(position), 0), _RANGE_COUNT - 2)
         share = min(max(position - low, 0.0), 1.0)
         total = weight = 0.0
         for row, a in ((table[i], 1 - s), (table[i + 1], s)):
             for values, b in ((row[j], 1 - t), (row[j + 1], t)):
-                value = sum(w * v for w, v in zip(cubic, values[m:m + 4]))
+                if a * b <= 0:
+                    continue
+                value = (c0 * values[m] + c1 * values[m + 1] + c2 * values[m + 2]
+                         + c3 * values[m + 3])
                 if not math.isfinite(value):                 # linear between two nodes
                     value = (1 - share) * values[low] + share * values[low + 1]
-                if math.isfinite(value) and a * b > 0:
+                if math.isfinite(value):
                     total, weight = total + a * b * value, weight + a * b
         return total / weight if weight > 0 else math.nan
 

@@ -92,6 +92,14 @@ def rotate(q, yaw):
     return out
 
 
+def _rotated(q, yaw: float) -> np.ndarray:
+    """Return one state (9 floats) turned by ``yaw``: :func:`rotate` in floats."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    x, y, z, vx, vy, vz, wx, wy, wz = q
+    return np.array([c * x - s * y, s * x + c * y, z, c * vx - s * vy, s * vx + c * vy, vz,
+                     c * wx - s * wy, s * wx + c * wy, wz])
+
+
 def path_at_range(q0, target, bounces: int, ball: Ball):
     """
     Where paths (..., 9) meet the target's range from the robot centre, if on arc ``bounces``.
@@ -558,7 +566,7 @@ class Inverter:
             error, yaw, t, valid, _ = self._air_point(u, found[2], target, bounces)
             if not valid:
                 return None
-        return Solution(u[0], u[1], yaw, rotate(found[2], yaw), t, abs(error),
+        return Solution(u[0], u[1], yaw, _rotated(found[2], yaw), t, abs(error),
                         self._on_bound(u, self._full_box if box is None else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
