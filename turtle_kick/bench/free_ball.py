@@ -115,7 +115,7 @@ def run(quick: bool) -> list[Measurement]:
         Measurement(SECTION, f'predict with air: states per second along the paths (batch of '
                              f'{air_kicks.shape[0]:,} in chunks of {AIR_PATH_CHUNK} grouped by '
                              'flight time, integrated once each, every path sampled at '
-                             f'{AIR_SAMPLE_RATE:.0f} Hz until its 3rd bounce, full order)',
+                             f'{AIR_SAMPLE_RATE:.0f} Hz until its 3rd bounce)',
                     samples[0] / air_paths, 'states/s', 1e6, 'higher'),
         Measurement(SECTION, 'predict with air: one trajectory of 3 bounces, median',
                     statistics.median(air_single) * 1e3, 'ms', 1.0),

@@ -16,8 +16,10 @@ Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for
 Every row of a batch steps in lockstep with its own step size, on (3, N) blocks with the stages
 in one (stages, 3, N) array and the nodes preallocated. A single state runs on floats
 (``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
-as far as the questions asked need it. Between the steps the path is the same quintic Hermite
-interpolant (dense output); the spin keeps its axis and decays exponentially on an arc.
+as far as the questions asked need it. ``state_at`` takes one step of the scheme from the node
+before each time (full order); ``states_at`` (a whole path) interpolates with the same quintic
+Hermite polynomial between the nodes and their steps' midpoints (within ~1e-7 m of those steps,
+~10 times cheaper per state). The spin keeps its axis and decays exponentially on an arc.
 """
 from __future__ import annotations
 
@@ -297,7 +299,8 @@ class AirTrajectory:
         self._landing_state = np.full((self._n, 9), np.nan)
         self._landing_index = np.full(self._n, -1)
         self._arcs, self._before, self._after, self._times = [], [], [], []
-        self._nodes = None
+        self._nodes = self._refined = None
+        self._blocks, self._refined_blocks = [], []
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -332,7 +335,7 @@ class AirTrajectory:
         vz = xp.where(vz < ball.rolling_speed, 0.0, vz)
         after_v, after_w = (vx, vy, vz), (wx, wy, ball.spin_z_restitution * w_hit[2])
         self._arcs.append((nodes, j, (t_hit, p_hit, v_hit, w_hit), axis, rate, self._w))
-        self._nodes = None
+        self._nodes = self._refined = None
         before = np.column_stack(np.broadcast_arrays(*p_hit, *v_hit, *w_hit))
         after = np.column_stack(np.broadcast_arrays(*p_hit, *after_v, *after_w))
         self._times.append(np.where(done, np.inf, np.reshape(t_hit, -1)))
@@ -384,9 +387,56 @@ class AirTrajectory:
 
     def _all_nodes(self):
         if self._nodes is None:
-            blocks = [self._block(*arc) for arc in self._arcs]
-            self._nodes = [np.concatenate(parts, axis=1) for parts in zip(*blocks)]
+            self._nodes = [np.concatenate(parts, axis=1) for parts in zip(*self._arc_blocks())]
         return self._nodes
+
+    def _arc_blocks(self):
+        """Return each arc's nodes (:meth:`_block`), each made once."""
+        for arc in self._arcs[len(self._blocks):]:
+            self._blocks.append(self._block(*arc))
+        return self._blocks
+
+    def _refined_nodes(self):
+        """
+        Return the nodes with the scheme's own midpoint of every step between them.
+
+        One step of the tableau from each node over half its step (and the force there), made
+        once per arc: the quintic Hermite interpolant on half steps is 2^6 = 64 times closer
+        than on whole ones. Between two arcs the bounce is a step of length 0.
+        """
+        if self._refined is None:
+            blocks = self._arc_blocks()
+            for block in blocks[len(self._refined_blocks):]:
+                self._refined_blocks.append(self._refine(block))
+            parts = []
+            for k, refined in enumerate(self._refined_blocks):
+                if k:
+                    parts.append([whole[:, -1:] for whole in blocks[k - 1]])
+                parts.append(refined)
+            self._refined = [np.concatenate(part, axis=1) for part in zip(*parts)]
+        return self._refined
+
+    def _refine(self, block):
+        """Return one arc's nodes (N, m) with their steps' midpoints between them (N, 2m - 1)."""
+        nt, npos, nvel, nacc, nspin = block
+        t0 = nt[:, :-1]
+        h = nt[:, 1:] - t0
+        half = np.where(np.isfinite(h) & (h > 0), 0.5 * h, 0.0)
+        spin = nspin[:, :-1]
+        axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
+        axis = np.array(axis)
+        p, v = _rk_block(t0, np.moveaxis(npos[:, :-1], -1, 0), np.moveaxis(nvel[:, :-1], -1, 0),
+                         np.moveaxis(nacc[:, :-1], -1, 0), half, t0, axis, rate, self.ball)
+        keep = spin_decay(half, self.ball)
+        a = np.stack(acceleration(*v, axis, rate * keep, self.ball))
+        middle = (t0 + half, np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1), np.moveaxis(a, 0, -1),
+                  spin * keep[..., None])
+        refined = []
+        for whole, mid in zip(block, middle):
+            both = np.empty((whole.shape[0], 2 * whole.shape[1] - 1) + whole.shape[2:])
+            both[:, 0::2], both[:, 1::2] = whole, mid
+            refined.append(both)
+        return refined
 
     # -- questions -------------------------------------------------------------------------
 
@@ -451,12 +501,46 @@ class AirTrajectory:
         return self._unflatten(self._states(flat), shape)
 
     def states_at(self, times) -> np.ndarray:
-        """States at each of the times (M,) for every state of the batch: (..., M, 9)."""
+        """
+        Return the states at each of the times (M,) for every state of the batch: (..., M, 9).
+
+        A whole path: the quintic Hermite interpolant between the nodes and the midpoints of
+        their steps (:meth:`_refined_nodes`), within ~1e-7 m of the scheme's own steps that
+        :meth:`state_at` takes and ~10 times cheaper per state.
+        """
         times = np.asarray(times, dtype=float).reshape(-1)
         if np.any(times < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
         flat = np.broadcast_to(times, (self._n, times.size))
-        return self._states(flat).reshape(self.batch_shape + (times.size, 9))
+        return self._interpolated(flat).reshape(self.batch_shape + (times.size, 9))
+
+    def _interpolated(self, t) -> np.ndarray:
+        """States (N, Q, 9) at times t (N, Q) from the refined nodes' quintic interpolant."""
+        self._extend_until(np.max(t, axis=1))
+        nt, npos, nvel, nacc, nspin = self._refined_nodes()
+        span = max(float(np.max(nt[np.isfinite(nt)], initial=0.0)), float(t.max())) + 1.0
+        offset = np.arange(self._n)[:, None] * (2 * span)
+        count = nt.shape[1]
+        i = np.searchsorted((nt + offset).ravel(), (t + offset).ravel(), 'right').reshape(t.shape)
+        i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
+        rows = np.arange(self._n)[:, None]
+        t0 = nt[rows, i]
+        h = nt[rows, i + 1] - t0
+        step = np.where(h > 0, h, 1.0)
+        theta = np.where(h > 0, (t - t0) / step, 0.0)
+        out = np.empty(t.shape + (9,))
+        p0, v0, a0 = npos[rows, i], nvel[rows, i], nacc[rows, i]
+        p1, v1, a1 = npos[rows, i + 1], nvel[rows, i + 1], nacc[rows, i + 1]
+        for c in range(3):
+            value, slope = _polyval(_quintic(p0[..., c], v0[..., c], a0[..., c], p1[..., c],
+                                             v1[..., c], a1[..., c], h), theta)
+            out[..., c] = value
+            out[..., 3 + c] = np.where(h > 0, slope / step, v0[..., c])
+        out[..., 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[..., None]
+        rolling = t >= self.landing_time[:, None]
+        if rolling.any():
+            out = np.where(rolling[..., None], self._rolling(t), out)
+        return out
 
     def bounce_time(self, k) -> np.ndarray:
         """Time t_k of bounce k >= 1 (inf past the landing); 0 for k = 0."""
