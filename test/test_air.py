@@ -71,7 +71,7 @@ def test_times_broadcast_against_the_batch_answer_each_row_for_its_own_times():
     assert states.shape == (3, 4, 9) and arcs.shape == (3, 4)
     for r, q in enumerate(STATES):
         alone = AirTrajectory(q, AIR)
-        np.testing.assert_allclose(states[:, r], alone.state_at(times[:, r]), atol=1e-9)
+        np.testing.assert_allclose(states[:, r], alone.states_at(times[:, r]), atol=1e-9)
         assert list(arcs[:, r]) == [int(alone.arc_index(t)) for t in times[:, r]]
 
 
@@ -227,8 +227,9 @@ def test_integrated_path_matches_solve_ivp_over_3_bounces(speed, elevation, head
             late = np.max(np.abs(path.bounce_time(k + 1) - t_hit))
             assert late * np.linalg.norm(before[3:6]) < 1e-6
             times = np.linspace(start, t_hit, 7)[1:-1]
-            states = path.states_at(times).reshape(-1, times.size, 9)[0]
-            assert np.max(np.abs(states[:, 0:3] - solution(times)[0:3].T)) < 1e-6
+            for interpolate in (False, True):
+                states = path.states_at(times, interpolate).reshape(-1, times.size, 9)[0]
+                assert np.max(np.abs(states[:, 0:3] - solution(times)[0:3].T)) < 1e-6
 
 
 @pytest.mark.parametrize('bounces', [0, 1, 2, 3])
@@ -249,7 +250,7 @@ def test_aim_in_air_round_trip_within_1_mm(bounces):
 @pytest.mark.parametrize('ball', [AIR, load_section(Ball, 'ball', 'ball_concrete.yaml')],
                          ids=['turf', 'concrete'])
 def test_a_whole_path_from_the_interpolant_is_the_schemes_own_steps(ball):
-    """states_at (quintic Hermite on half steps) against state_at (a step of the scheme)."""
+    """The interpolated path (quintic Hermite on half steps) against the scheme's own steps."""
     rng = np.random.default_rng(2)
     q = np.zeros((300, 9))
     speed, elevation = rng.uniform(1.0, 12.0, 300), rng.uniform(0.05, 1.05, 300)
@@ -259,8 +260,8 @@ def test_a_whole_path_from_the_interpolant_is_the_schemes_own_steps(ball):
     path = AirTrajectory(q, ball)
     times = np.linspace(0.0, float(np.nanmax(np.where(np.isfinite(path.bounce_time(3)),
                                                       path.bounce_time(3), np.nan))), 200)
-    whole = path.states_at(times)
-    steps = np.moveaxis(path.state_at(np.broadcast_to(times[:, None], (200, 300))), 0, 1)
+    whole = path.states_at(times, interpolate=True)
+    steps = path.states_at(times)
     assert np.abs(whole[..., 0:3] - steps[..., 0:3]).max() < 2e-7
     assert np.abs(whole[..., 3:6] - steps[..., 3:6]).max() < 5e-6
     assert np.abs(whole[..., 6:9] - steps[..., 6:9]).max() < 1e-9

@@ -74,7 +74,7 @@ def _air_path_samples(q, ball: Ball) -> int:
         horizon = np.where(np.isfinite(horizon), horizon, path.landing_time)
         times = np.arange(0.0, float(np.max(horizon)), 1.0 / AIR_SAMPLE_RATE)
         for first in range(0, times.size, AIR_SAMPLE_WINDOW):
-            path.states_at(times[first:first + AIR_SAMPLE_WINDOW])
+            path.states_at(times[first:first + AIR_SAMPLE_WINDOW], interpolate=True)
         counted += int(np.sum(times[None, :] <= horizon[:, None]))
     return counted
 
@@ -115,7 +115,7 @@ def run(quick: bool) -> list[Measurement]:
         Measurement(SECTION, f'predict with air: states per second along the paths (batch of '
                              f'{air_kicks.shape[0]:,} in chunks of {AIR_PATH_CHUNK} grouped by '
                              'flight time, integrated once each, every path sampled at '
-                             f'{AIR_SAMPLE_RATE:.0f} Hz until its 3rd bounce)',
+                             f'{AIR_SAMPLE_RATE:.0f} Hz until its 3rd bounce, interpolated)',
                     samples[0] / air_paths, 'states/s', 1e6, 'higher'),
         Measurement(SECTION, 'predict with air: one trajectory of 3 bounces, median',
                     statistics.median(air_single) * 1e3, 'ms', 1.0),

@@ -16,10 +16,11 @@ Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for
 Every row of a batch steps in lockstep with its own step size, on (3, N) blocks with the stages
 in one (stages, 3, N) array and the nodes preallocated. A single state runs on floats
 (``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
-as far as the questions asked need it. ``state_at`` takes one step of the scheme from the node
-before each time (full order); ``states_at`` (a whole path) interpolates with the same quintic
-Hermite polynomial between the nodes and their steps' midpoints (within ~1e-7 m of those steps,
-~10 times cheaper per state). The spin keeps its axis and decays exponentially on an arc.
+as far as the questions asked need it. A state at a time is one step of the scheme from the
+node before it (full order); a batch of whole paths can instead be interpolated with the same
+quintic Hermite polynomial between the nodes and their steps' midpoints (``states_at(times,
+interpolate=True)``: within ~1.2e-7 m of those steps, one step per node instead of one per
+state). The spin keeps its axis and decays exponentially on an arc.
 """
 from __future__ import annotations
 
@@ -500,19 +501,21 @@ class AirTrajectory:
         flat, shape = self._flat_times(t)
         return self._unflatten(self._states(flat), shape)
 
-    def states_at(self, times) -> np.ndarray:
+    def states_at(self, times, interpolate: bool = False) -> np.ndarray:
         """
         Return the states at each of the times (M,) for every state of the batch: (..., M, 9).
 
-        A whole path: the quintic Hermite interpolant between the nodes and the midpoints of
-        their steps (:meth:`_refined_nodes`), within ~1e-7 m of the scheme's own steps that
-        :meth:`state_at` takes and ~10 times cheaper per state.
+        Each by a step of the scheme from the node before it (full order), or with
+        ``interpolate`` from the quintic Hermite interpolant between the nodes and the
+        midpoints of their steps (:meth:`_refined_nodes`): within ~1.2e-7 m of those steps,
+        for a batch of paths sampled densely (one step per node instead of one per state).
         """
         times = np.asarray(times, dtype=float).reshape(-1)
         if np.any(times < 0):
             raise ValueError('times must be >= 0 (measured from the kick)')
         flat = np.broadcast_to(times, (self._n, times.size))
-        return self._interpolated(flat).reshape(self.batch_shape + (times.size, 9))
+        states = self._interpolated(flat) if interpolate else self._states(flat)
+        return states.reshape(self.batch_shape + (times.size, 9))
 
     def _interpolated(self, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q) from the refined nodes' quintic interpolant."""

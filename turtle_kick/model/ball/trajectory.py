@@ -232,8 +232,13 @@ class Trajectory:
         k, power, t_k = self.locate(t)
         return self.state_on_arc(k, power, t_k, t - t_k)
 
-    def states_at(self, times) -> np.ndarray:
-        """States at each of the times (M,) for every state of the batch: (..., M, 9)."""
+    def states_at(self, times, interpolate: bool = False) -> np.ndarray:
+        """
+        Return the states at each of the times (M,) for every state of the batch: (..., M, 9).
+
+        ``interpolate`` is :class:`~turtle_kick.model.ball.air_trajectory.AirTrajectory`'s
+        option; the closed form is exact either way.
+        """
         return Trajectory(self.q0[..., None, :], self.ball).state_at(
             np.asarray(times, dtype=float))
 
