@@ -86,6 +86,13 @@ def test_a_correction_that_needs_inputs_outside_the_box_never_gives_a_command(sh
     plan = planner.plan((6.5, 0.0, 1.51), 0, NOW)
     assert plan.status == OUT_OF_REACH and 'with the learned correction' in plan.reason
     assert plan.duty_cycle is None and plan.lever_angle is None
+    # A near target still plans: the grid start follows the correction, not the bare map.
+    near = planner.plan((3.5, 0.0, 0.551), 0, NOW)
+    assert near.status == OK and near.predicted_miss < 1e-3, near.reason
+    for stamp in np.linspace(NOW - 0.1, NOW, 11):
+        planner.set_lever_angle(near.lever_angle, stamp)
+    fired = planner.refine(near, NOW)
+    assert fired.status == OK and fired.predicted_miss < 1e-3, fired.reason
 
 
 def test_a_non_finite_correction_is_refused_and_the_previous_one_kept(shipped):

@@ -23,6 +23,7 @@ import functools
 import numpy as np
 from turtle_kick.model.ball.aim import AimLimits
 from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.map.air_defects import AirDefects
 from turtle_kick.model.map.inversion import Inverter, Solution
 from turtle_kick.model.map.static_map import StaticMap
 from turtle_kick.model.robot import Robot
@@ -111,7 +112,8 @@ class Planner:
         self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)
         self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
         self._inverters: dict = {}
-        self._start_inverters: dict = {}           # the shared grid starts, without learning
+        self._start_inverters: dict = {}           # the shared grid starts
+        self._defect_tables: dict = {}             # their air defect tables, kept when learning
         self.correction_terms = np.zeros((3, 9))   # learned, added to the reduced map
 
     # -- sensors -------------------------------------------------------------------------------
@@ -152,6 +154,7 @@ class Planner:
         if not np.array_equal(terms, self.correction_terms):
             self.correction_terms = terms.copy()
             self._inverters.clear()
+            self._start_inverters.clear()
         return ''
 
     # -- planning ------------------------------------------------------------------------------
@@ -321,20 +324,31 @@ class Planner:
         return inverter
 
     def _start_inverter(self, offset, voltage) -> Inverter:
-        """Return the inverter whose grid start the reduced maps near (offset, voltage) share."""
+        """
+        Return the inverter whose grid start the reduced maps near (offset, voltage) share.
+
+        Its grid follows the learned correction (a new correction rebuilds it, ~0.6 ms); its
+        air defect table, the costly part (~25 ms), is the uncorrected map's and is kept.
+        """
         s = self.settings
         key = (round(offset[0] / s.start_offset_resolution),
                round(offset[1] / s.start_offset_resolution),
                round(voltage / s.start_voltage_resolution))
         inverter = self._start_inverters.get(key)
         if inverter is None:
-            if len(self._start_inverters) > 64:
-                self._start_inverters.clear()
+            for cache in (self._start_inverters, self._defect_tables):
+                if len(cache) > 64:
+                    cache.clear()
             reduced = self.static_map.reduce(key[0] * s.start_offset_resolution,
                                              key[1] * s.start_offset_resolution,
                                              key[2] * s.start_voltage_resolution)
+            defects = self._defect_tables.get(key)
+            if defects is None and self.robot.ball.in_air:
+                defects = self._defect_tables[key] = AirDefects(reduced, self.robot.ball)
+            if np.any(self.correction_terms):
+                reduced = reduced.corrected(self.correction_terms)
             inverter = Inverter(reduced, self.robot.ball, self.limits,
-                                reserve=(s.duty_reserve, s.lever_reserve))
+                                reserve=(s.duty_reserve, s.lever_reserve), defects=defects)
             self._start_inverters[key] = inverter
         return inverter
 

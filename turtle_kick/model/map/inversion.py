@@ -191,7 +191,7 @@ class Inverter:
 
     def __init__(self, reduced: ReducedMap, ball: Ball, limits: AimLimits = AimLimits(),
                  grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0),
-                 start_from: 'Inverter | None' = None):
+                 start_from: 'Inverter | None' = None, defects: AirDefects | None = None):
         """
         Prepare the inversion of one reduced map: its grid start and the first step's box.
 
@@ -201,7 +201,8 @@ class Inverter:
         of a nearby reduced map (another ball offset or voltage of the same map) whose grid
         start, air defect table and last corrections this one reuses: they only pick where
         Newton starts on this map, and a new one then costs ~20 us instead of ~0.6 ms (25 ms
-        with the air's table).
+        with the air's table). ``defects``: the air's defect table to use (one of a nearby
+        map: it only sets the first correction), instead of this map's own.
         """
         self.reduced, self.ball, self.limits = reduced, ball, limits
         self._full_box = (reduced.lower, reduced.upper)
@@ -220,7 +221,7 @@ class Inverter:
             self._inside_first_step = np.all((self.grid_inputs >= low)
                                              & (self.grid_inputs <= high), 1)
             self._grid_paths = GridPaths(self.grid_states, ball)
-            self._defects = AirDefects(reduced, ball) if self._in_air else None
+            self._defects = (defects or AirDefects(reduced, ball)) if self._in_air else None
             self._last_correction = {}                       # bounces -> last correction
             self._airless_ball = ball.airless()
         else:
