@@ -8,10 +8,17 @@ the truth robot's kicks over random duty cycles (0.3-1) and lever angles (its wh
 flown in the shipped ball's world (``ball.yaml``: real air, FIFA turf) by the integrated path,
 seen by the camera model with its defaults (50 Hz, 1.5 cm RMS, twice as much along the ray from
 a camera 0.75 m above the robot centre), the same code the node runs, without DDS.
-Errors are against the true state at the estimate's time.
+The estimator is given that camera (each point weighted by its ray covariance); the rows
+marked "isotropic weighting" give it only the RMS noise, as before the camera was known.
+Errors are against the true state at the estimate's time. The Cramer-Rao rows are each shot's
+bound at its true state (:func:`~turtle_kick.model.estimation.flight.cramer_rao`, the true noise
+covariance): the predicted velocity sd, sqrt(trace C_v) / |v|, says what the track's
+information allows; the mean squared velocity error in units of the bound (e^T C_v^-1 e) is 3
+for an efficient estimator.
 """
 from __future__ import annotations
 
+import copy
 import statistics
 import time
 
@@ -20,6 +27,7 @@ from turtle_kick.bench import Measurement
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation import estimate_flight, EstimationError
+from turtle_kick.model.estimation.flight import cramer_rao
 from turtle_kick.model.estimation.observations import ObservationModel, observe
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.robot_config import load_robot
@@ -27,6 +35,7 @@ from turtle_kick.robot_config import load_robot
 SECTION = 'estimation'
 SHORT = 0.3     # s: the goal's track length
 PRIOR_SD = 5.0  # rad/s: the spread of the planner's predicted spin used as a prior
+FAST = 8.0      # m/s: the speed band of shots at goal
 
 
 class _Noisy:
@@ -53,10 +62,16 @@ def _model_shots(count, ball, rng):
     return q
 
 
-def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_sd=None):
-    """Errors of the estimates of each shot's first ``span`` s: dict of lists."""
+def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_sd=None,
+              weighted=True, bound=False, true_spin=False):
+    """
+    Return the errors of the estimates of each shot's first ``span`` s: dict of lists.
+
+    ``true_spin``: the spin held at the true one (at the first observation).
+    """
     out = {'velocity': [], 'position': [], 'coordinate': [], 'spin': [], 'seconds': [],
-           'refused': 0, 'bounced': [], 'flagged': 0, 'injected': 0, 'false': 0}
+           'refused': 0, 'bounced': [], 'flagged': 0, 'injected': 0, 'false': 0, 'speed': [],
+           'bound_velocity': [], 'bound_position': [], 'bound_chi2': []}
     for i, q0 in enumerate(shots):
         flight = ball_path(q0, ball)
         if isotropic:
@@ -68,10 +83,13 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_
             keep = track.times <= track.times[0] + span
             times, positions, outlier = (track.times[keep], track.positions[keep],
                                          track.outlier[keep])
+        noise = {'camera': camera} if weighted and not isotropic else {'noise': camera.noise}
+        spin = None if spins is None else spins[i]
+        if true_spin:
+            spin = flight.states_at([times[0]])[0, 6:9]
         start = time.perf_counter()
         try:
-            estimate = estimate_flight(times, positions, ball, noise=camera.noise,
-                                       spin=None if spins is None else spins[i],
+            estimate = estimate_flight(times, positions, ball, **noise, spin=spin,
                                        spin_sd=spin_sd)
         except EstimationError:
             out['refused'] += 1
@@ -79,18 +97,32 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_
         out['seconds'].append(time.perf_counter() - start)
         truth = flight.states_at([estimate.time])[0]
         error = estimate.state - truth
-        out['velocity'].append(np.linalg.norm(error[3:6]) / np.linalg.norm(truth[3:6]))
+        speed = np.linalg.norm(truth[3:6])
+        out['speed'].append(speed)
+        out['velocity'].append(np.linalg.norm(error[3:6]) / speed)
         out['position'].append(np.linalg.norm(error[0:3]))
         out['coordinate'].extend(np.abs(error[0:3]))
         out['bounced'].append(float(np.ravel(flight.first_impact_time)[0]) <= times[-1])
         if estimate.bounces and np.all(np.isfinite(estimate.standard_deviation[6:8])):
             out['spin'].append(np.linalg.norm(error[6:8]))
+        if bound:
+            inliers = np.setdiff1d(np.arange(times.size), estimate.outliers)
+            c = cramer_rao(times[inliers], truth, ball, spin_sd=spin_sd, hold_spin=true_spin,
+                           **({'noise': camera.noise} if isotropic else {'camera': camera}))
+            out['bound_velocity'].append(np.sqrt(np.trace(c[3:6, 3:6])) / speed)
+            out['bound_position'].append(np.sqrt(np.trace(c[0:3, 0:3])))
+            out['bound_chi2'].append(error[3:6] @ np.linalg.solve(c[3:6, 3:6], error[3:6]))
         flagged = np.zeros(times.size, dtype=bool)
         flagged[list(estimate.outliers)] = True
         out['injected'] += int(outlier.sum())
         out['flagged'] += int((flagged & outlier).sum())
         out['false'] += int((flagged & ~outlier).sum())
     return out
+
+
+def _band(out, fast: bool):
+    """Velocity errors of the shots above (or up to) :data:`FAST`."""
+    return [e for e, v in zip(out['velocity'], out['speed']) if (v > FAST) == fast]
 
 
 def _median(values, scale=1.0):
@@ -108,10 +140,16 @@ def run(quick: bool) -> list[Measurement]:
     inputs = (rng.uniform(0.3, 1.0, sim_count),
               rng.uniform(*truth.inputs.lever_angle, sim_count))
     shots = kick(truth, *inputs).ball_state
-    short = _evaluate(shots, truth.ball, camera, SHORT, rng)
+    # The same tracks once more, weighted alike (a copy of the noise stream).
+    isotropic = _evaluate(shots, truth.ball, camera, SHORT, copy.deepcopy(rng), weighted=False,
+                          bound=True)
+    known = _evaluate(shots, truth.ball, camera, SHORT, copy.deepcopy(rng), bound=True,
+                      true_spin=True)
+    short = _evaluate(shots, truth.ball, camera, SHORT, rng, bound=True)
     # What the planner predicts for the same inputs (its model, robot.yaml) as a spin prior.
     planned = kick(load_robot('robot.yaml'), *inputs).ball_state[:, 6:9]
-    primed = _evaluate(shots, truth.ball, camera, SHORT, rng, spins=planned, spin_sd=PRIOR_SD)
+    primed = _evaluate(shots, truth.ball, camera, SHORT, rng, spins=planned, spin_sd=PRIOR_SD,
+                       bound=True)
     free = [v for v, b in zip(short['velocity'], short['bounced']) if not b]
     full = _evaluate(shots, truth.ball, camera, camera.duration, rng)
     faulty = _evaluate(shots, truth.ball, ObservationModel(dropout=0.1, outlier_fraction=0.02),
@@ -128,6 +166,27 @@ def run(quick: bool) -> list[Measurement]:
                     _median(short['velocity'], 100), '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: shots within 1 % velocity',
                     100 * np.mean(np.array(short['velocity']) < 0.01), '%'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, isotropic weighting (the same '
+                    'tracks): velocity error, median', _median(isotropic['velocity'], 100), '%',
+                    1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, isotropic weighting: mean squared '
+                    'velocity error in Cramer-Rao units (3: efficient)',
+                    statistics.fmean(isotropic['bound_chi2']), '1'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: Cramer-Rao velocity sd '
+                    '(sqrt trace / speed), median', _median(short['bound_velocity'], 100), '%',
+                    1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: shots whose Cramer-Rao velocity '
+                    'sd is below 1 %', 100 * np.mean(np.array(short['bound_velocity']) < 0.01),
+                    '%'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: mean squared velocity error in '
+                    'Cramer-Rao units (3: efficient)', statistics.fmean(short['bound_chi2']),
+                    '1'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, shots above {FAST:g} m/s: velocity '
+                    f'error, median (of {len(_band(short, True))})',
+                    _median(_band(short, True), 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, shots up to {FAST:g} m/s: velocity '
+                    f'error, median (of {len(_band(short, False))})',
+                    _median(_band(short, False), 100), '%'),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, no bounce in the track: velocity '
                     'error, median', _median(free, 100), '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the planned spin as a prior '
@@ -136,10 +195,29 @@ def run(quick: bool) -> list[Measurement]:
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the planned spin as a prior: '
                     'shots within 1 % velocity',
                     100 * np.mean(np.array(primed['velocity']) < 0.01), '%'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the spin prior: Cramer-Rao '
+                    'velocity sd, median', _median(primed['bound_velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the spin prior: mean squared '
+                    'velocity error in Cramer-Rao units', statistics.fmean(primed['bound_chi2']),
+                    '1'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: velocity '
+                    'error, median', _median(known['velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: Cramer-Rao '
+                    'velocity sd, median', _median(known['bound_velocity'], 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: mean squared '
+                    'velocity error in Cramer-Rao units (3: efficient)',
+                    statistics.fmean(known['bound_chi2']), '1'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: position '
+                    'error (3-D), median', _median(known['position'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the spin prior, shots above '
+                    f'{FAST:g} m/s: velocity error, median', _median(_band(primed, True), 100),
+                    '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error (3-D), median',
                     _median(short['position'], 100), 'cm', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: position error per coordinate, '
                     'median', _median(short['coordinate'], 100), 'cm', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: Cramer-Rao position sd (3-D, '
+                    'sqrt trace), median', _median(short['bound_position'], 100), 'cm', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: tracks refused', short['refused'],
                     f'of {n + short["refused"]}'),
         Measurement(SECTION, f'kicker_sim world, {camera.duration:g} s: velocity error, median',

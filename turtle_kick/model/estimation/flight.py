@@ -4,12 +4,17 @@ The ball state at the first observation of a seen track, by robust least squares
 A track is M observation times t_i and noisy ball-centre positions p_i (base_link). The estimate
 is the state q at t_0, the time of the first inlier, that minimises
 
-    sum_i rho(|p_i - P(q, t_i - t_0)|^2 / sigma^2)
+    sum_i rho(|W_i (p_i - P(q, t_i - t_0))|^2 / sigma^2),   W_i = sigma Sigma_i^(-1/2)
 
 where P is the free-ball model the given :class:`~turtle_kick.model.ball.Ball` flies, through
 its one entry point :func:`~turtle_kick.model.ball.path.ball_path` (the paper's flight, eq. 1,
 and grip bounces, eq. 12, in closed form; with air or slipping bounces the integrated path), so
-one fit runs across every bounce in the track. How:
+one fit runs across every bounce in the track. Sigma_i is the noise covariance of observation i:
+sigma^2 I by default (isotropic, W_i = I), or a camera's (``camera``, e.g. an
+:class:`~turtle_kick.model.estimation.observations.ObservationModel`: more noise along the
+viewing ray than across it), with sigma its RMS per coordinate. Whitening each residual with
+W_i makes the fit the efficient one for that noise while the robust loss, the outlier gate (a
+Mahalanobis distance) and the residual checks keep their scale sigma. How:
 
 1. *Start*: a robust straight-gravity fit (x = x_0 + v t, z - g t^2 / 2 linear) on the first
    0.1 s of the track.
@@ -26,7 +31,9 @@ one fit runs across every bounce in the track. How:
    (the larger of ``noise`` and the residuals' robust spread) from the robust fit is an outlier.
 5. *Final fit*: plain least squares on the inliers from t_0 = the first inlier's time; the
    covariance is s^2 (J^T J)^-1 with J the Jacobian at the optimum and s^2 the residuals'
-   variance per coordinate (sum r^2 / (3 n - p)).
+   variance per coordinate (sum r^2 / (3 n - p)), both whitened: (J^T Sigma^-1 J)^-1 when the
+   noise is as stated. :func:`cramer_rao` is the same covariance at a given (true) state with
+   the noise known: the least any unbiased estimate of that track can scatter.
 
 A track that cannot determine the state raises :class:`EstimationError` saying why: too few
 points, times that do not increase, too few points agreeing with one flight, residuals far above
@@ -43,6 +50,7 @@ from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path, bounce_events
 
 MIN_POINTS = 5
+DEFAULT_NOISE = 0.015      # m per coordinate, without a camera
 START_WINDOW = 0.1          # s of track for the straight-gravity start and the first fit
 SPIN_SCALE = 20.0           # rad/s, a typical kick spin: the scale of the visibility test
 WINDOW_TOLERANCE = 1e-4     # relative tolerances of the fits on the windows before the last
@@ -102,8 +110,11 @@ class FlightEstimate:
 class _Model:
     """The track's positions as a function of the fitted parameters (free state + ball fields)."""
 
-    def __init__(self, dt, ball: Ball, prior, free_state, ball_fields, anchor=None):
+    def __init__(self, dt, ball: Ball, prior, free_state, ball_fields, anchor=None,
+                 whiten=None):
         self.dt = dt
+        # W_i (M, 3, 3) of the module docstring: the identity for isotropic noise.
+        self.whiten = np.broadcast_to(np.eye(3), (len(dt), 3, 3)) if whiten is None else whiten
         self.ball = ball
         self.prior = np.array(prior, dtype=float)
         self.free = np.array(free_state, dtype=int)
@@ -150,6 +161,15 @@ class _Model:
     def positions(self, p) -> np.ndarray:
         q, ball = self.unpack(p)
         return ball_path(q, ball).states_at(self.dt)[:, 0:3]
+
+    def residual(self, p, positions) -> np.ndarray:
+        """Return the whitened residuals W_i (P_i - p_i) of the track's positions. (3 M,)."""
+        return np.einsum('mij,mj->mi', self.whiten, self.positions(p) - positions).ravel()
+
+    def whitened_jacobian(self, p) -> np.ndarray:
+        """Return the Jacobian of :meth:`residual`. (3 M, P)."""
+        jac = self.jacobian(p).reshape(len(self.dt), 3, -1)
+        return np.einsum('mij,mjp->mip', self.whiten, jac).reshape(3 * len(self.dt), -1)
 
     def jacobian(self, p) -> np.ndarray:
         """Forward differences, the state columns in one batch. (3 M, P)."""
@@ -205,30 +225,29 @@ def _straight_gravity_start(dt, positions, ball: Ball, noise: float) -> np.ndarr
 def _visible(model: _Model, p, noise: float) -> np.ndarray:
     """Whether a typical value of each state component and ball field shows in the track."""
     q, ball = model.unpack(p)
-    full = _Model(model.dt, ball, q, np.arange(9), model.fields)
-    jac = full.jacobian(full.start())
+    full = _Model(model.dt, ball, q, np.arange(9), model.fields, whiten=model.whiten)
+    jac = full.whitened_jacobian(full.start())
     scale = np.concatenate([np.full(6, np.inf), np.full(3, SPIN_SCALE),
                             [BALL_SCALE * max(abs(getattr(ball, n)), 1e-3) for n in model.fields]])
     return np.linalg.norm(jac, axis=0) * scale > noise
 
 
 def _fit(model: _Model, positions, noise: float, loss: str, tolerance: float = 1e-8):
-    target = positions.ravel()
     low, high = model.bounds()
     start = np.clip(model.start(), low, high)
 
     def residual(p):
-        return np.concatenate([model.positions(p).ravel() - target, model.anchor_residual(p)])
+        return np.concatenate([model.residual(p, positions), model.anchor_residual(p)])
 
     def jacobian(p):
-        return np.vstack([model.jacobian(p), model.anchor_jacobian(p.size)])
+        return np.vstack([model.whitened_jacobian(p), model.anchor_jacobian(p.size)])
 
     return least_squares(residual, start, jac=jacobian, bounds=(low, high), loss=loss,
                          f_scale=noise, x_scale='jac', method='trf', max_nfev=200,
                          ftol=tolerance, xtol=tolerance, gtol=tolerance)
 
 
-def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor=None):
+def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor=None, whiten=None):
     """
     Build a model fitting position, velocity, the visible spin and the requested ball fields.
 
@@ -238,15 +257,16 @@ def _select(dt, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor=None):
     q = q.copy()
     probe_state = q.copy()
     probe_state[6:9] = prior_spin
-    probe = _Model(dt, ball, probe_state, np.arange(9), fit_ball)
+    probe = _Model(dt, ball, probe_state, np.arange(9), fit_ball, whiten=whiten)
     visible = _visible(probe, probe.start(), noise)
     free = [i for i in range(9) if i < 6 or anchor is not None or (not fixed_spin and visible[i])]
     hidden = [i for i in range(6, 9) if i not in free]
     q[hidden] = prior_spin[np.array(hidden, dtype=int) - 6]
-    return _Model(dt, ball, q, free, fit_ball, anchor), visible[9:]
+    return _Model(dt, ball, q, free, fit_ball, anchor, whiten), visible[9:]
 
 
-def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor):
+def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise, anchor,
+                 whiten):
     """Step 2 of the module docstring: fits on doubling windows, robust loss. -> (q, ball)."""
     window = START_WINDOW
     while True:
@@ -255,7 +275,7 @@ def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise
             inside[:MIN_POINTS] = True
         last = bool(inside.all())
         model, _ = _select(dt[inside], ball, q, fit_ball if last else (), prior_spin,
-                           fixed_spin, noise, anchor)
+                           fixed_spin, noise, anchor, whiten[inside])
         # A window only leads the next one there: no need to converge tightly before the last.
         tolerance = 1e-8 if last else WINDOW_TOLERANCE
         q, ball = model.unpack(_fit(model, positions[inside], noise, 'soft_l1', tolerance).x)
@@ -264,11 +284,8 @@ def _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin, noise
         window *= 2.0
 
 
-def _covariance(model: _Model, result):
-    """s^2 (J^T J)^-1 for the fitted parameters, and s^2 (step 5 of the module docstring)."""
-    jac = result.jac
-    dof = max(jac.shape[0] - jac.shape[1], 1)
-    s2 = float(result.fun @ result.fun) / dof
+def _covariance(model: _Model, jac, s2: float):
+    """s^2 (J^T J)^-1 for the fitted parameters (step 5 of the module docstring)."""
     norms = np.linalg.norm(jac, axis=0)
     if np.any(norms == 0):
         raise EstimationError('the track does not depend on '
@@ -282,6 +299,17 @@ def _covariance(model: _Model, result):
                     'fixed)', weakest)
     inverse = np.linalg.inv(information) / np.outer(norms, norms)
     return s2 * inverse
+
+
+def _without_tied_spin(model: _Model, p, tied: _Tied, prior_spin) -> _Model:
+    """Return ``model`` holding the spin component most in the tied direction at its prior."""
+    worst = int(np.argmax(np.abs(tied.weakest)))
+    if worst >= model.free.size or model.free[worst] < 6:
+        raise tied
+    q, _ = model.unpack(p)
+    q[model.free[worst]] = prior_spin[model.free[worst] - 6]
+    return _Model(model.dt, model.ball, q, np.delete(model.free, worst), model.fields,
+                  model.anchor, model.whiten)
 
 
 def _final_fit(model: _Model, positions, noise: float, prior_spin):
@@ -299,16 +327,12 @@ def _final_fit(model: _Model, positions, noise: float, prior_spin):
             raise EstimationError(f'the track does not follow a free ball flight: residual rms '
                                   f'{rms:.3g} m per coordinate against a noise of {noise:.3g} m '
                                   '(no gravity curvature, or more noise than stated?)')
+        dof = max(result.jac.shape[0] - result.jac.shape[1], 1)
         try:
-            return model, result, _covariance(model, result)
+            return model, result, _covariance(model, result.jac, float(result.fun @ result.fun)
+                                              / dof)
         except _Tied as tied:
-            worst = int(np.argmax(np.abs(tied.weakest)))
-            if worst >= model.free.size or model.free[worst] < 6:
-                raise
-            q, ball = model.unpack(result.x)
-            q[model.free[worst]] = prior_spin[model.free[worst] - 6]
-            model = _Model(model.dt, model.ball, q, np.delete(model.free, worst), model.fields,
-                           model.anchor)
+            model = _without_tied_spin(model, result.x, tied, prior_spin)
 
 
 def _names(model: _Model):
@@ -322,14 +346,48 @@ def _bounces(q, ball, t0, span) -> tuple[dict, ...]:
                  for i in range(int(events.count[0])))
 
 
+def _noise_scale(noise, camera) -> float:
+    """Return sigma: ``noise`` (default 1.5 cm) or the camera's RMS noise, never both."""
+    if camera is not None and noise is not None:
+        raise ValueError('give the noise or a camera (which has its own noise), not both')
+    sigma = DEFAULT_NOISE if camera is None and noise is None else (
+        noise if camera is None else camera.noise)
+    if not sigma > 0:
+        raise ValueError('the noise must be > 0')
+    return float(sigma)
+
+
+def _whitening(positions, sigma: float, camera) -> np.ndarray:
+    """Return W_i = sigma Sigma_i^(-1/2) at the positions (M, 3): (M, 3, 3)."""
+    if camera is None:
+        return np.broadcast_to(np.eye(3), (len(positions), 3, 3))
+    values, vectors = np.linalg.eigh(camera.covariance(positions))
+    if not (np.all(np.isfinite(values)) and np.all(values > 0)):
+        raise EstimationError('the camera gives no noise covariance at some track points (a '
+                              'point at the camera itself?)')
+    return sigma * np.einsum('mij,mj,mkj->mik', vectors, values ** -0.5, vectors)
+
+
+def _full_covariance(model: _Model, cov_p) -> np.ndarray:
+    """Return the (9, 9) state covariance: what is not fitted has an infinite variance."""
+    covariance = np.zeros((9, 9))
+    covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
+    fixed = np.setdiff1d(np.arange(9), model.free)
+    covariance[fixed, fixed] = np.inf
+    return covariance
+
+
 def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] = (),
-                    noise: float = 0.015, max_outlier_sigma: float = 5.0,
-                    spin=None, spin_sd: float | None = None) -> FlightEstimate:
+                    noise: float | None = None, max_outlier_sigma: float = 5.0,
+                    spin=None, spin_sd: float | None = None, camera=None) -> FlightEstimate:
     """
     Estimate q0 at the first inlier's time from a track (M,), (M, 3) (module docstring).
 
     ``ball`` is the free-ball model to fly; ``fit_ball`` names its fields to fit as well (e.g.
-    'restitution', 'alpha'); ``noise`` [m] is the observation noise per coordinate; ``spin``
+    'restitution', 'alpha'); ``noise`` [m] is the isotropic observation noise per coordinate
+    (default 1.5 cm); ``camera`` instead gives each observation's noise covariance
+    (``camera.covariance(positions)`` -> (M, 3, 3), and ``camera.noise`` its RMS per coordinate:
+    an :class:`~turtle_kick.model.estimation.observations.ObservationModel`). ``spin``
     (3,) holds the spin fixed at that value instead of fitting what the track shows of it (the
     launch spin and alpha only show together, in the velocity after the first bounce: fitting
     alpha needs a known spin, and so does a ball that stays on the floor). With ``spin_sd``
@@ -339,8 +397,9 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     that cannot determine the state.
     """
     times, positions = _check_track(times, positions)
-    if not noise > 0 or not max_outlier_sigma > 0:
-        raise ValueError('noise and max_outlier_sigma must be > 0')
+    noise = _noise_scale(noise, camera)
+    if not max_outlier_sigma > 0:
+        raise ValueError('max_outlier_sigma must be > 0')
     known = {f.name for f in fields(Ball)}
     unknown = [name for name in fit_ball if name not in known]
     if unknown:
@@ -355,11 +414,12 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
     q = _straight_gravity_start(dt, positions, ball, noise)
     q[6:9] = prior_spin
     q, fitted_ball = _fit_windows(dt, positions, ball, q, fit_ball, prior_spin, fixed_spin,
-                                  noise, anchor)
+                                  noise, anchor, _whitening(positions, noise, camera))
 
-    # Step 4: outliers of the robust fit.
-    residual = np.linalg.norm(ball_path(q, fitted_ball).states_at(dt)[:, 0:3] - positions,
-                              axis=1)
+    # Step 4: outliers of the robust fit, by their Mahalanobis distance (in noise scales).
+    predicted = ball_path(q, fitted_ball).states_at(dt)[:, 0:3]
+    whiten = _whitening(predicted, noise, camera)
+    residual = np.linalg.norm(np.einsum('mij,mj->mi', whiten, predicted - positions), axis=1)
     spread = np.median(residual) / CHI3_MEDIAN
     threshold = max_outlier_sigma * max(noise, spread)
     inlier = residual <= threshold
@@ -380,18 +440,15 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
 
     # Step 5: plain least squares on the inliers, covariance from the Jacobian.
     model, shown = _select(kept_dt, fitted_ball, q, fit_ball, prior_spin, fixed_spin, noise,
-                           anchor)
+                           anchor, whiten[inlier])
     hidden = [name for name, seen in zip(fit_ball, shown) if not seen]
     if hidden:
         raise EstimationError(f'the track cannot determine {", ".join(hidden)} (the positions '
                               'hardly depend on it: no bounce in the track?)')
     model, result, cov_p = _final_fit(model, kept, noise, prior_spin)
     q, fitted_ball = model.unpack(result.x)
-    rms = float(np.sqrt(np.mean(result.fun[:kept.size] ** 2)))
-    covariance = np.zeros((9, 9))
-    covariance[np.ix_(model.free, model.free)] = cov_p[:model.free.size, :model.free.size]
-    fixed = np.setdiff1d(np.arange(9), model.free)
-    covariance[fixed, fixed] = np.inf
+    rms = float(np.sqrt(np.mean((model.positions(result.x) - kept) ** 2)))
+    covariance = _full_covariance(model, cov_p)
     velocity_sd = np.sqrt(np.diag(covariance)[3:6])
     if np.any(velocity_sd > MAX_VELOCITY_SD):
         raise EstimationError(f'the track (spanning {times[-1] - times[0]:.3g} s) is too short '
@@ -405,3 +462,31 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
         outliers=tuple(int(i) for i in np.flatnonzero(~inlier)),
         bounces=_bounces(q, fitted_ball, t0, float(kept_dt[-1])), ball=fitted_ball,
         parameters=parameters, used=used)
+
+
+def cramer_rao(times, state, ball: Ball, *, noise: float | None = None, camera=None,
+               spin_sd: float | None = None, hold_spin: bool = False) -> np.ndarray:
+    """
+    Return the Cramer-Rao bound (9, 9) of the state at ``times[0]`` from a track of ``state``.
+
+    ``state`` (9,) is the true state at ``times[0]``, ``ball`` the true ball; the noise is
+    ``noise`` or ``camera`` as in :func:`estimate_flight` (known, not estimated). The bound is
+    the estimator's own covariance (J^T Sigma^-1 J)^-1 at the truth, fitting what it fits:
+    position, velocity and the spin the track shows (all of it with a prior of ``spin_sd``
+    around the true spin; none of it with ``hold_spin``, the spin known); what it cannot see
+    has an infinite variance.
+    """
+    times = np.asarray(times, dtype=float)
+    state = np.asarray(state, dtype=float)
+    noise = _noise_scale(noise, camera)
+    dt = times - times[0]
+    whiten = _whitening(ball_path(state, ball).states_at(dt)[:, 0:3], noise, camera)
+    anchor = None if spin_sd is None else (state[6:9], noise / spin_sd)
+    model, _ = _select(dt, ball, state, (), state[6:9], hold_spin, noise, anchor, whiten)
+    while True:
+        p = model.start()
+        jac = np.vstack([model.whitened_jacobian(p), model.anchor_jacobian(p.size)])
+        try:
+            return _full_covariance(model, _covariance(model, jac, noise ** 2))
+        except _Tied as tied:
+            model = _without_tied_spin(model, p, tied, state[6:9])
