@@ -95,6 +95,22 @@ def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, ca
     assert (output / 'calibration_velocity.png').stat().st_size > 10_000
 
 
+def test_the_spin_prior_measures_every_logged_shot(calibrated):
+    # Spin-free, the fits in air of two of these 20 tracks ended in a wrong-spin optimum (3-4
+    # cm rms left on the track) and were skipped; the map's predicted spin as a prior keeps them.
+    code, output = calibrated
+    result = json.loads((output / 'calibration.json').read_text())
+    assert code == 0 and result['skipped'] == {} and result['shots'] == TRAIN
+
+
+def test_the_camera_weights_the_flight_estimate_of_a_shot():
+    records, true = shots(1, seed=11)
+    isotropic = measure(records[0], BASE, ROBOT.ball)
+    weighted = measure(records[0], BASE, ROBOT.ball, camera=ObservationModel())
+    assert not np.allclose(weighted.estimate.state, isotropic.estimate.state, atol=1e-4)
+    assert np.linalg.norm(weighted.measured[3:6] - true[0][3:6]) < 0.1
+
+
 def test_a_correction_that_does_not_help_is_refused_with_numbers(tmp_path, capsys):
     # The model robot itself: the base map is already right, a correction can only fit noise.
     records, _ = shots(15, seed=5, robot_file='robot.yaml')
@@ -156,6 +172,8 @@ def test_the_ball_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
 @pytest.mark.parametrize('args, message', [
     (['nowhere', '--output', 'x'], 'no such shot log'),
     (['.', '--output', 'x', '--folds', '1'], '--folds must be at least 2'),
+    (['.', '--output', 'x', '--camera', '0', '0', '1'], '--camera needs --ray-ratio'),
+    (['.', '--output', 'x', '--ray-ratio', '0'], '--ray-ratio must be > 0'),
 ])
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)

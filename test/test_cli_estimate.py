@@ -8,7 +8,10 @@ import json
 import numpy as np
 import pytest
 from turtle_kick.cli import main
+from turtle_kick.cli.estimate import read_track
 from turtle_kick.model.ball import automaton, Ball
+from turtle_kick.model.estimation import estimate_flight
+from turtle_kick.model.estimation.observations import ObservationModel
 
 PAPER = 'ball_paper.yaml'
 Q0 = np.array([0.3, 0.0, Ball().radius, 6.0, 0.4, 4.0, 2.0, -20.0, 0.0])
@@ -71,6 +74,20 @@ def test_estimate_can_fit_the_restitution(capsys, track_file):
     assert value['value'] == pytest.approx(0.84, abs=4 * value['standard_deviation'])
 
 
+def test_estimate_weights_by_the_camera_given_by_its_flags(capsys, track_file):
+    times, positions = read_track(str(track_file))
+    camera = ObservationModel(noise=0.02, ray_ratio=3.0, camera=(0.1, 0.0, 0.6))
+    expected = estimate_flight(times, positions, Ball(), camera=camera)
+    isotropic = estimate_flight(times, positions, Ball(), noise=0.02)
+    code, out, err = in_process(capsys, 'estimate', '--track', track_file, '--ball-config',
+                                PAPER, '--noise', '0.02', '--ray-ratio', '3', '--camera', '0.1',
+                                '0', '0.6', '--json')
+    assert code == 0, err
+    state = np.array(json.loads(out)['ball_state'])
+    assert np.allclose(state, expected.state, atol=1e-9)
+    assert not np.allclose(state[0:6], isotropic.state[0:6], atol=1e-4)
+
+
 @pytest.mark.parametrize('content, message', [
     (None, 'cannot read track'),
     ('', 'empty file'),
@@ -94,7 +111,10 @@ def test_a_bad_track_file_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, con
 
 @pytest.mark.parametrize('args', [('--ball-config', 'missing_ball.yaml'), ('--noise', '-1'),
                                   ('--noise', 'nan'), ('--fit-ball', 'colour'),
-                                  ('--spin-sd', '0'), ('--spin', '1', '2')])
+                                  ('--spin-sd', '0'), ('--spin', '1', '2'),
+                                  ('--ray-ratio', '0'), ('--ray-ratio', '-2'),
+                                  ('--camera', '0', '0', '0.75'),
+                                  ('--ray-ratio', '2', '--camera', '0', '0')])
 def test_bad_options_are_one_line_and_exit_2(capsys, track_file, args):
     code, out, err = in_process(capsys, 'estimate', '--track', track_file, *args)
     assert code == 2 and out == '' and len(err.strip().splitlines()) == 1, err

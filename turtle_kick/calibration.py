@@ -3,9 +3,12 @@ Calibration from shot logs: observed flights -> each shot's true q0 -> ball entr
 
 For every shot (:mod:`turtle_kick.shot_log`) the flight estimator
 (:func:`turtle_kick.model.estimation.flight.estimate_flight`) gives the ball state at the first
-kept observation. The map's q0 is the state at the launch, which comes a few milliseconds (the
-command's way to the kicker, the kick itself) after the planner's fire: the logged fire stamp
-cannot place it to better than v x that delay. So the launch is taken where the seen arc, flown
+kept observation (each observation weighted by the camera's noise covariance where the camera
+is known; the spin fitted with a prior of :data:`SPIN_SD` around the spin the map predicts for
+the shot, which keeps the fit in air out of the local optima of a wrong spin). The map's q0
+is the state at the launch, which comes a few milliseconds (the command's way to the kicker,
+the kick itself) after the planner's fire: the logged fire stamp cannot place it to better than
+v x that delay. So the launch is taken where the seen arc, flown
 back (eq. 1), passes closest to the start position the map predicts: a point on the true path,
 so the corrected map's q0 flies the path the cameras saw.
 
@@ -49,6 +52,9 @@ MAX_LAUNCH_DISTANCE = 0.15
 #: Largest residual rms of a flight estimate taken, in observation noises: a worse fit (a local
 #: optimum of the air model's fit, a second ball) gives a state metres per second off.
 MAX_RESIDUAL_NOISE = 2.0
+#: rad/s: the standard deviation of the map's predicted spin as the flight estimate's prior (as
+#: the online learning's); without it a few fits in air end at a spin of the bound, 150 rad/s.
+SPIN_SD = 10.0
 
 
 @dataclass(frozen=True)
@@ -115,18 +121,31 @@ def launch_state(state, reference, ball: Ball, earliest: float = -1.0) -> tuple:
     return flight(dt), float(dt)
 
 
-def measure(record: ShotRecord, base: StaticMap, ball: Ball,
-            noise: float = 0.015) -> MeasuredShot:
-    """Measure the q0 of one shot; EstimationError says why a track cannot give it."""
+def _noise(noise, camera) -> dict:
+    """Return the estimator's noise keywords: the camera (its own noise) or the noise."""
+    return {'noise': noise} if camera is None else {'camera': camera}
+
+
+def measure(record: ShotRecord, base: StaticMap, ball: Ball, noise: float = 0.015,
+            camera=None) -> MeasuredShot:
+    """
+    Measure the q0 of one shot; EstimationError says why a track cannot give it.
+
+    ``noise`` [m] per coordinate, or a ``camera`` (an
+    :class:`~turtle_kick.model.estimation.observations.ObservationModel`) whose noise covariance
+    weights each observation.
+    """
     times = record.observation_times
     if times.size == 0:
         raise EstimationError('no ball observations in the log')
-    estimate = estimate_flight(times, record.observation_positions, ball, noise=noise)
+    predicted = rotate(base.predict(record.inputs), record.aim_yaw)
+    estimate = estimate_flight(times, record.observation_positions, ball,
+                               spin=predicted[6:9], spin_sd=SPIN_SD, **_noise(noise, camera))
+    noise = noise if camera is None else camera.noise
     if estimate.residual_rms > MAX_RESIDUAL_NOISE * noise:
         raise EstimationError(f'the flight estimate leaves {estimate.residual_rms:.3f} m rms on '
                               f'its track, more than {MAX_RESIDUAL_NOISE:g} x the noise: not '
                               'trusted')
-    predicted = rotate(base.predict(record.inputs), record.aim_yaw)
     q0, dt = launch_state(estimate.state, predicted[:3], ball, -max(1.0, estimate.time + 0.5))
     miss = float(np.linalg.norm(q0[:3] - predicted[:3]))
     if miss > MAX_LAUNCH_DISTANCE:
@@ -137,12 +156,13 @@ def measure(record: ShotRecord, base: StaticMap, ball: Ball,
                         estimate.time + dt)
 
 
-def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None):
+def measure_all(records, base: StaticMap, ball: Ball, progress=lambda n: None,
+                noise: float = 0.015, camera=None):
     """Measure every record: (measured shots, {log path: why it was skipped})."""
     shots, skipped = [], {}
     for record in records:
         try:
-            shots.append(measure(record, base, ball))
+            shots.append(measure(record, base, ball, noise, camera))
         except EstimationError as error:
             skipped[str(record.path)] = str(error)
         except ArithmeticError as error:   # a trial state of the air model's fit overflowed
@@ -159,7 +179,8 @@ def fittable_entries(ball: Ball) -> tuple[str, ...]:
     return tuple(name for name in BALL_ENTRIES if name in names)
 
 
-def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
+def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None, noise: float = 0.015,
+             camera=None) -> dict:
     """
     Fit ball entries on every track with a bounce, combining the shots by inverse variance.
 
@@ -176,7 +197,7 @@ def fit_ball(shots, ball: Ball, entries=None, progress=lambda n: None) -> dict:
         record = shot.record
         try:
             fitted = estimate_flight(record.observation_times, record.observation_positions,
-                                     ball, fit_ball=entries)
+                                     ball, fit_ball=entries, **_noise(noise, camera))
         except (EstimationError, ArithmeticError):
             continue
         for name, (value, std) in fitted.parameters.items():

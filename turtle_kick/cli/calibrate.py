@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 from turtle_kick import calibration
+from turtle_kick.cli.camera_flags import add_camera_flags, noise_arguments
 from turtle_kick.cli.common import add_config_flags, add_json_flag, add_robot_flag, emit, UserError
 from turtle_kick.config import read_yaml, resolve
 from turtle_kick.jsonable import to_jsonable
@@ -39,6 +40,7 @@ def add_parser(subparsers) -> None:
                         help='the model-built map to correct (default: the shipped one)')
     add_robot_flag(parser)
     parser.add_argument('--map-config', default='map.yaml', metavar='FILE')
+    add_camera_flags(parser)
     add_config_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=run)
@@ -70,9 +72,9 @@ def _map_part(base, shots, folds: int, provenance: dict):
     return fitted, data, summary
 
 
-def _ball_part(shots, ball, ball_config: str, provenance: dict):
+def _ball_part(shots, ball, ball_config: str, provenance: dict, noise: dict):
     with tqdm(total=len(shots), unit='shot', desc='fitting the ball', disable=None) as bar:
-        fitted = calibration.fit_ball(shots, ball, progress=bar.update)
+        fitted = calibration.fit_ball(shots, ball, progress=bar.update, **noise)
     not_fitted = {name: why for name, why in calibration.NOT_IDENTIFIABLE.items()
                   if name not in fitted}
     if not fitted:
@@ -87,6 +89,7 @@ def _ball_part(shots, ball, ball_config: str, provenance: dict):
 def run(args) -> None:
     if args.folds < 2:
         raise UserError('--folds must be at least 2')
+    noise = noise_arguments(args)
     try:
         base, robot = load_checked_map(args.map_file, args.robot_config, args.ball_config,
                                        args.map_config)
@@ -97,7 +100,7 @@ def run(args) -> None:
                         f'map (its base: {base.correction.get("base_fingerprint")})')
     records = _records(args.logs)
     with tqdm(total=len(records), unit='shot', desc='estimating', disable=None) as bar:
-        shots, skipped = calibration.measure_all(records, base, robot.ball, bar.update)
+        shots, skipped = calibration.measure_all(records, base, robot.ball, bar.update, **noise)
     if not shots:
         raise UserError(f'none of the {len(records)} logged shots gives an initial state: '
                         + '; '.join(sorted(set(skipped.values()))))
@@ -110,7 +113,8 @@ def run(args) -> None:
         corrected, held_out = fitted.corrected, fitted.after
         files[MAP_OUTPUT] = json.dumps(data, indent=1)
     if args.fit in ('ball', 'both'):
-        text, result['ball'] = _ball_part(shots, robot.ball, args.ball_config, provenance)
+        text, result['ball'] = _ball_part(shots, robot.ball, args.ball_config, provenance,
+                                          noise)
         if text is None and args.fit == 'ball':
             raise UserError(result['ball']['reason'])
         if text is not None:

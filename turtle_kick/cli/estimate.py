@@ -5,6 +5,7 @@ import csv
 import math
 
 import numpy as np
+from turtle_kick.cli.camera_flags import add_camera_flags, noise_arguments
 from turtle_kick.cli.common import (
     add_config_flags,
     add_json_flag,
@@ -27,8 +28,7 @@ def add_parser(subparsers) -> None:
                     'positions (robust least squares on the free-ball model, across bounces).')
     parser.add_argument('--track', required=True, metavar='FILE',
                         help='CSV file with the header t,x,y,z (s, m, base_link)')
-    parser.add_argument('--noise', type=finite_float, default=0.015, metavar='M',
-                        help='observation noise per coordinate [m] (default 0.015)')
+    add_camera_flags(parser)
     parser.add_argument('--fit-ball', nargs='+', default=(), metavar='FIELD',
                         choices=('restitution', 'alpha'),
                         help='ball fields to fit as well (restitution, alpha: need a bounce)')
@@ -78,14 +78,13 @@ def read_track(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 def run(args) -> None:
     ball = load_section(Ball, 'ball', args.ball_config)
-    if not args.noise > 0:
-        raise UserError('--noise must be > 0')
+    noise = noise_arguments(args)
     if args.spin_sd is not None and not args.spin_sd > 0:
         raise UserError('--spin-sd must be > 0')
     times, positions = read_track(args.track)
     try:
         estimate = estimate_flight(times, positions, ball, fit_ball=tuple(args.fit_ball),
-                                   noise=args.noise, spin=args.spin, spin_sd=args.spin_sd)
+                                   spin=args.spin, spin_sd=args.spin_sd, **noise)
     except EstimationError as error:
         raise UserError(f'{args.track}: {error}') from None
     result = {'ball_state': estimate.state, 'time': estimate.time,
