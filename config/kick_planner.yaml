@@ -24,4 +24,7 @@
     learn: true               # learn a correction of the map from each shot's observed flight
     forgetting: 0.9           # per shot: the correction's memory is 1 / (1 - forgetting) = 10 shots
     learn_window: 1.2         # s: observations this long after a fire belong to its shot
+    observation_noise: 0.015  # m: RMS per coordinate of the observations learning fits
+    observation_ray_ratio: 2.0  # their noise along the camera's viewing ray / across it
+    camera_height: 0.75       # m: the camera above the robot centre (kicker_sim's camera)
     correction_file: ""       # empty: $ROS_HOME/turtle_kick/correction_<map>.json (~/.ros)

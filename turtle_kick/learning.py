@@ -8,7 +8,9 @@ fired (:class:`FiredShot`) and the ball observations it saw afterwards; the lear
    bounce, and refuses a track that is too short (points, seconds);
 2. estimates the ball's state at the track's first point with the flight estimator
    (:func:`turtle_kick.model.estimation.flight.estimate_flight`, the spin with a prior around
-   the map's predicted spin) and refuses a track that it
+   the map's predicted spin, each observation weighted by the camera's noise covariance:
+   ``ray_ratio`` times more noise along the viewing ray from ``camera`` than across it) and
+   refuses a track that it
    cannot fit or that fits too badly (``max_residual``);
 3. turns it back into the robot's frame at the kick (the robot had turned by the aim yaw) and
    flies it back (the ball's own model, air included), pre-bounce, to where the map's q0
@@ -28,6 +30,7 @@ import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate
 from turtle_kick.model.estimation.flight import estimate_flight, EstimationError
+from turtle_kick.model.estimation.observations import ObservationModel
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.map.online_correction import OnlineCorrection, Update
 from turtle_kick.model.map.static_map import StaticMap
@@ -45,7 +48,11 @@ class LearnSettings:
     min_points: int = 15
     min_span: float = 0.25         # s between the first and the last kept observation
     max_residual: float = 0.05     # m: RMS of the fit above this is too noisy to learn from
-    noise: float = 0.015           # m: the observations' noise, for the estimator
+    noise: float = 0.015           # m: the observations' noise, RMS per coordinate
+    #: Their noise along the viewing ray over the noise across it (1: isotropic), and where the
+    #: camera is (base_link at the fire); kicker_sim's camera by default.
+    ray_ratio: float = 2.0
+    camera: tuple[float, float, float] = (0.0, 0.0, 0.75)
     #: rad/s: the spin is fitted around the map's predicted one with this prior; without it a
     #: track in air may trade a wrong spin (lift) for a wrong launch angle.
     spin_sd: float = 10.0
@@ -170,7 +177,8 @@ class ShotLearner:
         predicted = self.static_map.predict(inputs)
         spin = rotate(predicted, shot.aim_yaw)[6:9]
         try:
-            estimate = estimate_flight(times, positions, self.ball, noise=s.noise, spin=spin,
+            camera = ObservationModel(noise=s.noise, ray_ratio=s.ray_ratio, camera=s.camera)
+            estimate = estimate_flight(times, positions, self.ball, camera=camera, spin=spin,
                                        spin_sd=s.spin_sd)
         except (EstimationError, ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
             # ArithmeticError: e.g. an overflow where the fit tried an absurd state in air

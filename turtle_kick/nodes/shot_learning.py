@@ -44,6 +44,12 @@ PARAMETERS = (
           '1 / (1 - forgetting) shots)', '1', 0.5, 1.0),
     Param('learn_window', 1.2, 'observations up to this long after a fire belong to its shot',
           's', 0.2, 10.0),
+    Param('observation_noise', 0.015, 'RMS error per coordinate of the ball observations '
+          'that learning fits (the flight estimate weights them by it)', 'm', 0.001, 1.0),
+    Param('observation_ray_ratio', 2.0, 'noise of those observations along the viewing ray '
+          'over the noise across it (1: isotropic)', '1', 0.1, 10.0),
+    Param('camera_height', 0.75, 'height of the camera above the robot centre (x = y = 0), '
+          'where the viewing rays start', 'm', 0.0, 3.0),
     Param('correction_file', '', 'learned correction, loaded at start and saved after each '
           'learned shot and on shutdown; empty: $ROS_HOME/turtle_kick/ (default ~/.ros), one '
           'file per map fingerprint'),
@@ -76,8 +82,10 @@ class ShotLearning:
                      else default_correction_path(static_map.fingerprint))
         settings = CorrectionSettings(forgetting=params['forgetting'])
         self.correction = self._load(static_map, settings)
-        self.learner = ShotLearner(static_map, robot.ball, self.correction,
-                                   LearnSettings(window=params['learn_window']))
+        self.learner = ShotLearner(static_map, robot.ball, self.correction, LearnSettings(
+            window=params['learn_window'], noise=params['observation_noise'],
+            ray_ratio=params['observation_ray_ratio'],
+            camera=(0.0, 0.0, params['camera_height'])))
         self.observations: deque = deque(maxlen=20000)
         self.pending: FiredShot | None = None
         self.timer = None
