@@ -9,12 +9,14 @@ is the state q at t_0, the time of the first inlier, that minimises
 where P is the free-ball model the given :class:`~turtle_kick.model.ball.Ball` flies, through
 its one entry point :func:`~turtle_kick.model.ball.path.ball_path` (the paper's flight, eq. 1,
 and grip bounces, eq. 12, in closed form; with air or slipping bounces the integrated path), so
-one fit runs across every bounce in the track. Sigma_i is the noise covariance of observation i:
-sigma^2 I by default (isotropic, W_i = I), or a camera's (``camera``, e.g. an
-:class:`~turtle_kick.model.estimation.observations.ObservationModel`: more noise along the
-viewing ray than across it), with sigma its RMS per coordinate. Whitening each residual with
-W_i makes the fit the efficient one for that noise while the robust loss, the outlier gate (a
-Mahalanobis distance) and the residual checks keep their scale sigma. How:
+one fit runs across every bounce in the track. In air, a flight that stays above the floor over
+the track is flown by the fast in-flight scheme of :mod:`~turtle_kick.model.ball.air_flight`
+instead (the same law, within a micrometre, 3-7x faster per path). Sigma_i is the noise
+covariance of observation i: sigma^2 I by default (isotropic, W_i = I), or a camera's
+(``camera``, e.g. an :class:`~turtle_kick.model.estimation.observations.ObservationModel`: more
+noise along the viewing ray than across it), with sigma its RMS per coordinate. Whitening each
+residual with W_i makes the fit the efficient one for that noise while the robust loss, the
+outlier gate (a Mahalanobis distance) and the residual checks keep their scale sigma. How:
 
 1. *Start*: a robust straight-gravity fit (x = x_0 + v t, z - g t^2 / 2 linear) on the first
    0.1 s of the track.
@@ -47,6 +49,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.optimize import least_squares
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.air_flight import flight_positions
 from turtle_kick.model.ball.path import ball_path, bounce_events
 
 MIN_POINTS = 5
@@ -160,7 +163,7 @@ class _Model:
 
     def positions(self, p) -> np.ndarray:
         q, ball = self.unpack(p)
-        return ball_path(q, ball).states_at(self.dt)[:, 0:3]
+        return _flown(q, ball, self.dt)[0]
 
     def residual(self, p, positions) -> np.ndarray:
         """Return the whitened residuals W_i (P_i - p_i) of the track's positions. (3 M,)."""
@@ -177,14 +180,28 @@ class _Model:
         steps = 1e-7 * np.maximum(1.0, np.abs(p))
         batch = np.repeat(q[None], self.free.size + 1, axis=0)
         batch[np.arange(1, self.free.size + 1), self.free] += steps[:self.free.size]
-        moved = ball_path(batch, ball).states_at(self.dt)[..., 0:3]
+        moved, fast = _flown(batch, ball, self.dt)
         columns = [(moved[j + 1] - moved[0]).ravel() / steps[j] for j in range(self.free.size)]
         for i, name in enumerate(self.fields):
             j = self.free.size + i
             shifted = replace(ball, **{name: getattr(ball, name) + steps[j]})
-            columns.append((ball_path(q, shifted).states_at(self.dt)[:, 0:3]
-                            - moved[0]).ravel() / steps[j])
+            columns.append((_flown(q, shifted, self.dt, fast)[0] - moved[0]).ravel() / steps[j])
         return np.stack(columns, axis=-1)
+
+
+def _flown(q, ball: Ball, dt, fast: bool | None = None):
+    """
+    Return the positions (..., M, 3) of states q (..., 9) at dt (M,), and how they were flown.
+
+    In air by :func:`~turtle_kick.model.ball.air_flight.flight_positions` where every state stays
+    above the floor at every time (``fast`` None: decide; True/False: as a Jacobian's base
+    did, so that its differences never mix two schemes), else by ``ball_path``.
+    """
+    if ball.in_air and fast is not False:
+        positions = flight_positions(q, ball, dt)
+        if fast or np.all(positions[..., 2] > ball.radius):
+            return positions, True
+    return ball_path(q, ball).states_at(dt)[..., 0:3], False
 
 
 def _check_track(times, positions):
@@ -417,7 +434,7 @@ def estimate_flight(times, positions, ball: Ball, *, fit_ball: tuple[str, ...] =
                                   noise, anchor, _whitening(positions, noise, camera))
 
     # Step 4: outliers of the robust fit, by their Mahalanobis distance (in noise scales).
-    predicted = ball_path(q, fitted_ball).states_at(dt)[:, 0:3]
+    predicted = _flown(q, fitted_ball, dt)[0]
     whiten = _whitening(predicted, noise, camera)
     residual = np.linalg.norm(np.einsum('mij,mj->mi', whiten, predicted - positions), axis=1)
     spread = np.median(residual) / CHI3_MEDIAN
