@@ -120,9 +120,9 @@ def _evaluate(shots, ball, camera, span, rng, isotropic=False, spins=None, spin_
     return out
 
 
-def _band(out, fast: bool):
-    """Velocity errors of the shots above (or up to) :data:`FAST`."""
-    return [e for e, v in zip(out['velocity'], out['speed']) if (v > FAST) == fast]
+def _band(out, fast: bool, key: str = 'velocity'):
+    """Return the ``key`` values of the shots above (or up to) :data:`FAST`."""
+    return [e for e, v in zip(out[key], out['speed']) if (v > FAST) == fast]
 
 
 def _median(values, scale=1.0):
@@ -187,6 +187,12 @@ def run(quick: bool) -> list[Measurement]:
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, shots up to {FAST:g} m/s: velocity '
                     f'error, median (of {len(_band(short, False))})',
                     _median(_band(short, False), 100), '%'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: Cramer-Rao velocity sd, median, '
+                    f'shots above / up to {FAST:g} m/s: above',
+                    _median(_band(short, True, 'bound_velocity'), 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s: Cramer-Rao velocity sd, median, '
+                    f'shots above / up to {FAST:g} m/s: up to',
+                    _median(_band(short, False, 'bound_velocity'), 100), '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, no bounce in the track: velocity '
                     'error, median', _median(free, 100), '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the planned spin as a prior '
@@ -207,6 +213,15 @@ def run(quick: bool) -> list[Measurement]:
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: mean squared '
                     'velocity error in Cramer-Rao units (3: efficient)',
                     statistics.fmean(known['bound_chi2']), '1'),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: Cramer-Rao '
+                    f'velocity sd, median, shots above {FAST:g} m/s',
+                    _median(_band(known, True, 'bound_velocity'), 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: Cramer-Rao '
+                    f'velocity sd, median, shots up to {FAST:g} m/s',
+                    _median(_band(known, False, 'bound_velocity'), 100), '%', 1.0),
+        Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: velocity '
+                    f'error, median, shots up to {FAST:g} m/s', _median(_band(known, False), 100),
+                    '%', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the true spin held: position '
                     'error (3-D), median', _median(known['position'], 100), 'cm', 1.0),
         Measurement(SECTION, f'kicker_sim world, {SHORT:g} s, the spin prior, shots above '
