@@ -28,7 +28,7 @@ def add_camera_flags(parser: argparse.ArgumentParser) -> None:
                              'default: none, isotropic noise)')
     parser.add_argument('--camera', type=finite_float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='camera position [m, base_link] for --ray-ratio (default: '
-                             '0 0 0.75, kicker_sim\'s)')
+                             '0 0 0.75, the camera of kicker_sim)')
 
 
 def noise_arguments(args) -> dict:
