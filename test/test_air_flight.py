@@ -44,12 +44,16 @@ def states(rng, count):
     return q
 
 
-def test_the_flight_is_the_force_law_integrated_within_a_micrometre():
+def test_the_flight_is_the_force_law_integrated_within_0_1_mm_and_to_fourth_order():
     q = states(np.random.default_rng(0), 6)
     positions = flight_positions(q, BALL, TIMES)
     assert positions.shape == (6, TIMES.size, 3)
     for q0, path in zip(q, positions):
-        assert np.abs(path - integrated(q0, TIMES)).max() < 1e-6
+        assert np.abs(path - integrated(q0, TIMES)).max() < 1e-4    # of 15 mm camera noise
+    # Fourth order: a quarter of the step, 1/256 of the error.
+    coarse, fine = (np.abs(flight_positions(q[1], BALL, TIMES, max_step=h)
+                           - integrated(q[1], TIMES)).max() for h in (0.2, 0.05))
+    assert 100 < coarse / fine < 600
 
 
 def test_it_is_the_air_trajectory_before_the_first_bounce_in_any_batch_shape():
@@ -59,8 +63,7 @@ def test_it_is_the_air_trajectory_before_the_first_bounce_in_any_batch_shape():
     assert positions.shape == (2, 3, times.size, 3)
     path = AirTrajectory(q, BALL)
     assert np.all(path.first_impact_time > times.max())
-    # AirTrajectory's own error is ~1e-6 m.
-    assert np.abs(positions - path.states_at(times)[..., 0:3]).max() < 5e-6
+    assert np.abs(positions - path.states_at(times)[..., 0:3]).max() < 1e-4
     assert np.array_equal(flight_positions(q[1, 2], BALL, times), positions[1, 2])
 
 
@@ -84,5 +87,5 @@ def test_the_estimator_flies_it_where_the_ball_stays_up_and_ends_where_the_full_
     monkeypatch.setattr(flight, '_flown', lambda q, ball, dt, fast=None: real(q, ball, dt, False))
     full = flight.estimate_flight(track.times, track.positions, BALL, spin=q0[6:9],
                                   camera=ObservationModel())
-    assert np.abs(fast.state - full.state).max() < 1e-5
+    assert np.abs(fast.state - full.state).max() < 1e-4
     assert fast.covariance[:6, :6] == pytest.approx(full.covariance[:6, :6], rel=1e-3)

@@ -9,7 +9,7 @@ fourth-order Runge-Kutta scheme (in its Nystroem form, the position by the same 
 x'' = a(x', t), the force law of :func:`turtle_kick.model.ball.air.acceleration` with the spin
 decaying from t = 0 as in ``AirTrajectory``, in equal steps of at most ``max_step``, and the
 quintic Hermite interpolant through the nodes' positions, velocities and accelerations. The drag
-time scale 1 / (k C_d |v|) ~ 3 s is long against the steps, so it stays within a micrometre of
+time scale 1 / (k C_d |v|) ~ 3 s is long against the steps, so it stays within 0.1 mm of
 ``AirTrajectory`` (tested against scipy's ``solve_ivp``). It knows no floor: the caller
 checks that the ball stays above it (in flight the height is concave while the lift is below g,
 so the track's own times show a contact).
@@ -22,8 +22,10 @@ import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate, spin_decay
 
-#: Longest step [s]: 0.4 um off after 0.6 s at 11 m/s with 57 rad/s of spin (tested).
-MAX_STEP = 0.1
+#: Longest step [s], as the planner's :mod:`~turtle_kick.model.ball.air_path_point`: up to
+#: 0.05 mm off after 0.6 s at 14 m/s with 60 rad/s of spin (0.4 um with 0.1 s steps), against
+#: a camera's 15 mm of noise; fourth order in the step.
+MAX_STEP = 0.2
 
 
 def flight_positions(q0, ball: Ball, times, max_step: float = MAX_STEP) -> np.ndarray:

@@ -11,7 +11,7 @@ its one entry point :func:`~turtle_kick.model.ball.path.ball_path` (the paper's 
 and grip bounces, eq. 12, in closed form; with air or slipping bounces the integrated path), so
 one fit runs across every bounce in the track. In air, a flight that stays above the floor over
 the track is flown by the fast in-flight scheme of :mod:`~turtle_kick.model.ball.air_flight`
-instead (the same law, within a micrometre, 3-7x faster per path). Sigma_i is the noise
+instead (the same law, within 0.1 mm, 3-10x faster per path). Sigma_i is the noise
 covariance of observation i: sigma^2 I by default (isotropic, W_i = I), or a camera's
 (``camera``, e.g. an :class:`~turtle_kick.model.estimation.observations.ObservationModel`: more
 noise along the viewing ray than across it), with sigma its RMS per coordinate. Whitening each
