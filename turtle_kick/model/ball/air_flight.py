@@ -21,6 +21,7 @@ import math
 import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate, spin_decay
+from turtle_kick.model.ball.hermite import polyval, quintic
 
 #: Longest step [s], as the planner's :mod:`~turtle_kick.model.ball.air_path_point`: up to
 #: 0.05 mm off after 0.6 s at 14 m/s with 60 rad/s of spin (0.4 um with 0.1 s steps), against
@@ -60,15 +61,7 @@ def flight_positions(q0, ball: Ball, times, max_step: float = MAX_STEP) -> np.nd
     node_p, node_v, node_a = (np.stack(x) for x in zip(*nodes))   # (steps + 1, 3, B)
     j = np.clip(np.floor(times / h).astype(int), 0, steps - 1)
     theta = (times - j * h) / h                                    # (M,)
-    p0, v0, a0 = node_p[j], node_v[j], node_a[j]                   # (M, 3, B)
-    p1, v1, a1 = node_p[j + 1], node_v[j + 1], node_a[j + 1]
-    d, hv0, hv1, ha0, ha1 = p1 - p0, h * v0, h * v1, h * h * a0, h * h * a1
-    coefficients = (p0, hv0, 0.5 * ha0,
-                    10 * d - 6 * hv0 - 4 * hv1 - 1.5 * ha0 + 0.5 * ha1,
-                    -15 * d + 8 * hv0 + 7 * hv1 + 1.5 * ha0 - ha1,
-                    6 * d - 3 * hv0 - 3 * hv1 - 0.5 * ha0 + 0.5 * ha1)
-    th = theta[:, None, None]
-    positions = coefficients[-1]
-    for c in reversed(coefficients[:-1]):
-        positions = positions * th + c
+    coefficients = quintic(node_p[j], node_v[j], node_a[j], node_p[j + 1], node_v[j + 1],
+                           node_a[j + 1], h)                       # (M, 3, B) each
+    positions, _ = polyval(coefficients, theta[:, None, None])
     return np.moveaxis(positions, -1, 0).reshape(q0.shape[:-1] + (times.size, 3))

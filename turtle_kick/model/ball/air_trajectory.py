@@ -32,6 +32,7 @@ from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.air import acceleration, spin_axis_and_rate, spin_decay
 from turtle_kick.model.ball.bounce import friction_bounce_components
 from turtle_kick.model.ball.flight import time_to_floor
+from turtle_kick.model.ball.hermite import polyval, quintic
 from turtle_kick.model.ball.rolling import rolled
 
 #: The explicit tableau: rows of (stage, [(earlier stage, a_ij)]), the nodes c_i, weights b_i.
@@ -143,24 +144,6 @@ def _stack(components):
     return np.stack(np.broadcast_arrays(*components))
 
 
-def _quintic(p0, v0, a0, p1, v1, a1, h):
-    """Coefficients c0..c5 in theta in [0, 1] of the quintic Hermite interpolant."""
-    d, hv0, hv1, ha0, ha1 = p1 - p0, h * v0, h * v1, h * h * a0, h * h * a1
-    return (p0, hv0, 0.5 * ha0,
-            10 * d - 6 * hv0 - 4 * hv1 - 1.5 * ha0 + 0.5 * ha1,
-            -15 * d + 8 * hv0 + 7 * hv1 + 1.5 * ha0 - ha1,
-            6 * d - 3 * hv0 - 3 * hv1 - 0.5 * ha0 + 0.5 * ha1)
-
-
-def _polyval(c, theta):
-    """Value and theta-derivative of a polynomial with coefficients c (lowest first)."""
-    value, slope = c[-1], 0.0 * theta
-    for coefficient in reversed(c[:-1]):
-        slope = slope * theta + value
-        value = value * theta + coefficient
-    return value, slope
-
-
 def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     """
     Integrate one arc from (t0, p, v); return its nodes (t, p, v, a), node index first.
@@ -252,11 +235,11 @@ def _impact(nodes, spin, ball: Ball, xp):
     t0, p0, v0, a0 = (_take(x, j, xp) for x in nodes)
     t1, p1, v1, a1 = (_take(x, j + 1, xp) for x in nodes)
     h = t1 - t0
-    coefficients = _quintic(p0[2] - ball.radius, v0[2], a0[2], p1[2] - ball.radius, v1[2],
-                            a1[2], h)
+    coefficients = quintic(p0[2] - ball.radius, v0[2], a0[2], p1[2] - ball.radius, v1[2],
+                           a1[2], h)
     theta = 1.0 + 0.0 * h
     for _ in range(_NEWTON_ITERATIONS):            # from the step's end: monotone (z concave)
-        value, slope = _polyval(coefficients, theta)
+        value, slope = polyval(coefficients, theta)
         theta = theta - value / xp.where(slope != 0, slope, 1.0)
     # The re-start: one step of the scheme itself to the impact (the interpolant only times it).
     p, v = _step(t0, p0, v0, a0, theta * h, times[0], spin, ball, xp)
@@ -535,8 +518,8 @@ class AirTrajectory:
         p0, v0, a0 = npos[rows, i], nvel[rows, i], nacc[rows, i]
         p1, v1, a1 = npos[rows, i + 1], nvel[rows, i + 1], nacc[rows, i + 1]
         for c in range(3):
-            value, slope = _polyval(_quintic(p0[..., c], v0[..., c], a0[..., c], p1[..., c],
-                                             v1[..., c], a1[..., c], h), theta)
+            value, slope = polyval(quintic(p0[..., c], v0[..., c], a0[..., c], p1[..., c],
+                                           v1[..., c], a1[..., c], h), theta)
             out[..., c] = value
             out[..., 3 + c] = np.where(h > 0, slope / step, v0[..., c])
         out[..., 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[..., None]
@@ -597,9 +580,9 @@ class AirTrajectory:
         theta = np.where(h > 0, (t - t0) / np.where(h > 0, h, 1.0), 0.0)
         out = np.empty((self._n, 9))
         for c in range(3):
-            value, slope = _polyval(_quintic(npos[rows, i, c], nvel[rows, i, c], nacc[rows, i, c],
-                                             npos[rows, i + 1, c], nvel[rows, i + 1, c],
-                                             nacc[rows, i + 1, c], h), theta)
+            value, slope = polyval(quintic(npos[rows, i, c], nvel[rows, i, c], nacc[rows, i, c],
+                                           npos[rows, i + 1, c], nvel[rows, i + 1, c],
+                                           nacc[rows, i + 1, c], h), theta)
             out[:, c] = value
             out[:, 3 + c] = np.where(h > 0, slope / np.where(h > 0, h, 1.0), nvel[rows, i, c])
         out[:, 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[:, None]
