@@ -93,3 +93,15 @@ def test_one_target_in_floats_is_the_batch_code(target, start, spin, bounces):
     assert one.reason == batch.reason[0] and one.strategy == batch.strategy[0]
     np.testing.assert_allclose(one.ball_state, batch.ball_state[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.time_of_arrival, batch.time_of_arrival[0], rtol=1e-12)
+
+
+@pytest.mark.parametrize('target', [(1e200, 0.0, 1.0), (3.0, 1e200, 1.0), (3.0, 0.0, 1e200),
+                                    (1e300, -1e300, 1.0), (1e308, 1e308, 1e308)])
+@pytest.mark.parametrize('bounces', [0, 1])
+def test_one_huge_target_is_unreachable_as_in_the_batch_code(target, bounces):
+    """Plain floats overflow where numpy gives inf: the single-target code must not raise."""
+    with np.errstate(all='ignore'):
+        batch = aim(np.array([target]), BALL, bounces=bounces, ball_position=START)
+    one = aim(np.array(target), BALL, bounces=bounces, ball_position=START)
+    assert not one.reachable and not batch.reachable[0]
+    assert one.reason == batch.reason[0]

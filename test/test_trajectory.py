@@ -1,5 +1,5 @@
 """The closed-form automaton against the event-stepping automaton and numerical integration."""
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -137,6 +137,8 @@ def test_closest_approach_matches_a_dense_search(q0, px, py, pz):
     trajectory = Trajectory(q0, BALL)
     landing = float(trajectory.bounce_time(trajectory.landing))
     roll_speed = np.linalg.norm(trajectory.rolling_velocity)
+    # A roll at 1e-26 m/s meets the point after 1e26 s: right, but past any dense search.
+    assume(roll_speed == 0 or roll_speed >= 1e-3)
     rest = np.hypot(*(trajectory.state_at(landing)[:2] - [px, py]))
     roll_time = 2 * (rest + 1.0) / max(roll_speed, 1e-3)     # rolled past the point
     times = np.concatenate([np.linspace(0, landing, 300_001),

@@ -4,8 +4,9 @@ Console-script entry points of the node executables, safe against an early Ctrl-
 The node modules import rclpy, numpy and scipy, which takes a while; a SIGINT or SIGTERM in
 that time must end the process with one line and exit code 0, like a stop once the node runs
 (:mod:`turtle_kick.nodes.runner`), not with an import traceback (an extension module may turn
-the KeyboardInterrupt into an ImportError: after a signal, that too is a stop). This module
-imports only the standard library before it takes over both signals.
+the KeyboardInterrupt into an ImportError, a class body being made into a RuntimeError: after a
+signal, any error of the import is a stop). This module imports only the standard library
+before it takes over both signals.
 """
 import importlib
 import signal
@@ -25,8 +26,8 @@ def _run(name: str) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         main = importlib.import_module(f'turtle_kick.nodes.{name}').main
-    except (KeyboardInterrupt, ImportError):
-        if not _signalled:          # a real ImportError, not one a stop signal caused
+    except (KeyboardInterrupt, Exception):
+        if not _signalled:          # a real error of the import, not one a stop signal caused
             raise
         sys.stderr.write(f'{name}: stopped while starting\n')
         return 0

@@ -185,6 +185,13 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
                        spin.tolist())
         if one is not None:
             return one
+    with np.errstate(over='ignore', invalid='ignore'):   # huge targets: inf, then refused
+        return _aim_batch(target, ball, limits, bounces, ball_position, spin)
+
+
+def _aim_batch(target, ball: Ball, limits: AimLimits, bounces: int, ball_position, spin
+               ) -> AimResult:
+    """Compute :func:`aim` for checked arrays: the batch code."""
     offset = target[..., 0:2] - ball_position
     distance = np.hypot(offset[..., 0], offset[..., 1])
     h = target[..., 2] - ball.radius
@@ -252,10 +259,9 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
         return _unreachable(_reasons(ball, too_fast)[failed.index(True)])
     if bounces == 0:
         vz = math.sqrt(2 * g * h)
-        apex = h > 0 and (g * distance / vz) ** 2 + vz * vz <= limits.max_speed ** 2
-        if apex:
-            vh = g * distance / vz
-        else:                                                # the lower fallback-speed shot
+        vh = g * distance / vz if vz > 0 else math.inf      # products, not **: inf, no error
+        apex = h > 0 and vh * vh + vz * vz <= limits.max_speed * limits.max_speed
+        if not apex:                                                # the lower fallback-speed shot
             v = limits.fallback_speed
             disc = v ** 4 - g * (g * distance * distance + 2 * v * v * h)
             if disc < 0:
