@@ -86,6 +86,8 @@ PARAMETERS = (
           'the impact go into its shot log', 's', 0.1, 30.0),
 ) + LEARNING_PARAMETERS
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
+#: Time [s] from a lever command to its plan's predicted path and markers.
+PREDICTION_DELAY = 0.005
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
              'cooldown'}
 DUPLICATE_PLANNER, STALE_TARGET, SHUTDOWN = 'duplicate_planner', 'stale_target', 'shutdown'
@@ -122,6 +124,11 @@ class KickPlanner(Node):
         topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
+        # The predicted path and markers of a new plan go out a moment after its lever command,
+        # so that their ~2 ms of work (in air) never competes with that command's delivery.
+        self._prediction = None
+        self._prediction_timer = self.create_timer(PREDICTION_DELAY, self._publish_prediction,
+                                                   autostart=False)
         self.duplicates = DuplicateGuard(self, self.pub[topics.DUTY_CYCLE_CMD],
                                          self._on_duplicates)
         self.diagnostics = Diagnostics(self, lambda now: planner_parts(self, now),
@@ -217,8 +224,11 @@ class KickPlanner(Node):
         self.pub[topics.LEVER_ANGLE_CMD].publish(messages.float64(plan.lever_angle))
         self.pub[topics.AIM_YAW].publish(messages.float64(plan.aim_yaw))
         self.state, self.pending, self.commanded_at = AIMING, plan, now
-        self._publish_plan(plan, 'aiming', f'aiming: lever to {plan.lever_angle:.4f} rad'
-                           + (' (replaces the pending shot)' if replacing else ''))
+        self._publish_status('ok', f'aiming: lever to {plan.lever_angle:.4f} rad'
+                             + (' (replaces the pending shot)' if replacing else ''), 'aiming',
+                             plan.status, plan.target, plan)
+        self._prediction = plan
+        self._prediction_timer.reset()
         self.timer.reset()
 
     def on_tick(self) -> None:
@@ -280,6 +290,7 @@ class KickPlanner(Node):
     def _finish(self, state: str) -> None:
         self.state = state
         self.pending = None
+        self._prediction = None                  # an aimed plan's prediction is old news now
         if state == IDLE:
             self.timer.cancel()
 
@@ -326,8 +337,19 @@ class KickPlanner(Node):
     def _header(self) -> Header:
         return Header(stamp=self.get_clock().now().to_msg(), frame_id=self.p['frame_id'])
 
+    def _publish_prediction(self) -> None:
+        """Publish the predicted velocity, path and markers of the newest aimed plan (once)."""
+        self._prediction_timer.cancel()
+        plan, self._prediction = self._prediction, None
+        if plan is not None:
+            self._publish_predicted(plan)
+
     def _publish_plan(self, plan: ShotPlan, phase: str, message: str) -> None:
         """Publish what the plan predicts: ball velocity, path, markers, and the status."""
+        self._publish_predicted(plan)
+        self._publish_status('ok', message, phase, plan.status, plan.target, plan)
+
+    def _publish_predicted(self, plan: ShotPlan) -> None:
         header = self._header()
         self.pub[topics.PLANNED_BALL_VELOCITY].publish(
             messages.twist_stamped(plan.ball_state, header))
@@ -335,7 +357,6 @@ class KickPlanner(Node):
         self.pub[topics.PREDICTED_PATH].publish(messages.path(times, states, header))
         self.pub[topics.MARKERS].publish(messages.shot_markers(
             header, plan.target, states, bounces, self.robot.ball.radius))
-        self._publish_status('ok', message, phase, plan.status, plan.target, plan)
 
     def _publish_status(self, level, message, phase, code, target=None, plan=None) -> None:
         values = {'phase': phase, 'status': code, 'target': target}
