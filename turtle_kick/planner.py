@@ -306,14 +306,11 @@ class Planner:
 
     def _inverter(self, offset, voltage) -> Inverter:
         s = self.settings
-        key = (round(offset[0] / s.offset_resolution), round(offset[1] / s.offset_resolution),
-               round(voltage / s.voltage_resolution))
+        key, snapped = _snap(offset, voltage, s.offset_resolution, s.voltage_resolution)
         inverter = self._inverters.get(key)
         if inverter is None:
             if len(self._inverters) > 64:
                 self._inverters.clear()
-            snapped = (key[0] * s.offset_resolution, key[1] * s.offset_resolution,
-                       key[2] * s.voltage_resolution)
             reduced = self.static_map.reduce(*snapped)
             if np.any(self.correction_terms):
                 reduced = reduced.corrected(self.correction_terms)
@@ -331,17 +328,14 @@ class Planner:
         air defect table, the costly part (~25 ms), is the uncorrected map's and is kept.
         """
         s = self.settings
-        key = (round(offset[0] / s.start_offset_resolution),
-               round(offset[1] / s.start_offset_resolution),
-               round(voltage / s.start_voltage_resolution))
+        key, snapped = _snap(offset, voltage, s.start_offset_resolution,
+                             s.start_voltage_resolution)
         inverter = self._start_inverters.get(key)
         if inverter is None:
             for cache in (self._start_inverters, self._defect_tables):
                 if len(cache) > 64:
                     cache.clear()
-            reduced = self.static_map.reduce(key[0] * s.start_offset_resolution,
-                                             key[1] * s.start_offset_resolution,
-                                             key[2] * s.start_voltage_resolution)
+            reduced = self.static_map.reduce(*snapped)
             defects = self._defect_tables.get(key)
             if defects is None and self.robot.ball.in_air:
                 defects = self._defect_tables[key] = AirDefects(reduced, self.robot.ball)
@@ -375,6 +369,13 @@ class Planner:
                         aim_yaw=solution.aim_yaw, ball_state=solution.ball_state,
                         time_of_arrival=solution.time_of_arrival,
                         predicted_miss=solution.miss, on_bound=solution.on_bound, **base)
+
+
+def _snap(offset, voltage: float, offset_step: float, voltage_step: float):
+    """Return the grid cell (3 ints) of (offset, voltage) and its centre (x, y, voltage)."""
+    key = (round(offset[0] / offset_step), round(offset[1] / offset_step),
+           round(voltage / voltage_step))
+    return key, (key[0] * offset_step, key[1] * offset_step, key[2] * voltage_step)
 
 
 def predicted_path(plan: ShotPlan, ball, samples: int = 120, after_target: float = 0.3):

@@ -255,6 +255,20 @@ def _impact(nodes, spin, ball: Ball, xp):
     return j, t + dt, (p[0], p[1], 0.0 * p[2] + ball.radius), v
 
 
+def _node_before(times, t):
+    """
+    Return (rows (N, 1), i (N, Q)): each row's last node at or before each of its times t.
+
+    ``times`` (N, m) are each row's node times, non-decreasing; i is clipped to [0, m - 2], so
+    that node i + 1 exists. One sorted search for all rows: row r is shifted by 2 r span.
+    """
+    span = max(float(np.max(times[np.isfinite(times)], initial=0.0)), float(t.max())) + 1.0
+    n, count = times.shape
+    offset = np.arange(n)[:, None] * (2 * span)
+    i = np.searchsorted((times + offset).ravel(), (t + offset).ravel(), 'right').reshape(t.shape)
+    return np.arange(n)[:, None], np.clip(i - 1 - np.arange(n)[:, None] * count, 0, count - 2)
+
+
 class AirTrajectory:
     """
     Integrated run of the ball in air for a batch of initial states (..., 9), extended lazily.
@@ -445,12 +459,7 @@ class AirTrajectory:
         """States (N, Q, 9) at times t (N, Q)."""
         self._extend_until(np.max(t, axis=1))
         nt, npos, nvel, nacc, nspin = self._all_nodes()
-        span = max(float(np.max(nt[np.isfinite(nt)], initial=0.0)), float(t.max())) + 1.0
-        offset = np.arange(self._n)[:, None] * (2 * span)
-        count = nt.shape[1]
-        i = np.searchsorted((nt + offset).ravel(), (t + offset).ravel(), 'right').reshape(t.shape)
-        i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
-        rows = np.arange(self._n)[:, None]
+        rows, i = _node_before(nt, t)
         t0 = nt[rows, i]
         rolling = t >= self.landing_time[:, None]
         spin = nspin[rows, i]
@@ -503,13 +512,12 @@ class AirTrajectory:
     def _interpolated(self, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q) from the refined nodes' quintic interpolant."""
         self._extend_until(np.max(t, axis=1))
-        nt, npos, nvel, nacc, nspin = self._refined_nodes()
-        span = max(float(np.max(nt[np.isfinite(nt)], initial=0.0)), float(t.max())) + 1.0
-        offset = np.arange(self._n)[:, None] * (2 * span)
-        count = nt.shape[1]
-        i = np.searchsorted((nt + offset).ravel(), (t + offset).ravel(), 'right').reshape(t.shape)
-        i = np.clip(i - 1 - np.arange(self._n)[:, None] * count, 0, count - 2)
-        rows = np.arange(self._n)[:, None]
+        return self._hermite(self._refined_nodes(), t)
+
+    def _hermite(self, nodes, t) -> np.ndarray:
+        """States (N, Q, 9) at times t (N, Q) from the quintic Hermite interpolant on nodes."""
+        nt, npos, nvel, nacc, nspin = nodes
+        rows, i = _node_before(nt, t)
         t0 = nt[rows, i]
         h = nt[rows, i + 1] - t0
         step = np.where(h > 0, h, 1.0)
@@ -572,24 +580,7 @@ class AirTrajectory:
 
     def _dense(self, t) -> np.ndarray:
         """States (N, 9) at times t (N,) from the quintic Hermite interpolant (cheap, ~1e-6 m)."""
-        nt, npos, nvel, nacc, nspin = self._all_nodes()
-        rows = np.arange(self._n)
-        i = np.clip(np.sum(nt <= t[:, None], axis=1) - 1, 0, nt.shape[1] - 2)
-        t0, t1 = nt[rows, i], nt[rows, i + 1]
-        h = t1 - t0
-        theta = np.where(h > 0, (t - t0) / np.where(h > 0, h, 1.0), 0.0)
-        out = np.empty((self._n, 9))
-        for c in range(3):
-            value, slope = polyval(quintic(npos[rows, i, c], nvel[rows, i, c], nacc[rows, i, c],
-                                           npos[rows, i + 1, c], nvel[rows, i + 1, c],
-                                           nacc[rows, i + 1, c], h), theta)
-            out[:, c] = value
-            out[:, 3 + c] = np.where(h > 0, slope / np.where(h > 0, h, 1.0), nvel[rows, i, c])
-        out[:, 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[:, None]
-        rolling = t >= self.landing_time
-        if rolling.any():
-            out = np.where(rolling[:, None], self._rolling(t[:, None])[:, 0], out)
-        return out
+        return self._hermite(self._all_nodes(), t[:, None])[:, 0]
 
     def first_time(self, function, rate, start, end, iterations: int = 4) -> np.ndarray:
         """
