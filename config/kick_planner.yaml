@@ -28,3 +28,4 @@
     observation_ray_ratio: 2.0  # their noise along the camera's viewing ray / across it
     camera_height: 0.75       # m: the camera above the robot centre (kicker_sim's camera)
     correction_file: ""       # empty: $ROS_HOME/turtle_kick/correction_<map>.json (~/.ros)
+    executor: events          # events (rclpy EventsExecutor, fastest) or single (SingleThreadedExecutor)

@@ -32,3 +32,4 @@
     observation_duration: 1.5       # s after the kick
     observation_blind_time: 0.0     # s after the kick before the camera sees the ball
     camera_height: 0.75             # m above the robot centre
+    executor: events                # events (rclpy EventsExecutor) or single (SingleThreadedExecutor)

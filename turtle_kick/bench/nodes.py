@@ -6,9 +6,11 @@ Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
   after a gap of :data:`GAP`.
   The measured lever angle is held far from every command, so no shot fires and each target
   replaces the pending one (the planner's full step 1 runs every time).
-* The same round trip through a bare rclpy node that echoes a Float64
-  (:mod:`turtle_kick.bench.echo`), measured in turn with the targets: the node latency is also
-  given as a ratio to it, a figure that travels between machines.
+* The same round trip through a bare node that echoes a Float64 (:mod:`turtle_kick.bench.echo`),
+  spun as the nodes are (rclpy's EventsExecutor), measured in turn with the targets: the node
+  latency is also given as a ratio to it, a figure that travels between machines. And through
+  the same echo spun by rclpy's SingleThreadedExecutor (what ``rclpy.spin`` uses): what the
+  executor alone saves.
 * The planner's CPU use while idle with the sensors streaming at 100 Hz (its utime + stime from
   /proc over a few seconds, in % of one core).
 * The latency again with the shipped ball (real air on turf) in a second planner.
@@ -34,6 +36,8 @@ FAR_LEVER = 1.05
 #: Time [s] between targets (50 Hz, faster than any behaviour engine sends them): each target
 #: finds the planner done with the path and markers of the one before.
 GAP = 0.02
+#: The executors of the echo: the nodes' own first (the ratio's reference), then rclpy.spin's.
+ECHO_EXECUTORS = ('events', 'single')
 
 
 def _isolate() -> None:
@@ -76,7 +80,9 @@ def run(quick: bool) -> list[Measurement]:
     planners = [start_node('kick_planner', NAMESPACE,
                            parameters={'ball_file': 'ball_paper.yaml', 'learn': False})]
     planner = planners[0]
-    echo = NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(NAMESPACE)])
+    # One echo per executor, each in a namespace of its own below the benchmark's.
+    echoes = {kind: NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(
+        f'{NAMESPACE}/{kind}', parameters={'executor': kind})]) for kind in ECHO_EXECUTORS}
     context = Context()
     rclpy.init(context=context)
     node = Node('bench_nodes', namespace=NAMESPACE, context=context)
@@ -87,13 +93,16 @@ def run(quick: bool) -> list[Measurement]:
         node.create_timer(0.01, lambda: [publishers[name].publish(messages.float64(value))
                                          for name, value in sensors])
         target_publisher = topics.publisher(node, topics.TARGET)
-        received, echoed = [], []
+        received, echoed = [], {kind: [] for kind in ECHO_EXECUTORS}
         topics.subscription(node, topics.LEVER_ANGLE_CMD,
                             lambda _: received.append(time.perf_counter()))
-        ping = node.create_publisher(Float64, PING, topics.COMMAND)
-        node.create_subscription(Float64, PONG, lambda _: echoed.append(time.perf_counter()),
-                                 topics.COMMAND)
-        for process in (planner, echo):
+        pings = {kind: node.create_publisher(Float64, f'{kind}/{PING}', topics.COMMAND)
+                 for kind in ECHO_EXECUTORS}
+        for kind, answers in echoed.items():
+            node.create_subscription(
+                Float64, f'{kind}/{PONG}',
+                lambda _, answers=answers: answers.append(time.perf_counter()), topics.COMMAND)
+        for process in (planner, *echoes.values()):
             try:
                 process.wait_ready()
             except RuntimeError:
@@ -120,19 +129,22 @@ def run(quick: bool) -> list[Measurement]:
             message = messages.point_stamped(xyz, Header(frame_id='base_link'))
             return round_trip(target_publisher, message, received)
 
-        def echo_latency() -> float:
-            return round_trip(ping, messages.float64(1.0), echoed)
+        def echo_latency(kind: str) -> float:
+            return round_trip(pings[kind], messages.float64(1.0), echoed[kind])
 
         spin_until(lambda: target_publisher.get_subscription_count() > 0, 30.0)
-        spin_until(lambda: ping.get_subscription_count() > 0, 30.0)
+        for ping in pings.values():
+            spin_until(lambda: ping.get_subscription_count() > 0, 30.0)
         spin_until(lambda: node.count_subscribers(topics.LEVER_ANGLE) > 0, 30.0)
         end = time.monotonic() + 1.0                       # sensors flowing, planner warm
         spin_until(lambda: time.monotonic() > end, 5.0)
         for xyz in targets:
             latency(xyz)
-            echo_latency()
-        pairs = [(latency(targets[i % len(targets)]), echo_latency()) for i in range(count)]
-        times, echo_times = (np.array(column) * 1e3 for column in zip(*pairs))
+            for kind in ECHO_EXECUTORS:
+                echo_latency(kind)
+        rounds = [(latency(targets[i % len(targets)]), *map(echo_latency, ECHO_EXECUTORS))
+                  for i in range(count)]
+        times, echo_times, single_times = (np.array(column) * 1e3 for column in zip(*rounds))
         end = time.monotonic() + 1.5                       # the last shot times out: idle
         spin_until(lambda: time.monotonic() > end, 5.0)
         start_cpu, start_wall = _cpu_seconds(planner.pid), time.monotonic()
@@ -156,7 +168,8 @@ def run(quick: bool) -> list[Measurement]:
         context.try_shutdown()
         for process in planners:
             process.stop()
-        echo.stop()
+        for echo in echoes.values():
+            echo.stop()
     ratio = statistics.median(times) / statistics.median(echo_times)
     return [
         Measurement(SECTION, f'target -> lever-angle command latency, median of {count}',
@@ -167,6 +180,10 @@ def run(quick: bool) -> list[Measurement]:
                     statistics.median(echo_times), 'ms'),
         Measurement(SECTION, f'bare rclpy Float64 echo round trip, p99 of {count}',
                     float(np.percentile(echo_times, 99)), 'ms'),
+        Measurement(SECTION, 'the same echo spun by the SingleThreadedExecutor, '
+                    f'median of {count}', statistics.median(single_times), 'ms'),
+        Measurement(SECTION, 'the same echo spun by the SingleThreadedExecutor, '
+                    f'p99 of {count}', float(np.percentile(single_times, 99)), 'ms'),
         Measurement(SECTION, 'target -> lever-angle command latency / echo round trip, medians',
                     ratio, 'x'),
         Measurement(SECTION, 'with air (ball.yaml): target -> lever-angle command latency, '

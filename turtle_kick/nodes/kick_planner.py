@@ -43,6 +43,7 @@ from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.diagnostics import Diagnostics, planner_parts, SensorMonitor, ShotCounter
 from turtle_kick.nodes.duplicates import DuplicateGuard
+from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
@@ -84,7 +85,7 @@ PARAMETERS = (
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
           'the impact go into its shot log', 's', 0.1, 30.0),
-) + LEARNING_PARAMETERS
+) + LEARNING_PARAMETERS + (EXECUTOR,)
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 #: Time [s] from a lever command to its plan's predicted path and markers.
 PREDICTION_DELAY = 0.005

@@ -46,6 +46,7 @@ from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_o
 from turtle_kick.model.robot.kicker import kick
 from turtle_kick.nodes import messages, observation_publisher, topics
 from turtle_kick.nodes.diagnostics import Diagnostics, monitored, ShotCounter, sim_parts
+from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.robot_config import load_robot
@@ -85,7 +86,7 @@ PARAMETERS = (
     Param('lever_drift', 0.0, 'change of the lever error per shot', 'rad', -0.01, 0.01),
     Param('lever_wander', 0.0, 'standard deviation per shot of a random walk added to the lever '
           'error (seeded)', 'rad', 0.0, 0.01),
-) + observation_publisher.PARAMETERS
+) + observation_publisher.PARAMETERS + (EXECUTOR,)
 NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread', 'lever_wander')
 SENSOR_NAMES = {topics.LEVER_ANGLE: 'lever angle', topics.LEFT_POTENTIOMETER: 'left potentiometer',
                 topics.RIGHT_POTENTIOMETER: 'right potentiometer',

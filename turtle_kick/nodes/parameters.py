@@ -21,7 +21,12 @@ class NodeConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter: ``unit`` is appended to the description; ``low``/``high`` bound numbers."""
+    """
+    One parameter and its limits.
+
+    ``unit`` is appended to the description; ``low``/``high`` bound numbers; ``choices`` (if
+    any) are the only values a string may take.
+    """
 
     name: str
     default: bool | float | int | str
@@ -29,6 +34,7 @@ class Param:
     unit: str = ''
     low: float | None = None
     high: float | None = None
+    choices: tuple[str, ...] = ()
 
     def descriptor(self, tunable: bool = False) -> ParameterDescriptor:
         """Return the descriptor: description with unit, range, read-only unless ``tunable``."""
@@ -55,7 +61,7 @@ def declare(node, params: tuple[Param, ...], tunable=()) -> dict:
     The parameters named in ``tunable`` are writable at runtime, the others read-only.
 
     Raises :class:`NodeConfigError` naming the parameter, its range and unit for a value of the
-    wrong type or out of range.
+    wrong type or out of range, or its choices for a string that is none of them.
     """
     values = {}
     for param in params:
@@ -70,4 +76,7 @@ def declare(node, params: tuple[Param, ...], tunable=()) -> dict:
             bounds = f'[{param.low:g}, {param.high:g}] {param.unit}'.rstrip()
             raise NodeConfigError(
                 f'parameter {param.name!r} is outside its range {bounds}') from None
+        if param.choices and values[param.name] not in param.choices:
+            raise NodeConfigError(f'parameter {param.name!r} must be one of '
+                                  f'{", ".join(param.choices)}, not {values[param.name]!r}')
     return values

@@ -20,12 +20,13 @@ import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from turtle_kick.config import ConfigError
 from turtle_kick.model.map.static_map import StaticMapError
+from turtle_kick.nodes.executors import make_executor, PARAMETER as EXECUTOR
 from turtle_kick.nodes.parameters import NodeConfigError
 from turtle_kick.nodes.params_files import startup_warnings
 
@@ -59,12 +60,13 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
     Create ``node_class()`` and spin it until a stop signal; return the exit code.
 
     ``params`` (the node's :class:`~turtle_kick.nodes.parameters.Param` tuple) is listed by
-    ``--help`` and names the parameters that unknown ones are checked against.
+    ``--help`` and names the parameters that unknown ones are checked against; the node must
+    have declared ``executor`` (:mod:`turtle_kick.nodes.executors`), which picks what spins it.
     """
     args = sys.argv if args is None else args
     logger = rclpy.logging.get_logger(name)
     stop = _StopSignal()
-    node = None
+    node = executor = None
     try:
         try:
             _parser(node_class, name, params).parse_args(remove_ros_args(args)[1:])
@@ -75,7 +77,7 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
         node = node_class()
         for line in startup_warnings(args, name, [param.name for param in params]):
             node.get_logger().warn(line)
-        executor = SingleThreadedExecutor()
+        executor = make_executor(node.get_parameter(EXECUTOR.name).value, node.get_logger())
         executor.add_node(node)
         stop.spinning = True
         while rclpy.ok() and not stop.requested:
@@ -93,6 +95,8 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)    # a second Ctrl-C must not interrupt
         signal.signal(signal.SIGTERM, signal.SIG_IGN)   # the clean-up
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

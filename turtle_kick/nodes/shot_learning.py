@@ -71,6 +71,8 @@ def default_correction_path(fingerprint: str) -> Path:
 
 #: Time after the window before the track is used: late observations are still arriving.
 LATENCY = 0.1
+#: Period [s] at which finished flight estimates are looked for while any is in flight.
+COLLECT_PERIOD = 0.05
 
 
 class ShotLearning:
@@ -92,11 +94,13 @@ class ShotLearning:
         self.dropped = 0
         # The flight estimate (~0.1-1 s in air) runs on a worker thread, so that it never holds
         # up the executor (a lever settling, the next target); its result is applied to the
-        # correction in the executor, woken by a guard condition.
+        # correction in the executor, by a timer that runs while estimates are in flight (the
+        # EventsExecutor has no guard conditions).
         self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_learning')
         self.done: deque = deque()
         self.lock = threading.Lock()
-        self.wake = node.create_guard_condition(self._apply)
+        self.in_flight = 0
+        self.collect = node.create_timer(COLLECT_PERIOD, self._apply, autostart=False)
         self.closing = False
         if params['learn']:
             self.planner.set_correction(self.correction.coefficients())
@@ -156,10 +160,12 @@ class ShotLearning:
         track = [o for o in self.observations if shot.time <= o[0] < until]
         times = [o[0] for o in track]
         positions = [o[1:] for o in track]
+        self.in_flight += 1
         self.worker.submit(self._measure, shot, times, positions)
+        self.collect.reset()
 
     def _measure(self, shot, times, positions) -> None:
-        """On the worker thread: the flight estimate; then wake the executor to apply it."""
+        """On the worker thread: the flight estimate, queued for :meth:`_apply`."""
         try:
             measurement = self.learner.measure(shot, times, positions)
         except Exception as error:  # noqa: BLE001 - learning must never stop the kicker
@@ -168,15 +174,17 @@ class ShotLearning:
             self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
         with self.lock:
             self.done.append(measurement)
-        self.wake.trigger()
 
     def _apply(self) -> None:
         """In the executor: apply the finished measurements to the correction and the planner."""
         while True:
             with self.lock:
                 if not self.done:
+                    if not self.in_flight:
+                        self.collect.cancel()
                     return
                 measurement = self.done.popleft()
+                self.in_flight -= 1
             try:
                 self._apply_one(measurement)
             except Exception:  # noqa: BLE001

@@ -1,0 +1,31 @@
+"""
+What spins a node: the parameter ``executor`` of every node run by :func:`~.runner.run_node`.
+
+``events`` (default): rclpy's EventsExecutor (``rclpy.experimental``, Jazzy 7.1 on). It queues
+the middleware's events and dispatches them in C++, where the SingleThreadedExecutor rebuilds a
+wait set of every subscription, timer, service and event handler in Python for each message:
+with kick_planner's ~25 entities ~0.3 ms a message here (``turtle-kick bench``). It does not
+support guard conditions, so no node uses one. ``single``: the SingleThreadedExecutor, the
+fallback where the EventsExecutor is missing or misbehaves.
+"""
+from __future__ import annotations
+
+from rclpy.executors import SingleThreadedExecutor
+from turtle_kick.nodes.parameters import Param
+
+PARAMETER = Param('executor', 'events', "what spins the node: 'events' (rclpy's "
+                  "EventsExecutor, the fastest), or 'single' (its SingleThreadedExecutor)",
+                  choices=('events', 'single'))
+
+
+def make_executor(kind: str, logger):
+    """Return an executor of ``kind`` (one of ``PARAMETER.choices``) for the global context."""
+    if kind == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            logger.warn('this rclpy has no EventsExecutor: spinning with the '
+                        'SingleThreadedExecutor')
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
