@@ -2,7 +2,8 @@
 Test kick_planner + kicker_sim closed over real DDS.
 
 The paper's 12 targets hit within 2 cm, one duty-cycle command each; two robots in two
-namespaces keep to themselves.
+namespaces keep to themselves. The second robot's nodes spin on the SingleThreadedExecutor
+(parameter ``executor``), the first's on the default EventsExecutor: both shoot.
 """
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot,
 from turtle_kick.nodes import topics
 
 ROBOTS = ('/robot1', '/robot2')
+EXECUTORS = {'/robot1': 'events', '/robot2': 'single'}
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_VELOCITY,
             topics.LEVER_ANGLE_CMD)
 
@@ -17,7 +19,8 @@ RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_VEL
 @pytest.fixture(scope='module')
 def robots():
     """Two robots, each a kick_planner and a kicker_sim, in /robot1 and /robot2."""
-    processes = [start(node, namespace, **parameters) for namespace in ROBOTS
+    processes = [start(node, namespace, **parameters, executor=EXECUTORS[namespace])
+                 for namespace in ROBOTS
                  for node, parameters in (('kick_planner', FAST_PLANNER),
                                           ('kicker_sim', FAST_SIM))]
     ros = RosTestNode('closed_loop_test')
