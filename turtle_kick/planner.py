@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 import functools
+import math
 
 import numpy as np
 from turtle_kick.model.ball.aim import AimLimits
@@ -110,11 +111,13 @@ class Planner:
         self._lever_history: deque = deque()   # (stamp, angle), the last settle_time of them
         # nominal until one arrives
         self._voltage = _Reading(robot.solenoid.nominal_voltage, np.inf)
-        self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2]
+        self._nominal = nominal_ball_position(robot.handler, robot.ball.radius)[:2].tolist()
+        self._lower, self._upper = static_map.lower.tolist(), static_map.upper.tolist()
         self._inverters: dict = {}
         self._start_inverters: dict = {}           # the shared grid starts
         self._defect_tables: dict = {}             # their air defect tables, kept when learning
         self.correction_terms = np.zeros((3, 9))   # learned, added to the reduced map
+        self._corrected = False                    # any term of it non-zero
 
     # -- sensors -------------------------------------------------------------------------------
     def set_potentiometers(self, left_volts: float, right_volts: float, stamp: float) -> None:
@@ -153,6 +156,7 @@ class Planner:
             return 'a non-finite or misshapen correction was refused'
         if not np.array_equal(terms, self.correction_terms):
             self.correction_terms = terms.copy()
+            self._corrected = bool(np.any(terms))
             self._inverters.clear()
             self._start_inverters.clear()
         return ''
@@ -231,14 +235,18 @@ class Planner:
                         int(bounces) if isinstance(bounces, (int, np.integer)) else -1)
 
     def _check_target(self, target, bounces):
+        """Return the target as 3 floats, or a rejection (in floats: on every plan's path)."""
         try:
-            values = np.asarray(target, dtype=float).ravel()
-        except (TypeError, ValueError):
-            values = np.array([])
-        if values.size != 3:
+            values = tuple(map(float, target))
+        except (TypeError, ValueError):             # e.g. nested: (1, 3)
+            try:
+                values = tuple(np.asarray(target, dtype=float).ravel().tolist())
+            except (TypeError, ValueError):
+                values = ()
+        if len(values) != 3:
             return self._reject((np.nan,) * 3, bounces, INVALID_TARGET,
                                 'a target has 3 coordinates')
-        if not np.all(np.isfinite(values)):
+        if not all(map(math.isfinite, values)):
             return self._reject(values, bounces, INVALID_TARGET,
                                 'target coordinates must be finite')
         if (not isinstance(bounces, (int, np.integer))
@@ -271,7 +279,7 @@ class Planner:
         offset = self._ball_offset(self._potentiometers.value)
         if isinstance(offset, str):
             return self._reject(target, bounces, NO_BALL, offset)
-        lower, upper = self.static_map.lower, self.static_map.upper
+        lower, upper = self._lower, self._upper
         for index, name in ((2, 'ball offset x'), (3, 'ball offset y')):
             value = offset[index - 2]
             if not lower[index] - 1e-4 <= value <= upper[index] + 1e-4:
@@ -288,12 +296,13 @@ class Planner:
                                 f'[{lower[4]:g}, {upper[4]:g}] V')
         if not self.settings.compensate:
             voltage = self.robot.solenoid.nominal_voltage
-        return np.clip(offset, lower[2:4], upper[2:4]), voltage
+        return tuple(min(max(v, lo), hi) for v, lo, hi in zip(offset, lower[2:4], upper[2:4])), \
+            voltage
 
     @functools.lru_cache(maxsize=64)
     def _ball_offset(self, volts):
         """
-        Return the ball offset (2,) from the nominal position for potentiometer volts.
+        Return the ball offset (2 floats) from the nominal position for potentiometer volts.
 
         If there is no ball, return why instead (eq. 18).
         """
@@ -302,7 +311,7 @@ class Planner:
                                                   *volts)
         except HandlerError as error:
             return str(error)
-        return np.array(centre[:2]) - self._nominal
+        return (centre[0] - self._nominal[0], centre[1] - self._nominal[1])
 
     def _inverter(self, offset, voltage) -> Inverter:
         s = self.settings
@@ -312,7 +321,7 @@ class Planner:
             if len(self._inverters) > 64:
                 self._inverters.clear()
             reduced = self.static_map.reduce(*snapped)
-            if np.any(self.correction_terms):
+            if self._corrected:
                 reduced = reduced.corrected(self.correction_terms)
             inverter = Inverter(reduced, self.robot.ball, self.limits,
                                 reserve=(s.duty_reserve, s.lever_reserve),
@@ -339,7 +348,7 @@ class Planner:
             defects = self._defect_tables.get(key)
             if defects is None and self.robot.ball.in_air:
                 defects = self._defect_tables[key] = AirDefects(reduced, self.robot.ball)
-            if np.any(self.correction_terms):
+            if self._corrected:
                 reduced = reduced.corrected(self.correction_terms)
             inverter = Inverter(reduced, self.robot.ball, self.limits,
                                 reserve=(s.duty_reserve, s.lever_reserve), defects=defects)
@@ -351,13 +360,12 @@ class Planner:
         base = {'target': tuple(float(v) for v in target), 'bounces': int(bounces),
                 'ball_offset': (float(offset[0]), float(offset[1])),
                 'capacitor_voltage': float(voltage)}
-        learned = ' with the learned correction' if np.any(self.correction_terms) else ''
+        learned = ' with the learned correction' if self._corrected else ''
         if solution is None:
             return ShotPlan(OUT_OF_REACH, reason + learned, **base)
-        inputs = np.array([solution.duty_cycle, solution.lever_angle])
-        if not (np.all(np.isfinite(inputs)) and np.all(np.isfinite(solution.ball_state))
-                and np.all(inputs >= self.static_map.lower[:2])
-                and np.all(inputs <= self.static_map.upper[:2])):
+        inputs = (solution.duty_cycle, solution.lever_angle)
+        if not (all(lo <= v <= hi for v, lo, hi in zip(inputs, self._lower, self._upper))
+                and all(map(math.isfinite, solution.ball_state.tolist()))):
             return ShotPlan(OUT_OF_REACH, f'no finite input in U reaches the target{learned}',
                             **base)
         if solution.miss > self.settings.max_predicted_miss:
