@@ -42,18 +42,23 @@ def best_time(function: Callable[[], object], repeats: int) -> float:
 
 
 def per_call_times(function: Callable[[], object], calls: int,
-                   clock: Callable[[], float] = time.perf_counter) -> list[float]:
+                   clock: Callable[[], float] = time.perf_counter,
+                   pause: float = 0.0) -> list[float]:
     """
     Seconds of each of ``calls`` runs of ``function`` on ``clock`` (default: wall clock).
 
     With ``time.process_time`` the CPU time of this process: what the call costs, without the
     time other processes took the core (on a shared machine the wall clock's tail is theirs).
+    ``pause``: seconds to sleep after each call, untimed (a node between two messages: the
+    call then finds the caches cold).
     """
     times = []
     for _ in range(calls):
         start = clock()
         function()
         times.append(clock() - start)
+        if pause:
+            time.sleep(pause)
     return times
 
 

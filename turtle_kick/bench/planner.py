@@ -14,6 +14,8 @@ from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fing
 
 SECTION = 'planner'
 BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
+#: Plans timed with a pause between them, and the pause [s] (the node bench's gap).
+COLD_PLANS, COLD_PAUSE = 200, 0.02
 
 
 def reference_workload() -> float:
@@ -35,9 +37,11 @@ def reference_workload() -> float:
 
 
 def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter,
-                jitter=None) -> np.ndarray:
+                jitter=None, pause: float = 0.0) -> np.ndarray:
     """
     Milliseconds of planning each target fresh on ``clock``, sensors updated before each.
+
+    ``pause``: seconds of sleep between two plans (:func:`~turtle_kick.bench.per_call_times`).
 
     ``jitter``: None (the same readings every time: one reduced map) or a generator that moves
     the ball offset (sd 0.5 mm) and the capacitor voltage (sd 1 V) before each plan, as a real
@@ -62,7 +66,7 @@ def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter,
         planner.plan(next(target), bounces, now)
 
     plan_fresh_target()                                    # builds the cached reduced map
-    return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock)) * 1e3
+    return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock, pause)) * 1e3
 
 
 def _targets(count: int, bounces: int, rng: np.random.Generator) -> np.ndarray:
@@ -102,6 +106,10 @@ def run(quick: bool) -> list[Measurement]:
                              time.process_time)
     moving = _plan_times(planner, volts, targets[: count // 2], 0, time.process_time, rng)
     air_moving = _plan_times(air_planner, volts, air_targets, 0, time.process_time, rng)
+    # As in the node, where targets come tens of milliseconds apart: other work and the idle
+    # core have pushed the planner's code and tables out of the caches by then.
+    cold = _plan_times(planner, volts, targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
+    air_cold = _plan_times(air_planner, volts, air_targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
@@ -117,6 +125,10 @@ def run(quick: bool) -> list[Measurement]:
                moving),
         *_rows('plan with air (ball.yaml), fresh target and moving sensors, CPU time',
                air_moving),
+        *_rows(f'plan, fresh target, {COLD_PAUSE * 1e3:g} ms after the last (cold caches)',
+               cold),
+        *_rows(f'plan with air (ball.yaml), fresh target, {COLD_PAUSE * 1e3:g} ms after the '
+               'last (cold caches)', air_cold),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',
