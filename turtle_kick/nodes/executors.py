@@ -4,9 +4,11 @@ What spins a node: the parameter ``executor`` of every node run by :func:`~.runn
 ``events`` (default): rclpy's EventsExecutor (``rclpy.experimental``, Jazzy 7.1 on). It queues
 the middleware's events and dispatches them in C++, where the SingleThreadedExecutor rebuilds a
 wait set of every subscription, timer, service and event handler in Python for each message:
-with kick_planner's ~25 entities ~0.3 ms a message here (``turtle-kick bench``). It does not
-support guard conditions, so no node uses one. ``single``: the SingleThreadedExecutor, the
-fallback where the EventsExecutor is missing or misbehaves.
+with kick_planner's ~25 entities ~0.3 ms a message here (``turtle-kick bench``). Its limits in
+rclpy 7.1.6, which the nodes keep to: no guard conditions; a subscription callback that takes
+the MessageInfo raises SystemError; its ``spin()`` kept a core busy without taking messages, so
+it is spun, as the runner always did, by ``spin_once`` slices. ``single``: the
+SingleThreadedExecutor, the fallback where the EventsExecutor is missing or misbehaves.
 """
 from __future__ import annotations
 
