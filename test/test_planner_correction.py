@@ -104,3 +104,31 @@ def test_a_non_finite_correction_is_refused_and_the_previous_one_kept(shipped):
     np.testing.assert_array_equal(planner.correction_terms, TERMS)
     plan = planner.plan(TARGETS[0], 0, NOW)
     assert plan.status == OK and np.all(np.isfinite(plan.ball_state))
+
+
+def test_a_new_correction_readies_the_next_plan_and_plans_as_without(shipped):
+    """set_correction builds the corrected map's inverter for the sensors now (off the path)."""
+    prepared = ready_planner(shipped)
+    assert prepared.set_correction(TERMS) == ''
+    assert len(prepared._inverters) == 1               # built by set_correction
+    static_map, robot = shipped
+    unprepared = Planner(static_map, robot)
+    unprepared.set_correction(TERMS)                   # no sensors yet: nothing to build
+    assert not unprepared._inverters
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, OFFSET)
+    unprepared.set_potentiometers(float(volts[0]), float(volts[1]), NOW)
+    for target in TARGETS:
+        first, second = prepared.plan(target, 0, NOW), unprepared.plan(target, 0, NOW)
+        assert first.status == second.status == OK
+        assert (first.duty_cycle, first.lever_angle) == (second.duty_cycle, second.lever_angle)
+    assert len(prepared._inverters) == 1               # the plans used the one built
+
+
+def test_a_correction_below_the_floor_is_taken_and_every_plan_refused(shipped):
+    planner = ready_planner(shipped)
+    sunk = np.zeros((3, 9))
+    sunk[0, 2] = -1.0                                  # the ball would start 1 m under the floor
+    assert planner.set_correction(sunk) == ''
+    plan = planner.plan(TARGETS[0], 0, NOW)
+    assert plan.status == OUT_OF_REACH and 'no valid ball state' in plan.reason, plan.reason
+    assert plan.duty_cycle is None

@@ -149,7 +149,9 @@ class Planner:
 
         ``terms`` (3, 9): :meth:`OnlineCorrection.coefficients
         <turtle_kick.model.map.online_correction.OnlineCorrection.coefficients>`. A non-finite
-        or misshapen one is refused (the previous one stays): returns why, or ''.
+        or misshapen one is refused (the previous one stays): returns why, or ''. A new one
+        rebuilds the corrected map's grid start for the latest sensor values at once (~1 ms),
+        so that the next target's plan finds it ready.
         """
         terms = np.zeros((3, 9)) if terms is None else np.asarray(terms, dtype=float)
         if terms.shape != (3, 9) or not np.all(np.isfinite(terms)):
@@ -159,6 +161,13 @@ class Planner:
             self._corrected = bool(np.any(terms))
             self._inverters.clear()
             self._start_inverters.clear()
+            if self._potentiometers.value is not None:
+                offset, voltage, problem = self._measured_state()
+                try:
+                    if problem is None:
+                        self._inverter(offset, voltage)
+                except ValueError:       # e.g. a map below the floor: the next plan says so
+                    pass
         return ''
 
     # -- planning ------------------------------------------------------------------------------
@@ -276,28 +285,38 @@ class Planner:
             stale = self._stale(reading, name, target, bounces, now)
             if stale is not None:
                 return stale
+        offset, voltage, problem = self._measured_state()
+        if problem is not None:
+            return self._reject(target, bounces, *problem)
+        return offset, voltage
+
+    def _measured_state(self):
+        """
+        Return what the latest potentiometer and capacitor readings say to plan with.
+
+        That is (ball offset, voltage, None), or (None, None, (status, reason)) if they forbid
+        a shot.
+        """
         offset = self._ball_offset(self._potentiometers.value)
         if isinstance(offset, str):
-            return self._reject(target, bounces, NO_BALL, offset)
+            return None, None, (NO_BALL, offset)
         lower, upper = self._lower, self._upper
         for index, name in ((2, 'ball offset x'), (3, 'ball offset y')):
             value = offset[index - 2]
             if not lower[index] - 1e-4 <= value <= upper[index] + 1e-4:
-                return self._reject(target, bounces, OUT_OF_REACH,
-                                    f'{name} {value * 1000:.1f} mm is outside the map')
+                return None, None, (OUT_OF_REACH, f'{name} {value * 1000:.1f} mm is outside '
+                                    'the map')
         voltage = self._voltage.value
         if voltage < lower[4]:
-            return self._reject(target, bounces, CAPACITOR_CHARGING,
-                                f'capacitor voltage {voltage:.1f} V is below the map '
-                                f'{lower[4]:g} V: recharging, not ready yet')
+            return None, None, (CAPACITOR_CHARGING, f'capacitor voltage {voltage:.1f} V is '
+                                f'below the map {lower[4]:g} V: recharging, not ready yet')
         if voltage > upper[4]:
-            return self._reject(target, bounces, OUT_OF_REACH,
-                                f'capacitor voltage {voltage:.1f} V is outside the map '
-                                f'[{lower[4]:g}, {upper[4]:g}] V')
+            return None, None, (OUT_OF_REACH, f'capacitor voltage {voltage:.1f} V is outside '
+                                f'the map [{lower[4]:g}, {upper[4]:g}] V')
         if not self.settings.compensate:
             voltage = self.robot.solenoid.nominal_voltage
-        return tuple(min(max(v, lo), hi) for v, lo, hi in zip(offset, lower[2:4], upper[2:4])), \
-            voltage
+        offset = tuple(min(max(v, lo), hi) for v, lo, hi in zip(offset, lower[2:4], upper[2:4]))
+        return offset, voltage, None
 
     @functools.lru_cache(maxsize=64)
     def _ball_offset(self, volts):

@@ -16,6 +16,8 @@ SECTION = 'planner'
 BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
 #: Plans timed with a pause between them, and the pause [s] (the node bench's gap).
 COLD_PLANS, COLD_PAUSE = 200, 0.02
+#: Learned corrections applied, each followed by a plan.
+CORRECTIONS = 50
 
 
 def reference_workload() -> float:
@@ -69,6 +71,29 @@ def _plan_times(planner, volts, targets, bounces: int, clock=time.perf_counter,
     return np.array(per_call_times(plan_fresh_target, len(targets) - 1, clock, pause)) * 1e3
 
 
+def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Milliseconds (CPU) of applying a new learned correction, and of the plan that follows it.
+
+    As after each learned shot on a robot: a correction of the launch velocity of a few cm/s,
+    then a fresh target. Applying it rebuilds the grid start (after the fire, off the target's
+    path); the plan then finds it ready.
+    """
+    planner.set_potentiometers(float(volts[0]), float(volts[1]), 0.0)
+    applied, planned = [], []
+    for target in targets:
+        terms = np.zeros((3, 9))
+        terms[0, 3:6] = rng.normal(0.0, 0.05, 3)
+        start = time.process_time()
+        planner.set_correction(terms)
+        applied.append(time.process_time() - start)
+        start = time.process_time()
+        planner.plan(target, 0, 0.0)
+        planned.append(time.process_time() - start)
+    planner.set_correction(None)
+    return np.array(applied) * 1e3, np.array(planned) * 1e3
+
+
 def _targets(count: int, bounces: int, rng: np.random.Generator) -> np.ndarray:
     """
     Return ``count`` random targets for plans after ``bounces`` bounces.
@@ -110,6 +135,9 @@ def run(quick: bool) -> list[Measurement]:
     # core have pushed the planner's code and tables out of the caches by then.
     cold = _plan_times(planner, volts, targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
     air_cold = _plan_times(air_planner, volts, air_targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
+    applied, after_correction = _after_corrections(planner, volts, targets[:CORRECTIONS], rng)
+    air_applied, air_after = _after_corrections(air_planner, volts, air_targets[:CORRECTIONS],
+                                                rng)
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
@@ -129,6 +157,12 @@ def run(quick: bool) -> list[Measurement]:
                cold),
         *_rows(f'plan with air (ball.yaml), fresh target, {COLD_PAUSE * 1e3:g} ms after the '
                'last (cold caches)', air_cold),
+        *_rows('applying a new learned correction (after a fire), CPU time', applied),
+        *_rows('plan, fresh target, first after a new learned correction, CPU time',
+               after_correction),
+        *_rows('with air (ball.yaml): applying a new learned correction, CPU time', air_applied),
+        *_rows('plan with air (ball.yaml), fresh target, first after a new learned correction, '
+               'CPU time', air_after),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',
