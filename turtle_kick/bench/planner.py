@@ -80,6 +80,7 @@ def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.nda
     path); the plan then finds it ready.
     """
     planner.set_potentiometers(float(volts[0]), float(volts[1]), 0.0)
+    planner.plan(targets[0], 0, 0.0)                  # builds the air's defect table, once
     applied, planned = [], []
     for target in targets:
         terms = np.zeros((3, 9))
