@@ -72,7 +72,10 @@ def declare(node, params: tuple[Param, ...], tunable=()) -> dict:
             kind = {float: 'a float (with a decimal point)', int: 'an integer',
                     str: 'a string', bool: 'true or false'}[type(param.default)]
             raise NodeConfigError(f'parameter {param.name!r} must be {kind}') from None
-        except InvalidParameterValueException:
+        except InvalidParameterValueException as error:
+            if param.low is None:                # refused by a parameter callback
+                raise NodeConfigError(f'parameter {param.name!r} was refused: '
+                                      f'{str(error).split("Reason: ", 1)[-1]}') from None
             bounds = f'[{param.low:g}, {param.high:g}] {param.unit}'.rstrip()
             raise NodeConfigError(
                 f'parameter {param.name!r} is outside its range {bounds}') from None
