@@ -7,20 +7,29 @@ from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 
 
 class RefusingNode:
-    """A node whose parameter callback refuses every declaration, as a runtime check can."""
+    """A node that refuses every declaration with ``reason``: rclpy's range check or a callback."""
+
+    def __init__(self, reason):
+        self.reason = reason
 
     def declare_parameter(self, name, value, descriptor):
-        raise InvalidParameterValueException(name, value, f'{name}: read-only, restart')
+        raise InvalidParameterValueException(name, value, self.reason.format(name=name))
 
 
-@pytest.mark.parametrize('param, words', [
-    (Param('cooldown', 2.0, 'time after a fire', 's', 0.0, 60.0), 'outside its range [0, 60] s'),
-    (Param('frame_id', 'base_link', 'frame of targets'), 'was refused: frame_id: read-only'),
-])
-def test_a_refused_parameter_is_one_config_error_naming_it(param, words):
+COOLDOWN = Param('cooldown', 2.0, 'time after a fire', 's', 0.0, 60.0)
+FRAME = Param('frame_id', 'base_link', 'frame of targets')
+
+
+@pytest.mark.parametrize('param, reason, words', [
+    (COOLDOWN, 'Parameter {name} out of range. Min: 0.0, Max: 60.0, value: -1.0',
+     "'cooldown' is outside its range [0, 60] s"),
+    (COOLDOWN, '{name}: read-only, restart', "'cooldown' was refused: cooldown: read-only"),
+    (FRAME, '{name}: read-only, restart', "'frame_id' was refused: frame_id: read-only"),
+], ids=['range', 'callback, with a range', 'callback, no range'])
+def test_a_refused_parameter_is_one_config_error_naming_it(param, reason, words):
     with pytest.raises(NodeConfigError) as error:
-        declare(RefusingNode(), (param,))
-    assert param.name in str(error.value) and words in str(error.value), str(error.value)
+        declare(RefusingNode(reason), (param,))
+    assert words in str(error.value), str(error.value)
 
 
 class AcceptingNode:

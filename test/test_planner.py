@@ -145,6 +145,8 @@ def test_direct_route_beats_the_papers_route_after_a_bounce(shipped):
 @pytest.mark.parametrize('target, bounces, status, words', [
     ((np.nan, 0.0, 1.0), 0, INVALID_TARGET, 'finite'),
     ((5.0, 0.0), 0, INVALID_TARGET, '3 coordinates'),
+    ('123', 0, INVALID_TARGET, '3 coordinates'),          # not the target (1, 2, 3)
+    ({5.0, 0.0, 1.0}, 0, INVALID_TARGET, '3 coordinates'),  # a set has no order
     ((5.0, 0.0, 1.0), -1, INVALID_TARGET, 'bounces'),
     ((5.0, 0.0, 1.0), 9, INVALID_TARGET, 'bounces'),
     ((-4.0, 0.0, 1.0), 0, OUT_OF_REACH, 'behind'),

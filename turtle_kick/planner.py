@@ -205,7 +205,7 @@ class Planner:
                                 'the measured lever angle has not settled')
         offset, voltage = self._sensor_state(plan.target, plan.bounces, now)
         lever = self._lever.value
-        low, high = self.static_map.lower[1], self.static_map.upper[1]
+        low, high = self._lower[1], self._upper[1]
         if not low <= lever <= high:
             return self._reject(plan.target, plan.bounces, OUT_OF_REACH,
                                 f'measured lever angle {lever:.3f} rad is outside the map '
@@ -246,8 +246,10 @@ class Planner:
     def _check_target(self, target, bounces):
         """Return the target as 3 floats, or a rejection (in floats: on every plan's path)."""
         try:
+            if type(target) not in (tuple, list):    # arrays, nested, or not a sequence
+                raise TypeError
             values = tuple(map(float, target))
-        except (TypeError, ValueError):             # e.g. nested: (1, 3)
+        except (TypeError, ValueError):
             try:
                 values = tuple(np.asarray(target, dtype=float).ravel().tolist())
             except (TypeError, ValueError):
@@ -352,7 +354,7 @@ class Planner:
         """
         Return the inverter whose grid start the reduced maps near (offset, voltage) share.
 
-        Its grid follows the learned correction (a new correction rebuilds it, ~0.6 ms); its
+        Its grid follows the learned correction (a new correction rebuilds it, ~1 ms); its
         air defect table, the costly part (~25 ms), is the uncorrected map's and is kept.
         """
         s = self.settings

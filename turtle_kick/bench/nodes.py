@@ -33,8 +33,10 @@ SECTION = 'nodes'
 NAMESPACE = '/bench'
 #: A measured lever angle [rad] no planned shot commands (the map's lever box is [-0.4, 0.5]).
 FAR_LEVER = 1.05
-#: Time [s] between targets (50 Hz, faster than any behaviour engine sends them): each target
-#: finds the planner done with the path and markers of the one before.
+#: Time [s] before each round trip, so that each target finds the planner done with the path
+#: and markers of the one before. With the two echoes in between, the paper's ball gets a target
+#: every ~60 ms; the air phase sends targets only, every ~20 ms (50 Hz, faster than any
+#: behaviour engine sends them).
 GAP = 0.02
 #: The executors of the echo: the nodes' own first (the ratio's reference), then rclpy.spin's.
 ECHO_EXECUTORS = ('events', 'single')
@@ -134,7 +136,7 @@ def run(quick: bool) -> list[Measurement]:
 
         spin_until(lambda: target_publisher.get_subscription_count() > 0, 30.0)
         for ping in pings.values():
-            spin_until(lambda: ping.get_subscription_count() > 0, 30.0)
+            spin_until(lambda ping=ping: ping.get_subscription_count() > 0, 30.0)
         spin_until(lambda: node.count_subscribers(topics.LEVER_ANGLE) > 0, 30.0)
         end = time.monotonic() + 1.0                       # sensors flowing, planner warm
         spin_until(lambda: time.monotonic() > end, 5.0)
@@ -176,10 +178,10 @@ def run(quick: bool) -> list[Measurement]:
                     statistics.median(times), 'ms', 2.0),
         Measurement(SECTION, f'target -> lever-angle command latency, p99 of {count}',
                     float(np.percentile(times, 99)), 'ms', 5.0),
-        Measurement(SECTION, f'bare rclpy Float64 echo round trip, median of {count}',
-                    statistics.median(echo_times), 'ms'),
-        Measurement(SECTION, f'bare rclpy Float64 echo round trip, p99 of {count}',
-                    float(np.percentile(echo_times, 99)), 'ms'),
+        Measurement(SECTION, 'bare rclpy Float64 echo round trip (EventsExecutor), median of '
+                    f'{count}', statistics.median(echo_times), 'ms'),
+        Measurement(SECTION, 'bare rclpy Float64 echo round trip (EventsExecutor), p99 of '
+                    f'{count}', float(np.percentile(echo_times, 99)), 'ms'),
         Measurement(SECTION, 'the same echo spun by the SingleThreadedExecutor, '
                     f'median of {count}', statistics.median(single_times), 'ms'),
         Measurement(SECTION, 'the same echo spun by the SingleThreadedExecutor, '

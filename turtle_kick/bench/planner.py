@@ -14,7 +14,8 @@ from turtle_kick.static_map_file import load_checked_map, load_map_box, map_fing
 
 SECTION = 'planner'
 BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
-#: Plans timed with a pause between them, and the pause [s] (the node bench's gap).
+#: Plans timed with a pause between them, and the pause [s]: the node bench's shortest gap
+#: between targets (its air phase's).
 COLD_PLANS, COLD_PAUSE = 200, 0.02
 #: Learned corrections applied, each followed by a plan.
 CORRECTIONS = 50
@@ -77,7 +78,8 @@ def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.nda
 
     As after each learned shot on a robot: a correction of the launch velocity of a few cm/s,
     then a fresh target. Applying it rebuilds the grid start (after the fire, off the target's
-    path); the plan then finds it ready.
+    path); the plan then finds it ready. The sensors stay as they were: on a robot they have
+    moved by then, and the plan also builds its fine reduced map (the moving-sensors rows).
     """
     planner.set_potentiometers(float(volts[0]), float(volts[1]), 0.0)
     planner.plan(targets[0], 0, 0.0)                  # builds the air's defect table, once

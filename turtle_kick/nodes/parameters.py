@@ -43,6 +43,8 @@ class Param:
         descriptor = ParameterDescriptor(name=self.name,
                                          description=self.description + unit + access,
                                          read_only=not tunable)
+        if self.choices:
+            descriptor.additional_constraints = f'one of: {", ".join(self.choices)}'
         if self.low is None:
             return descriptor
         if isinstance(self.default, int) and not isinstance(self.default, bool):
@@ -73,9 +75,9 @@ def declare(node, params: tuple[Param, ...], tunable=()) -> dict:
                     str: 'a string', bool: 'true or false'}[type(param.default)]
             raise NodeConfigError(f'parameter {param.name!r} must be {kind}') from None
         except InvalidParameterValueException as error:
-            if param.low is None:                # refused by a parameter callback
-                raise NodeConfigError(f'parameter {param.name!r} was refused: '
-                                      f'{str(error).split("Reason: ", 1)[-1]}') from None
+            reason = str(error).split('Reason: ', 1)[-1]
+            if param.low is None or 'range' not in reason:     # refused by a callback
+                raise NodeConfigError(f'parameter {param.name!r} was refused: {reason}') from None
             bounds = f'[{param.low:g}, {param.high:g}] {param.unit}'.rstrip()
             raise NodeConfigError(
                 f'parameter {param.name!r} is outside its range {bounds}') from None

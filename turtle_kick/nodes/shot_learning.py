@@ -160,8 +160,8 @@ class ShotLearning:
         track = [o for o in self.observations if shot.time <= o[0] < until]
         times = [o[0] for o in track]
         positions = [o[1:] for o in track]
-        self.in_flight += 1
         self.worker.submit(self._measure, shot, times, positions)
+        self.in_flight += 1          # counted and uncounted in the executor's thread only
         self.collect.reset()
 
     def _measure(self, shot, times, positions) -> None:
