@@ -162,13 +162,16 @@ class Planner:
             self._inverters.clear()
             self._start_inverters.clear()
             if self._potentiometers.value is not None:
-                offset, voltage, problem = self._measured_state()
-                try:
-                    if problem is None:
-                        self._inverter(offset, voltage)
-                except ValueError:       # e.g. a map below the floor: the next plan says so
-                    pass
+                self._prepare(*self._measured_state())
         return ''
+
+    def _prepare(self, offset, voltage, problem) -> None:
+        """Build the inverter of a measured state now, if the sensors allow a shot at all."""
+        if problem is None:
+            try:
+                self._inverter(offset, voltage)
+            except ValueError:           # e.g. a map below the floor: the next plan says so
+                pass
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, target, bounces: int, now: float) -> ShotPlan:
@@ -245,15 +248,7 @@ class Planner:
 
     def _check_target(self, target, bounces):
         """Return the target as 3 floats, or a rejection (in floats: on every plan's path)."""
-        try:
-            if type(target) not in (tuple, list):    # arrays, nested, or not a sequence
-                raise TypeError
-            values = tuple(map(float, target))
-        except (TypeError, ValueError):
-            try:
-                values = tuple(np.asarray(target, dtype=float).ravel().tolist())
-            except (TypeError, ValueError):
-                values = ()
+        values = _coordinates(target)
         if len(values) != 3:
             return self._reject((np.nan,) * 3, bounces, INVALID_TARGET,
                                 'a target has 3 coordinates')
@@ -398,6 +393,25 @@ class Planner:
                         aim_yaw=solution.aim_yaw, ball_state=solution.ball_state,
                         time_of_arrival=solution.time_of_arrival,
                         predicted_miss=solution.miss, on_bound=solution.on_bound, **base)
+
+
+def _coordinates(target) -> tuple[float, ...]:
+    """
+    Return the numbers of ``target`` as floats, () if it is not numbers.
+
+    A flat tuple or list (the node's and the command line's) in floats; anything else, arrays
+    and nested sequences, flattened by numpy. Other iterables (a string, a set) are not
+    coordinates.
+    """
+    if type(target) in (tuple, list):
+        try:
+            return tuple(map(float, target))
+        except (TypeError, ValueError):      # nested, or not numbers: numpy decides
+            pass
+    try:
+        return tuple(np.asarray(target, dtype=float).ravel().tolist())
+    except (TypeError, ValueError):
+        return ()
 
 
 def _snap(offset, voltage: float, offset_step: float, voltage_step: float):
