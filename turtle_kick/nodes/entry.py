@@ -3,32 +3,30 @@ Console-script entry points of the node executables, safe against an early Ctrl-
 
 The node modules import rclpy, numpy and scipy, which takes a while; a SIGINT or SIGTERM in
 that time must end the process with one line and exit code 0, like a stop once the node runs
-(:mod:`turtle_kick.nodes.runner`), not with an import traceback (an extension module may turn
-the KeyboardInterrupt into an ImportError, a class body being made into a RuntimeError: after a
-signal, any error of the import is a stop). This module imports only the standard library
-before it takes over both signals.
+(:mod:`turtle_kick.nodes.runner`), not with an import traceback. The signal only notes itself
+(``signalled``): an exception raised into the import would land in whatever it is doing (an
+extension module turned it into an ImportError, a class body into a RuntimeError, an import
+lock's callback dropped it and left the lock taken). The import finishes, then the process
+stops. This module imports only the standard library before it takes over both signals.
 """
 import importlib
 import signal
 import sys
 
 
-_signalled = []
+#: The stop signals received before the node's runner took them over.
+signalled = []
 
 
-def _interrupt(signum, frame):
-    _signalled.append(signum)
-    raise KeyboardInterrupt
+def _note(signum, frame):
+    signalled.append(signum)
 
 
 def _run(name: str) -> int:
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        main = importlib.import_module(f'turtle_kick.nodes.{name}').main
-    except (KeyboardInterrupt, Exception):
-        if not _signalled:          # a real error of the import, not one a stop signal caused
-            raise
+    signal.signal(signal.SIGINT, _note)
+    signal.signal(signal.SIGTERM, _note)
+    main = importlib.import_module(f'turtle_kick.nodes.{name}').main
+    if signalled:
         sys.stderr.write(f'{name}: stopped while starting\n')
         return 0
     return main()

@@ -15,6 +15,11 @@ from __future__ import annotations
 from rclpy.executors import SingleThreadedExecutor
 from turtle_kick.nodes.parameters import Param
 
+try:        # imported with the node, not after it: no import once a node stands
+    from rclpy.experimental import EventsExecutor
+except ImportError:
+    EventsExecutor = None
+
 PARAMETER = Param('executor', 'events', "what spins the node: 'events' (rclpy's "
                   "EventsExecutor, the fastest), or 'single' (its SingleThreadedExecutor)",
                   choices=('events', 'single'))
@@ -23,11 +28,7 @@ PARAMETER = Param('executor', 'events', "what spins the node: 'events' (rclpy's 
 def make_executor(kind: str, logger):
     """Return an executor of ``kind`` (one of ``PARAMETER.choices``) for the global context."""
     if kind == 'events':
-        try:
-            from rclpy.experimental import EventsExecutor
-        except ImportError:
-            logger.warn('this rclpy has no EventsExecutor: spinning with the '
-                        'SingleThreadedExecutor')
-        else:
+        if EventsExecutor is not None:
             return EventsExecutor()
+        logger.warn('this rclpy has no EventsExecutor: spinning with the SingleThreadedExecutor')
     return SingleThreadedExecutor()

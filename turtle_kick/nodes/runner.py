@@ -7,11 +7,15 @@ parameter or file that keeps the node from starting. Either way one line, no tra
 
 rclpy's own signal handler is not installed: it shuts the context down at once, so a node could
 neither say that a pending shot is cancelled nor finish constructing without an RCLError. Instead
-SIGINT and SIGTERM raise KeyboardInterrupt while the node is starting; once it spins they only set
-a flag (an exception raised inside rclpy's C++ code can abort the process), which the executor
-loop, spinning in slices of 0.1 s, sees; then the node's ``on_stop()`` (if it has one) runs while
-the context is still up. Unknown parameters and misspelled node selectors are warned about once the
-node is up (:mod:`turtle_kick.nodes.params_files`).
+SIGINT and SIGTERM only set a flag, at any moment: an exception raised from a signal handler can
+land anywhere, in rclpy's C++ code (which can abort the process) or in the import machinery's
+lock callbacks (where Python drops it, and an import lock can stay taken: the process hung).
+The start looks at the flag after rclpy's init and after constructing the node (a stop then
+comes within the ~1 s a start takes), the executor loop, spinning in slices of 0.1 s, on each
+slice; then the node's ``on_stop()`` (if it has one) runs while the context is still up. A
+signal while the node's modules were imported counts too (:mod:`turtle_kick.nodes.entry`).
+Unknown parameters and misspelled node selectors are warned about once the node is up
+(:mod:`turtle_kick.nodes.params_files`).
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from turtle_kick.config import ConfigError
 from turtle_kick.model.map.static_map import StaticMapError
+from turtle_kick.nodes import entry
 from turtle_kick.nodes.executors import make_executor, PARAMETER as EXECUTOR
 from turtle_kick.nodes.parameters import NodeConfigError
 from turtle_kick.nodes.params_files import startup_warnings
@@ -36,17 +41,15 @@ SPIN_SLICE = 0.1   # s: the longest a stop signal waits to be seen
 
 
 class _StopSignal:
-    """The handler of SIGINT and SIGTERM: KeyboardInterrupt while starting, a flag after."""
+    """The handler of SIGINT and SIGTERM: it sets ``requested``."""
 
     def __init__(self):
-        self.requested = self.spinning = False
+        self.requested = bool(entry.signalled)
         signal.signal(signal.SIGINT, self)
         signal.signal(signal.SIGTERM, self)
 
     def __call__(self, signum, frame):
         self.requested = True
-        if not self.spinning:
-            raise KeyboardInterrupt
 
 
 def _ros_error(error: Exception) -> str:
@@ -74,20 +77,20 @@ def run_node(node_class, name: str, params, args: list[str] | None = None) -> in
         except rclpy_implementation.RCLError as error:
             sys.stderr.write(f'{name}: cannot start: {_ros_error(error)}\n')
             return 2
+        if stop.requested:
+            logger.info('stopped while starting')
+            return 0
         node = node_class()
         for line in startup_warnings(args, name, [param.name for param in params]):
             node.get_logger().warn(line)
         executor = make_executor(node.get_parameter(EXECUTOR.name).value, node.get_logger())
         executor.add_node(node)
-        stop.spinning = True
         while rclpy.ok() and not stop.requested:
             executor.spin_once(timeout_sec=SPIN_SLICE)
         if stop.requested and hasattr(node, 'on_stop'):
             node.on_stop()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        if node is None:
-            logger.info('stopped while starting')
-        elif hasattr(node, 'on_stop'):
+    except ExternalShutdownException:
+        if hasattr(node, 'on_stop'):
             node.on_stop()
     except (NodeConfigError, ConfigError, StaticMapError) as error:
         logger.fatal(f'cannot start: {error}')
