@@ -104,3 +104,12 @@ def test_model_imports_only_numpy_scipy_and_itself():
             if not allowed:
                 findings.append(f'{where(path, line)}: imports {target}')
     assert not findings, 'model/ imports beyond numpy and scipy:\n' + '\n'.join(findings)
+
+
+def test_plotting_only_in_analysis_and_above():
+    """Plots (matplotlib) are drawn by the analysis layer and the ones above it, never below."""
+    findings = [f'{where(path, line)}: imports {target}'
+                for path in modules()
+                if path.parent != PACKAGE and layer(module_name(path)) < LAYERS['analysis']
+                for line, target in imports(path) if target.split('.')[0] == 'matplotlib']
+    assert not findings, 'plots below the analysis layer:\n' + '\n'.join(findings)

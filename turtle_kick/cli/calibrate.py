@@ -11,6 +11,7 @@ import tempfile
 
 import numpy as np
 from tqdm import tqdm
+from turtle_kick.analysis.calibration_plot import velocity_figure
 from turtle_kick.app import calibration
 from turtle_kick.cli.camera_flags import add_camera_flags, noise_arguments
 from turtle_kick.cli.common import (
@@ -195,7 +196,7 @@ def _calibrate(args, base, robot, noise: dict, stage: Path) -> dict:
         for name, text in files.items():
             (stage / name).write_text(text)
         table = calibration.velocity_table(base, corrected, shots)
-        calibration.velocity_figure(table, held_out, stage / PLOT_OUTPUT)
+        velocity_figure(table, held_out, stage / PLOT_OUTPUT)
         result['outputs'] = [str(args.output / name)
                              for name in (*files, PLOT_OUTPUT, REPORT_OUTPUT)]
         (stage / REPORT_OUTPUT).write_text(json.dumps(to_jsonable(result), indent=1))
