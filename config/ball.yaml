@@ -1,4 +1,4 @@
-# Free-ball model parameters (paper section II and issue 10). Each entry: value, unit, inclusive
+# Free-ball model parameters (paper section II; the air and turf: doc/air.md). Each entry: value, unit, inclusive
 # range, source. This file is the shipped default: a size-5 ball in real air on FIFA-standard
 # artificial turf, because that is where an MSL robot plays. config/ball_paper.yaml is the paper's
 # model (no air, the concrete floor on which Table II was measured, grip bounces, endless roll);
