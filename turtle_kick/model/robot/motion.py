@@ -1,0 +1,111 @@
+"""
+The robot's own planar motion, and what it adds to the ball it kicks (issue 21).
+
+Frames (REP 103/105): ``base_link`` is the robot, x forward, y left, z up, its origin the
+robot's centre on the floor; ``odom`` is world-fixed with z up, its floor the field. A pose is
+(x, y, yaw) of ``base_link`` in ``odom``; a twist (v_x, v_y, omega) is the robot's velocity in
+``base_link`` and its yaw rate, as nav_msgs/Odometry carries them. Both are (..., 3) arrays that
+broadcast together; heights are the same in both frames (the robot drives on the floor).
+
+* :func:`predict_pose` - the pose after dt under a constant twist, integrated exactly: the arc
+  of radius |v|/omega, continuous into the straight line as omega -> 0.
+* :func:`launch_state` - the ball's initial state in the world frame from the kick's in the
+  robot frame: the robot carries the ball with its own velocity and turns it with its yaw
+  rate (rigid-body kinematics of the ball at the moment it leaves the handler).
+* :func:`to_robot_frame` / :func:`to_world_frame` - points between the two frames, and
+  :func:`relative_pose` - one pose in the base_link of another (exactly zero when they agree,
+  so that a robot at rest sees its target exactly where it was given).
+"""
+from __future__ import annotations
+
+import numpy as np
+from turtle_kick.model.map.inversion import rotate
+
+
+def _rotated_xy(x, y, yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    return c * x - s * y, s * x + c * y
+
+
+def predict_pose(pose, twist, dt) -> np.ndarray:
+    """
+    Return the pose (..., 3) after ``dt`` [s] of a constant ``twist`` from ``pose``.
+
+    With theta = omega dt, the displacement in the starting base_link is the integral of
+    R(omega s) v over [0, dt] = dt [[S, -C], [C, S]] v, S = sin(theta)/theta,
+    C = (1 - cos theta)/theta = (theta/2) (sin(theta/2)/(theta/2))^2: both without a branch,
+    S -> 1 and C -> theta/2 as omega -> 0 (the straight line dt v). The yaw is not wrapped.
+    """
+    pose, twist = np.asarray(pose, dtype=float), np.asarray(twist, dtype=float)
+    dt = np.asarray(dt, dtype=float)
+    theta = twist[..., 2] * dt
+    s = np.sinc(theta / np.pi)
+    c = 0.5 * theta * np.sinc(theta / (2 * np.pi)) ** 2
+    vx, vy = twist[..., 0], twist[..., 1]
+    dx, dy = _rotated_xy(dt * (s * vx - c * vy), dt * (c * vx + s * vy), pose[..., 2])
+    return np.stack(np.broadcast_arrays(pose[..., 0] + dx, pose[..., 1] + dy,
+                                        pose[..., 2] + theta), -1)
+
+
+def world_velocity(pose, twist) -> np.ndarray:
+    """Return the robot's linear velocity (..., 2) in the world from a twist in base_link."""
+    pose, twist = np.asarray(pose, dtype=float), np.asarray(twist, dtype=float)
+    return np.stack(_rotated_xy(twist[..., 0], twist[..., 1], pose[..., 2]), -1)
+
+
+def launch_state(kick_state, pose, velocity, yaw_rate) -> np.ndarray:
+    """
+    Return the ball's initial state (..., 9) in the world from the kick's in the robot frame.
+
+    ``kick_state`` (..., 9): q0 in base_link at the fire (the static map's or the kicker's,
+    relative to the robot); ``pose`` (..., 3) that base_link in the world; ``velocity``
+    (..., 2) the robot's linear velocity in the world; ``yaw_rate`` (...) omega. With r the
+    ball's position from the robot centre and R = R(yaw):
+
+        p = p_robot + R r,   v = R v_kick + v_robot + omega z x (R r),   w = R w_kick + omega z
+
+    (omega z x R r = R (omega z x r): the cross product with z commutes with the turn).
+    """
+    q = np.array(kick_state, dtype=float)
+    pose, velocity = np.asarray(pose, dtype=float), np.asarray(velocity, dtype=float)
+    omega = np.asarray(yaw_rate, dtype=float)
+    q, pose, velocity, omega = _broadcast(q, pose, velocity, omega)
+    q[..., 3] -= omega * q[..., 1]
+    q[..., 4] += omega * q[..., 0]
+    q[..., 8] += omega
+    q = rotate(q, pose[..., 2, None])
+    q[..., 0] += pose[..., 0]
+    q[..., 1] += pose[..., 1]
+    q[..., 3] += velocity[..., 0]
+    q[..., 4] += velocity[..., 1]
+    return q
+
+
+def _broadcast(q, pose, velocity, omega):
+    """Return the four inputs broadcast to one batch shape, q a writable copy."""
+    shape = np.broadcast_shapes(q.shape[:-1], pose.shape[:-1], velocity.shape[:-1], omega.shape)
+    return (np.array(np.broadcast_to(q, shape + (9,))), np.broadcast_to(pose, shape + (3,)),
+            np.broadcast_to(velocity, shape + (2,)), np.broadcast_to(omega, shape))
+
+
+def to_robot_frame(points, pose) -> np.ndarray:
+    """Return world points (..., 3) in the base_link of ``pose`` (..., 3): R^T (p - p_robot)."""
+    points, pose = np.asarray(points, dtype=float), np.asarray(pose, dtype=float)
+    x, y = _rotated_xy(points[..., 0] - pose[..., 0], points[..., 1] - pose[..., 1],
+                       -pose[..., 2])
+    return np.stack(np.broadcast_arrays(x, y, points[..., 2]), -1)
+
+
+def relative_pose(reference, pose) -> np.ndarray:
+    """Return ``pose`` (..., 3) in the base_link of ``reference`` (..., 3): zero if they agree."""
+    reference, pose = np.asarray(reference, dtype=float), np.asarray(pose, dtype=float)
+    x, y = _rotated_xy(pose[..., 0] - reference[..., 0], pose[..., 1] - reference[..., 1],
+                       -reference[..., 2])
+    return np.stack(np.broadcast_arrays(x, y, pose[..., 2] - reference[..., 2]), -1)
+
+
+def to_world_frame(points, pose) -> np.ndarray:
+    """Return points (..., 3) in the base_link of ``pose`` in the world: p_robot + R p."""
+    points, pose = np.asarray(points, dtype=float), np.asarray(pose, dtype=float)
+    x, y = _rotated_xy(points[..., 0], points[..., 1], pose[..., 2])
+    return np.stack(np.broadcast_arrays(x + pose[..., 0], y + pose[..., 1], points[..., 2]), -1)
