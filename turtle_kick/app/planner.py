@@ -215,13 +215,34 @@ class Planner:
                                 f'[{low:g}, {high:g}]')
         if not self.settings.compensate:
             return plan
-        reason = 'no duty cycle reaches the target at the measured lever angle'
+        return self._solve_duty(plan.target, plan.bounces, lever, plan.duty_cycle, offset,
+                                voltage, 'the measured lever angle')
+
+    def plan_at_lever(self, target, bounces: int, lever_angle: float, duty_cycle: float,
+                      now: float) -> ShotPlan:
+        """
+        Step 1 for a lever angle given: the duty cycle (Newton from ``duty_cycle``) and yaw.
+
+        The shot from a moving robot (:mod:`turtle_kick.app.moving_shot`) holds the lever where
+        the standing rule's free variable would jump between two arcs.
+        """
+        checked = self._check_target(target, bounces)
+        if isinstance(checked, ShotPlan):
+            return checked
+        state = self._sensor_state(checked, bounces, now)
+        if isinstance(state, ShotPlan):
+            return state
+        return self._solve_duty(checked, bounces, lever_angle, duty_cycle, *state,
+                                f'lever angle {lever_angle:.3f} rad')
+
+    def _solve_duty(self, target, bounces, lever, duty, offset, voltage, which) -> ShotPlan:
+        reason = f'no duty cycle reaches the target at {which}'
         try:
             solution = self._inverter(offset, voltage).solve_duty(
-                lever, np.array(plan.target), plan.bounces, plan.duty_cycle)
+                lever, np.array(target), bounces, duty)
         except ValueError as error:
             solution, reason = None, f'the map gives no valid ball state: {error}'
-        return self._answer(plan.target, plan.bounces, solution, reason, offset, voltage)
+        return self._answer(target, bounces, solution, reason, offset, voltage)
 
     def sensor_problem(self, target, bounces: int, now: float) -> ShotPlan | None:
         """

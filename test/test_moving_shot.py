@@ -1,0 +1,302 @@
+"""
+Shooting on the move (app/moving_shot.py, issue 21): the guards, the limits and the accuracy.
+
+The accuracy check is a consistency check, world = model: the world fires the planner's commands
+through the full interaction model (:func:`~turtle_kick.model.robot.kicker.kick`, kicker_sim's
+chain), adds the robot's motion to the ball's launch
+(:func:`~turtle_kick.model.robot.motion.launch_state`) and flies the ball with the ball model
+the planner's map was built for (airless, and in air); only the kicker differs from the map.
+"""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from turtle_kick.app.moving_shot import BASE_LINK, MotionSettings, MovingPlanner, ODOM
+from turtle_kick.app.planner import INVALID_TARGET, OK, OUT_OF_REACH, Planner, STALE_SENSORS
+from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.ball.geometry import closest_approach, plane_crossing
+from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.robot.motion import launch_state, predict_pose, to_robot_frame, \
+    world_velocity
+
+PAPER_TARGETS = [(d, 0.0, h) for d in (3.5, 4.5, 5.5, 6.5) for h in (0.551, 1.008, 1.510)]
+#: One-bounce targets (demo/experiment.py's and test_planner's).
+BOUNCE_TARGETS = [(5.0, 0.0, 0.4), (5.0, 0.0, 0.5), (6.0, 0.0, 0.4), (6.0, 0.0, 0.5),
+                  (6.5, 0.3, 0.5)]
+#: Twists (v_x, v_y in base_link [m/s], omega [rad/s]): straight 1-3 m/s forward, sideways
+#: and diagonal, turning on the spot and on arcs at up to 2 rad/s.
+MOTIONS = {'forward 1 m/s': (1.0, 0.0, 0.0), 'forward 3 m/s': (3.0, 0.0, 0.0),
+           'sideways 3 m/s': (0.0, 3.0, 0.0), 'diagonal 3 m/s': (2.12, -2.12, 0.0),
+           'turning 2 rad/s': (0.0, 0.0, 2.0), 'arc 2 m/s, -2 rad/s': (2.0, 0.0, -2.0),
+           'diagonal 3 m/s, 2 rad/s': (2.12, 2.12, 2.0)}
+OFFSET = (0.01, 0.0)
+FIRE_DELAY = 0.2      # s: the plan's expected time to the fire
+LATE = 0.05           # s: the fire comes this much later than expected (straight shots)
+
+
+@pytest.fixture(scope='module')
+def airless():
+    """Load the shipped map with the paper's ball (no air, concrete)."""
+    return load_checked_map(ball_file='ball_paper.yaml')
+
+
+@pytest.fixture(scope='module')
+def in_air():
+    """Load the shipped map with the shipped ball: real air on FIFA turf."""
+    return load_checked_map()
+
+
+def moving_planner(shipped, compensate=True, **settings):
+    static_map, robot = shipped
+    planner = Planner(static_map, robot)
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, OFFSET)
+    planner.set_potentiometers(float(volts[0]), float(volts[1]), 0.0)
+    return MovingPlanner(planner, MotionSettings(fire_delay=FIRE_DELAY,
+                                                 compensate_motion=compensate, **settings))
+
+
+def set_sensors(planner, now, lever):
+    """Fresh potentiometers at ``now`` and a lever settled at ``lever``."""
+    volts = potentiometers_from_offset(planner.robot.handler, planner.robot.ball.radius, OFFSET)
+    planner.set_potentiometers(float(volts[0]), float(volts[1]), now)
+    for stamp in np.linspace(now - 0.1, now, 11):
+        planner.set_lever_angle(lever, stamp)
+
+
+def world_miss(robot, fired, pose, twist, target_world):
+    """
+    Fire ``fired`` from the robot at ``pose`` (world) moving with ``twist``; the world's miss.
+
+    As kicker_sim: the kicker's q0 at the true lever angle, the robot turned by the aim yaw
+    (its world velocity unchanged), the ball launched from the moving robot and flown; the
+    miss is the distance from the target where the ball crosses the vertical plate through
+    it, facing the robot at the fire.
+    """
+    shot = kick(robot, fired.duty_cycle, fired.lever_angle, *OFFSET)
+    aimed = np.asarray(pose, dtype=float) + [0.0, 0.0, fired.aim_yaw]
+    q0 = launch_state(shot.ball_state, aimed, world_velocity(pose, twist), twist[2])
+    target = np.asarray(target_world, dtype=float)
+    normal = np.array([target[0] - pose[0], target[1] - pose[1], 0.0])
+    _, state = plane_crossing(ball_path(q0, robot.ball), target, normal)
+    return float(np.linalg.norm(state[:3] - target))
+
+
+def closed_loop(shipped, target, bounces, twist, compensate=True, late=LATE):
+    """
+    Plan at t = 0 for a base_link target from a robot at the origin, fire at the delay + late.
+
+    Returns (miss [m] or None, the refined MovingPlan).
+    """
+    moving = moving_planner(shipped, compensate)
+    twist = np.asarray(twist, dtype=float)
+    moving.set_odometry(np.zeros(3), twist, 0.0)
+    plan = moving.plan(target, bounces, 0.0)
+    if not plan.reachable:
+        return None, plan
+    fire = FIRE_DELAY + late
+    pose = predict_pose(np.zeros(3), twist, fire)
+    set_sensors(moving.planner, fire, plan.shot.lever_angle)
+    # The last odometry, 10 ms old.
+    moving.set_odometry(predict_pose(np.zeros(3), twist, fire - 0.01), twist, fire - 0.01)
+    fired = moving.refine(plan, fire)
+    if not fired.reachable:
+        return None, fired
+    return world_miss(shipped[1], fired.shot, pose, twist, target), fired
+
+
+# -- the limits ----------------------------------------------------------------------------------
+def assert_same_plan(ours, theirs):
+    assert ours.status == theirs.status == OK, (ours.reason, theirs.reason)
+    for name in ('lever_angle', 'duty_cycle', 'aim_yaw', 'time_of_arrival'):
+        np.testing.assert_allclose(getattr(ours, name), getattr(theirs, name), rtol=0,
+                                   atol=1e-12, err_msg=name)
+    np.testing.assert_allclose(ours.ball_state, theirs.ball_state, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('target, bounces', [(t, 0) for t in PAPER_TARGETS[::3]]
+                         + [((5.0, 0.0, 0.4), 1)])
+@pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (3.0, -2.0, 1.0)])
+def test_a_robot_at_rest_gives_exactly_the_standing_plan(airless, target, bounces, pose):
+    moving, standing = moving_planner(airless), moving_planner(airless).planner
+    moving.set_odometry(pose, (0.0, 0.0, 0.0), 0.0)
+    ours, theirs = moving.plan(target, bounces, 0.0), standing.plan(target, bounces, 0.0)
+    assert_same_plan(ours.shot, theirs)
+    np.testing.assert_array_equal(ours.launch_state, ours.shot.ball_state)   # nothing added
+    for planner in (moving.planner, standing):
+        set_sensors(planner, 0.1, theirs.lever_angle + 0.01)    # re-solved for another lever
+    moving.set_odometry(pose, (0.0, 0.0, 0.0), 0.05)
+    fired, standing_fired = moving.refine(ours, 0.1), standing.refine(theirs, 0.1)
+    assert_same_plan(fired.shot, standing_fired)
+    assert fired.shot.duty_cycle != ours.shot.duty_cycle
+
+
+def test_a_world_target_at_rest_is_the_standing_plan_of_that_point(airless):
+    moving, standing = moving_planner(airless), moving_planner(airless).planner
+    pose = np.array([1.0, 2.0, 0.5])
+    moving.set_odometry(pose, np.zeros(3), 0.0)
+    world = np.array([4.0, 6.0, 1.0])
+    ours = moving.plan(world, 0, 0.0, frame=ODOM).shot
+    theirs = standing.plan(to_robot_frame(world, pose), 0, 0.0)
+    assert ours.status == OK
+    np.testing.assert_array_equal(ours.ball_state, theirs.ball_state)
+
+
+def test_a_robot_that_stops_halfway_behaves_as_a_standing_one(airless):
+    """Planned at 2 m/s, 1 rad/s; by the fire it has stopped: the fire is the standing one's."""
+    moving = moving_planner(airless)
+    twist = np.array([2.0, 0.0, 1.0])
+    moving.set_odometry(np.zeros(3), twist, 0.0)
+    target = (5.5, 0.0, 1.008)
+    plan = moving.plan(target, 0, 0.0)
+    assert plan.reachable and plan.launch_state[3] > plan.shot.ball_state[3] + 1.9
+    stop = predict_pose(np.zeros(3), twist, 0.1)                # where it stopped
+    set_sensors(moving.planner, FIRE_DELAY, plan.shot.lever_angle)
+    moving.set_odometry(stop, np.zeros(3), FIRE_DELAY - 0.01)
+    fired = moving.refine(plan, FIRE_DELAY)
+    assert fired.reachable, fired.reason
+    # The standing planner's second step, for the target where the stopped robot sees it.
+    local = tuple(to_robot_frame(target, stop).tolist())
+    standing = moving.planner.refine(replace(plan.shot, target=local), FIRE_DELAY)
+    np.testing.assert_array_equal(fired.launch_state, fired.shot.ball_state)  # nothing added
+    np.testing.assert_allclose(fired.shot.target, local, atol=1e-12)
+    np.testing.assert_allclose(fired.shot.duty_cycle, standing.duty_cycle, atol=2e-4)
+    np.testing.assert_allclose(fired.shot.aim_yaw, standing.aim_yaw, atol=1e-4)
+    assert world_miss(airless[1], fired.shot, stop, np.zeros(3), target) < 0.01
+
+
+def test_a_world_target_is_hit_from_a_moving_robot(airless):
+    moving = moving_planner(airless)
+    pose, twist = np.array([-1.0, 2.0, -0.4]), np.array([1.5, 1.0, 0.8])
+    moving.set_odometry(pose, twist, 0.0)
+    world = (3.5, 0.5, 0.8)
+    plan = moving.plan(world, 0, 0.0, frame=ODOM)
+    assert plan.reachable, plan.reason
+    fire = FIRE_DELAY + LATE
+    set_sensors(moving.planner, fire, plan.shot.lever_angle)
+    moving.set_odometry(predict_pose(pose, twist, fire), twist, fire)
+    fired = moving.refine(plan, fire)
+    assert fired.reachable and fired.predicted_miss < 5e-3
+    assert world_miss(airless[1], fired.shot, predict_pose(pose, twist, fire), twist,
+                      world) < 0.03
+
+
+# -- the guards ----------------------------------------------------------------------------------
+@pytest.mark.parametrize('pose, twist, stamp, status, words', [
+    (None, None, 0.0, STALE_SENSORS, 'no odometry'),
+    ((np.nan, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, STALE_SENSORS, 'odometry pose is not finite'),
+    ((0.0, 0.0, 0.0), (1.0, np.inf, 0.0), 0.0, STALE_SENSORS, 'odometry twist is not finite'),
+    ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), -0.5, STALE_SENSORS, 'odometry reading 0.50 s old'),
+    ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.5, STALE_SENSORS, 'in the future'),
+    ((0.0, 0.0, 0.0), (6.0, 0.0, 0.0), 0.0, OUT_OF_REACH, 'faster than'),
+    ((0.0, 0.0, 0.0), (0.0, 0.0, -7.0), 0.0, OUT_OF_REACH, 'yaw rate'),
+])
+def test_bad_odometry_refuses_the_plan_naming_it(airless, pose, twist, stamp, status, words):
+    moving = moving_planner(airless)
+    if pose is not None:
+        moving.set_odometry(pose, twist, stamp)
+    plan = moving.plan((5.0, 0.0, 1.0), 0, 0.0)
+    assert plan.status == status and words in plan.reason, plan.reason
+    assert plan.shot.duty_cycle is None and plan.shot.lever_angle is None
+
+
+def test_stale_odometry_at_the_fire_refuses_it(airless):
+    moving = moving_planner(airless)
+    moving.set_odometry(np.zeros(3), (1.0, 0.0, 0.0), 0.0)
+    plan = moving.plan((5.0, 0.0, 1.0), 0, 0.0)
+    assert plan.reachable
+    set_sensors(moving.planner, 0.3, plan.shot.lever_angle)    # the kicker's sensors: fresh
+    fired = moving.refine(plan, 0.3)
+    assert fired.status == STALE_SENSORS and 'odometry reading 0.30 s old' in fired.reason
+    assert fired.shot.duty_cycle is None
+
+
+@pytest.mark.parametrize('target, frame, stamp, status, words', [
+    ((5.0, 0.0, 1.0), 'map', None, INVALID_TARGET, "'map'"),
+    ((5.0, np.nan, 1.0), BASE_LINK, None, INVALID_TARGET, 'finite'),
+    ((5.0, 1.0), ODOM, None, INVALID_TARGET, '3 coordinates'),
+    ((5.0, 0.0, 1.0), BASE_LINK, -0.8, STALE_SENSORS, 'target stamped -0.80 s'),
+    ((-5.0, 0.0, 1.0), ODOM, None, OUT_OF_REACH, 'behind'),
+])
+def test_bad_targets_are_refused(airless, target, frame, stamp, status, words):
+    moving = moving_planner(airless)
+    moving.set_odometry(np.zeros(3), (1.0, 0.0, 0.0), 0.0)
+    plan = moving.plan(target, 0, 0.0, frame=frame, stamp=stamp)
+    assert plan.status == status and words in plan.reason, plan.reason
+
+
+# -- the accuracy (world = model) ----------------------------------------------------------------
+@pytest.mark.parametrize('motion', MOTIONS)
+def test_paper_targets_from_a_moving_robot_within_3_cm(airless, motion):
+    """Every one of the paper's 12 targets, the fire 50 ms later than the plan expected."""
+    misses = [closed_loop(airless, target, 0, MOTIONS[motion]) for target in PAPER_TARGETS]
+    refused = [(t, fired.reason) for t, (miss, fired) in zip(PAPER_TARGETS, misses)
+               if miss is None]
+    assert not refused
+    assert max(miss for miss, _ in misses) < 0.03
+
+
+@pytest.mark.parametrize('motion', MOTIONS)
+def test_targets_in_air_from_a_moving_robot_within_3_cm(in_air, motion):
+    for target in PAPER_TARGETS[1::3]:
+        miss, fired = closed_loop(in_air, target, 0, MOTIONS[motion])
+        assert miss is not None, fired.reason
+        assert miss < 0.03
+
+
+def best_over_the_map(shipped, target, bounces, twist):
+    """
+    Return how close any input of the map's box comes to ``target`` (F) on arc ``bounces`` [m].
+
+    An independent search: a grid over duty cycle, lever angle and aim yaw of the reduced map
+    (the ball offset and the nominal voltage), each state launched from the moving robot and
+    flown in closed form, its closest approach to the target on that arc.
+    """
+    static_map, robot = shipped
+    reduced = static_map.reduce(*OFFSET, robot.solenoid.nominal_voltage)
+    axes = (np.linspace(reduced.lower[0], reduced.upper[0], 60),
+            np.linspace(reduced.lower[1], reduced.upper[1], 40))
+    inputs = np.stack(np.meshgrid(*axes, indexing='ij'), -1).reshape(-1, 2)
+    bearing = np.arctan2(target[1], target[0])
+    yaws = bearing + np.linspace(-0.8, 0.8, 33)
+    kicked = rotate(np.broadcast_to(reduced.predict(inputs), (yaws.size, len(inputs), 9)),
+                    yaws[:, None, None])
+    q0 = launch_state(kicked, np.zeros(3), np.asarray(twist[:2]), twist[2]).reshape(-1, 9)
+    path = ball_path(q0, robot.ball)
+    t, distance = closest_approach(path, np.asarray(target), max_arcs=bounces + 1)
+    return float(np.min(np.where(path.arc_index(t) == bounces, distance, np.inf)))
+
+
+@pytest.mark.parametrize('motion', MOTIONS)
+def test_one_bounce_targets_from_a_moving_robot_within_3_cm(airless, motion):
+    """
+    Every one-bounce target the planner takes is hit; it refuses only what the map cannot do.
+
+    The fire is on time (bounce shots' second step has little room: the target sits at the
+    apex of arc 1). A refused target (at 3 m/s towards it the ball needs a slower, steeper
+    kick than the lever allows) must be beyond the reach of every input of the map.
+    """
+    twist = np.asarray(MOTIONS[motion])
+    for target in BOUNCE_TARGETS:
+        miss, fired = closed_loop(airless, target, 1, twist, late=0.0)
+        if miss is None:
+            assert fired.status == OUT_OF_REACH, fired.reason
+            local = to_robot_frame(target, predict_pose(np.zeros(3), twist, FIRE_DELAY))
+            assert best_over_the_map(airless, local, 1, twist) > 0.02, fired.reason
+        else:
+            assert miss < 0.03
+
+
+@pytest.mark.parametrize('motion', ['forward 1 m/s', 'sideways 3 m/s', 'turning 2 rad/s'])
+def test_the_standing_plan_misses_from_a_moving_robot(airless, motion):
+    """
+    The contrast: the standing plan fired from the moving robot misses by decimetres.
+
+    At worst; driving at the target, a ball that flies faster from a robot that came closer
+    can happen to cross the plate near the target.
+    """
+    misses = [closed_loop(airless, target, 0, MOTIONS[motion], compensate=False)[0]
+              for target in PAPER_TARGETS]
+    assert max(m for m in misses if m is not None) > 0.15

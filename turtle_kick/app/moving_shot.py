@@ -1,0 +1,339 @@
+"""
+Shooting on the move (issue 21): the standing planner's two steps, from a robot that drives.
+
+:class:`MovingPlanner` wraps a :class:`~turtle_kick.app.planner.Planner` (which keeps the
+kicker's sensors) and adds the robot's odometry (:meth:`MovingPlanner.set_odometry`: the pose
+(x, y, yaw) of ``base_link`` in the world-fixed ``odom`` frame and the twist (v_x, v_y, omega)
+in ``base_link``, as nav_msgs/Odometry carries them). A target is given in ``odom`` or, as for
+the standing planner, in ``base_link`` at the target's stamp. The node wires it as: odometry
+callback -> :meth:`~MovingPlanner.set_odometry`; target -> :meth:`~MovingPlanner.plan` (lever
+command); lever settled -> :meth:`~MovingPlanner.refine` (aim yaw and fire); the commands are
+those of :attr:`MovingPlan.shot`.
+
+The plan, in the frame F = base_link at the fire (before the aim turn; a fixed frame):
+
+1. the pose at the fire under the constant twist (:func:`~turtle_kick.model.robot.motion.\
+predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the target T in F;
+2. the ball leaves the moving robot with the kick plus the robot's velocity plus omega z x r
+   (:func:`~turtle_kick.model.robot.motion.launch_state`), so its ground path G is the
+   standing path S of the same kick moved by the drift D(t) = G(t) - S(t) (D = (v + omega z x
+   r) t before the first bounce without air; after a bounce and in air the two paths are
+   flown). The standing planner solved for a virtual target T' puts S(t') on T' at its time
+   of arrival t'; the moving shot needs G(t') = T, that is the fixed point
+   T' = T - D(t'(T')), solved by Broyden's method from the Jacobian I + a b^T (a = D/t',
+   b = the standing path's horizontal velocity / its square: a farther T' takes longer);
+3. step 2 solves the same fixed point with the standing planner's second step for T' (the
+   duty cycle and heading for the measured lever angle), for the pose and twist measured now.
+
+Equivalently, the kick relative to the robot is the ground-frame state that reaches T minus
+the robot's contribution, turned into the robot frame: the fixed point finds it through the
+standing planner's direct route, so that it keeps that route's arc choice, spin coupling and
+air model. A robot at rest has D = 0: T' = T, exactly the standing plan. Without
+``compensate_motion`` the target is taken relative to the robot when planned and fired as the
+standing planner would (the contrast of the accuracy check).
+
+Guards (a rejection with the standing planner's ``stale_sensors`` / ``invalid_target`` /
+``out_of_reach`` status and a reason naming the reading): no odometry yet, a pose or twist
+that is not finite, odometry older than ``max_odometry_age`` at the plan or the fire, a twist
+beyond ``max_speed`` / ``max_yaw_rate``, a target frame other than ``odom`` / ``base_link``, a
+target stamped further than ``max_extrapolation`` from the odometry.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+from turtle_kick.app.planner import (
+    INVALID_TARGET,
+    OUT_OF_REACH,
+    Planner,
+    ShotPlan,
+    STALE_SENSORS,
+)
+from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.robot.motion import launch_state, predict_pose, relative_pose, \
+    to_robot_frame
+
+ODOM = 'odom'
+BASE_LINK = 'base_link'
+_ORIGIN = np.zeros(3)
+
+
+@dataclass(frozen=True)
+class MotionSettings:
+    """The odometry's limits and the fixed point's (each value's source in doc/moving.md)."""
+
+    max_odometry_age: float = 0.1        # s: odometry comes at 50-100 Hz (assumed)
+    fire_delay: float = 0.2              # s: target to fire, the lever's settling (assumed)
+    max_speed: float = 5.0               # m/s: faster than an MSL robot drives (assumed)
+    max_yaw_rate: float = 6.0            # rad/s (assumed, as max_speed)
+    max_extrapolation: float = 0.5       # s: target stamp to odometry stamp
+    tolerance: float = 5e-4              # m: |G(t') - T| that ends the fixed point
+    max_iterations: int = 8
+    compensate_motion: bool = True
+
+
+@dataclass(frozen=True)
+class Odometry:
+    """One nav_msgs/Odometry: pose (x, y, yaw) in odom, twist (v_x, v_y, omega) in base_link."""
+
+    pose: np.ndarray
+    twist: np.ndarray
+    stamp: float
+
+
+@dataclass(frozen=True)
+class MovingPlan:
+    """
+    The moving planner's answer: the standing plan fired and what the robot's motion does.
+
+    ``shot`` carries the status, the reason and the commands; its target is the virtual target
+    T' (F). ``target`` is the target in the reference frame ``reference`` (a pose in odom:
+    zero for a target given in odom, the pose at the target's stamp for one in base_link).
+    ``fire_pose`` and ``fire_twist`` are the robot's at ``fire_time`` (predicted in step 1,
+    measured in step 2), ``launch_state`` the ball's initial state in F, ``time_of_arrival``
+    and ``predicted_miss`` |G(t') - T| those of the ground path.
+    """
+
+    shot: ShotPlan
+    target: tuple[float, float, float]
+    reference: np.ndarray
+    fire_time: float = math.nan
+    fire_pose: np.ndarray | None = None
+    fire_twist: np.ndarray | None = None
+    launch_state: np.ndarray | None = None
+    time_of_arrival: float | None = None
+    predicted_miss: float | None = None
+    iterations: int = 0
+
+    @property
+    def status(self) -> str:
+        return self.shot.status
+
+    @property
+    def reason(self) -> str:
+        return self.shot.reason
+
+    @property
+    def reachable(self) -> bool:
+        return self.shot.reachable
+
+
+class MovingPlanner:
+    """The standing :class:`Planner` plus the robot's odometry."""
+
+    def __init__(self, planner: Planner, settings: MotionSettings = MotionSettings()):
+        self.planner, self.settings = planner, settings
+        self._odometry: Odometry | None = None
+
+    def set_odometry(self, pose, twist, stamp: float) -> None:
+        """Keep the latest odometry (checked when used: a bad one refuses the next shot)."""
+        self._odometry = Odometry(np.array(pose, dtype=float).reshape(3),
+                                  np.array(twist, dtype=float).reshape(3), float(stamp))
+
+    # -- the two steps -------------------------------------------------------------------------
+    def plan(self, target, bounces: int, now: float, frame: str = BASE_LINK,
+             stamp: float | None = None) -> MovingPlan:
+        """
+        Step 1: the lever angle for ``target`` (``frame``, stamped ``stamp``, default now).
+
+        The pose is predicted ``fire_delay`` ahead; the duty cycle is the first step's.
+        """
+        values = _floats(target)
+        if frame not in (ODOM, BASE_LINK):
+            return self._refused(values, bounces, INVALID_TARGET,
+                                 f"target frame '{frame}' is neither '{ODOM}' nor "
+                                 f"'{BASE_LINK}'")
+        if len(values) != 3 or not all(map(math.isfinite, values)):
+            return self._wrap(self.planner.plan(values, bounces, now), values, _ORIGIN)
+        odometry = self._odometry
+        problem = self._odometry_problem(now)
+        if problem is None and frame == BASE_LINK:
+            stamp = now if stamp is None else float(stamp)
+            if not abs(stamp - odometry.stamp) <= self.settings.max_extrapolation:
+                problem = (STALE_SENSORS, f'target stamped {stamp - odometry.stamp:+.2f} s from '
+                           'the odometry (more than '
+                           f'{self.settings.max_extrapolation:g} s apart)')
+        if problem is not None:
+            return self._refused(values, bounces, *problem)
+        reference = _ORIGIN if frame == ODOM else self._pose_at(stamp)
+        if not self.settings.compensate_motion:
+            local = self._local(values, reference, self._pose_at(now))
+            return self._wrap(self.planner.plan(local, bounces, now), values, reference)
+        fire_time = now + self.settings.fire_delay
+
+        def first_step(virtual, _):
+            return self.planner.plan(virtual, bounces, now)
+
+        def held_lever(virtual, lever, last):
+            return self.planner.plan_at_lever(virtual, bounces, lever, last.duty_cycle, now)
+
+        return self._solve(first_step, values, bounces, reference, fire_time, None,
+                           hold_lever=held_lever)
+
+    def refine(self, plan: MovingPlan, now: float) -> MovingPlan:
+        """Step 2, at the fire: the duty cycle and heading for the measured pose and twist."""
+        if not plan.reachable:
+            return plan
+        if not self.settings.compensate_motion or not self.planner.settings.compensate:
+            # The standing way: its checks, then the first step's commands (or its own re-solve
+            # for the lever, for the target where step 1 put it).
+            problem = self._odometry_problem(now) if self.settings.compensate_motion else None
+            if problem is not None:
+                return self._refused(plan.target, plan.shot.bounces, *problem)
+            return replace(plan, shot=self.planner.refine(plan.shot, now))
+        problem = self._odometry_problem(now)
+        if problem is not None:
+            return self._refused(plan.target, plan.shot.bounces, *problem)
+
+        def second_step(virtual, shot):
+            return self.planner.refine(replace(shot, target=tuple(virtual.tolist())), now)
+
+        # Start from step 1's kick (relative to the robot: the same numbers in any frame F),
+        # which the second step reaches at once; the steps then walk it to the new fixed point.
+        return self._solve(second_step, plan.target, plan.shot.bounces, plan.reference, now,
+                           plan.shot, np.array(plan.shot.target))
+
+    # -- the fixed point -----------------------------------------------------------------------
+    def _solve(self, step, target, bounces, reference, fire_time, shot, guess=None,
+               hold_lever=None) -> MovingPlan:
+        """
+        Solve T' = T - D(t'(T')), ``step(T', last answer)`` the standing planner's answer for T'.
+
+        ``hold_lever(lever)``: the step with the lever held (Newton on the duty cycle from the
+        last answer's), run from the best T' if ``step`` does not converge: the standing rule
+        for the free variable may jump between the rising and the falling crossing of the
+        target, or between its two strategies, and the fixed point then lies in the jump.
+        """
+        odometry = self._odometry
+        pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
+        local = np.array(self._local(target, reference, pose))
+        virtual = local.copy() if guess is None else np.asarray(guess, dtype=float)
+        best, refusal = self._fixed_point(step, local, bounces, odometry.twist, virtual, shot)
+        if hold_lever is not None and best is not None and best[0] >= self.settings.tolerance:
+            held = best[2].lever_angle
+            again, refusal = self._fixed_point(lambda v, last: hold_lever(v, held, last), local,
+                                               bounces, odometry.twist, best[6], best[2])
+            if again is not None and again[0] < best[0]:
+                best = again
+        if best is None:
+            return self._wrap(refusal, target, reference)
+        size, miss, answer, launched, t, iteration, _ = best
+        limit = self.planner.settings.max_predicted_miss
+        if miss > limit:
+            why = f' ({refusal.reason})' if refusal is not None else ''
+            return self._refused(target, bounces, OUT_OF_REACH,
+                                 f'the shot from the moving robot misses by {100 * miss:.1f} cm '
+                                 f'at best{why}', reference)
+        return MovingPlan(answer, tuple(target), reference, fire_time, pose,
+                          odometry.twist.copy(), launched, t, miss, iteration)
+
+    def _fixed_point(self, step, local, bounces, twist, virtual, shot):
+        """
+        Broyden's method on r(T') = T' + D - T from J = I + a b^T.
+
+        Returns (best, refusal): best = (|r|, |G - T|, answer, launch state, t', iteration,
+        T') of the smallest |r| seen on arc ``bounces`` (None if none), refusal the ShotPlan
+        that says why not.
+        """
+        ball = self.planner.robot.ball
+        best, jacobian, previous, refusal = None, None, None, None
+        for iteration in range(1, self.settings.max_iterations + 1):
+            answer = step(virtual, shot)
+            if answer.reachable:
+                launched = launch_state(answer.ball_state, _ORIGIN, twist[:2], twist[2])
+                t = answer.time_of_arrival
+                paths = ball_path(np.stack([answer.ball_state, launched]), ball)
+                standing, ground = paths.state_at(t)
+                arc = int(paths.arc_index(np.array([t, t]))[1])
+                if arc != bounces:
+                    answer = replace(answer, status=OUT_OF_REACH, reason='the shot from the '
+                                     f'moving robot reaches the target on arc {arc}, not '
+                                     f'{bounces}')
+            if not answer.reachable:
+                refusal = replace(answer, reason=_moved(answer.reason, virtual, local))
+                if previous is None:
+                    break
+                virtual = 0.5 * (previous[0] + virtual)     # back towards the last good T'
+                continue
+            residual = virtual + (ground[:3] - standing[:3]) - local
+            size = float(np.linalg.norm(residual))
+            if best is None or size < best[0]:
+                miss = float(np.linalg.norm(ground[:3] - local))
+                best = (size, miss, answer, launched, t, iteration, virtual)
+            if size < self.settings.tolerance:
+                break
+            if jacobian is None:
+                drift_rate = (ground[:3] - standing[:3]) / t
+                speed_h = standing[3:5] / float(standing[3] ** 2 + standing[4] ** 2)
+                jacobian = np.eye(3) + np.outer(drift_rate, [speed_h[0], speed_h[1], 0.0])
+            else:
+                dx, dr = virtual - previous[0], residual - previous[1]
+                jacobian += np.outer(dr - jacobian @ dx, dx) / float(dx @ dx)
+            previous, shot = (virtual, residual), answer
+            virtual = virtual - np.linalg.solve(jacobian, residual)
+        return best, refusal
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _pose_at(self, time: float) -> np.ndarray:
+        odometry = self._odometry
+        return predict_pose(odometry.pose, odometry.twist, time - odometry.stamp)
+
+    @staticmethod
+    def _local(target, reference, pose) -> tuple[float, float, float]:
+        """Return the target (in the base_link of ``reference``) in the base_link of ``pose``."""
+        return tuple(to_robot_frame(target, relative_pose(reference, pose)).tolist())
+
+    def _odometry_problem(self, now: float):
+        """(status, reason) if the odometry forbids a shot now, else None."""
+        odometry, s = self._odometry, self.settings
+        if odometry is None:
+            return STALE_SENSORS, 'no odometry reading received yet'
+        for name, values in (('pose', odometry.pose), ('twist', odometry.twist)):
+            if not np.all(np.isfinite(values)):
+                return STALE_SENSORS, f'odometry {name} is not finite'
+        age = now - odometry.stamp
+        if abs(age) > s.max_odometry_age:
+            return STALE_SENSORS, (f'odometry reading {age:.2f} s old (older than '
+                                   f'{s.max_odometry_age:g} s)' if age > 0 else
+                                   f'odometry stamped {-age:.2f} s in the future')
+        speed = math.hypot(*odometry.twist[:2].tolist())
+        if speed > s.max_speed:
+            return OUT_OF_REACH, (f'odometry twist {speed:.2f} m/s is faster than '
+                                  f'{s.max_speed:g} m/s')
+        if abs(odometry.twist[2]) > s.max_yaw_rate:
+            return OUT_OF_REACH, (f'odometry twist yaw rate {odometry.twist[2]:.2f} rad/s is '
+                                  f'beyond {s.max_yaw_rate:g} rad/s')
+        return None
+
+    def _refused(self, target, bounces, status, reason, reference=_ORIGIN) -> MovingPlan:
+        values = tuple(target) if len(target) == 3 else (math.nan,) * 3
+        whole = isinstance(bounces, (int, np.integer))
+        return self._wrap(ShotPlan(status, reason, values, int(bounces) if whole else -1),
+                          values, reference)
+
+    @staticmethod
+    def _wrap(shot: ShotPlan, target, reference, iterations=0, reason=None) -> MovingPlan:
+        if reason is not None:
+            shot = replace(shot, reason=reason)
+        values = tuple(target) if len(target) == 3 else (math.nan,) * 3
+        return MovingPlan(shot, values, reference, iterations=iterations,
+                          time_of_arrival=shot.time_of_arrival,
+                          predicted_miss=shot.predicted_miss)
+
+
+def _floats(target) -> tuple[float, ...]:
+    try:
+        return tuple(np.asarray(target, dtype=float).ravel().tolist())
+    except (TypeError, ValueError):
+        return ()
+
+
+def _moved(reason: str, virtual, local) -> str:
+    """Return the standing planner's reason, naming where the robot's motion moved the target."""
+    if np.array_equal(virtual, local):
+        return reason
+    return (f'{reason} (aiming at ({virtual[0]:.2f}, {virtual[1]:.2f}, {virtual[2]:.2f}) m from '
+            f'the robot at the fire, for the target at ({local[0]:.2f}, {local[1]:.2f}, '
+            f'{local[2]:.2f}) m, to allow for its motion)')
