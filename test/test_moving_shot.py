@@ -11,7 +11,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from turtle_kick.app.moving_shot import BASE_LINK, MotionSettings, MovingPlanner, ODOM
+from turtle_kick.app.moving_shot import (
+    BASE_LINK,
+    drift_at,
+    MotionSettings,
+    MovingPlanner,
+    ODOM,
+)
 from turtle_kick.app.planner import INVALID_TARGET, OK, OUT_OF_REACH, Planner, STALE_SENSORS
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.ball.geometry import closest_approach, plane_crossing
@@ -300,3 +306,23 @@ def test_the_standing_plan_misses_from_a_moving_robot(airless, motion):
     misses = [closed_loop(airless, target, 0, MOTIONS[motion], compensate=False)[0]
               for target in PAPER_TARGETS]
     assert max(m for m in misses if m is not None) > 0.15
+
+
+@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 1e-4)])
+def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance):
+    """Before the first bounce: D = (v_G - v_S) t without air, the one-arc flight in air."""
+    robot = load_checked_map(ball_file=ball_file)[1]
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        kick_state = np.r_[0.2, 0.01, robot.ball.radius, rng.uniform([5, -1, 1], [10, 1, 5]),
+                           rng.uniform(-30, 30, 3)]
+        twist = rng.uniform([-3, -3, -2], [3, 3, 2])
+        launched = launch_state(kick_state, np.zeros(3), twist[:2], twist[2])
+        t = rng.uniform(0.05, 0.8) * 2 * kick_state[5] / robot.ball.gravity   # before bounce 1
+        fast = drift_at(kick_state, launched, t, 0, robot.ball)
+        flown = drift_at(kick_state, launched, t, 0, robot.ball, fast=False)
+        assert fast[3] == flown[3] == 0
+        for ours, theirs in zip(fast[:2], flown[:2]):
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance)
+        if not robot.ball.in_air:
+            np.testing.assert_allclose(fast[2], flown[2], rtol=0, atol=1e-12)

@@ -51,6 +51,7 @@ from turtle_kick.app.planner import (
     ShotPlan,
     STALE_SENSORS,
 )
+from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.robot.motion import launch_state, predict_pose, relative_pose, \
     to_robot_frame
@@ -244,9 +245,8 @@ class MovingPlanner:
             if answer.reachable:
                 launched = launch_state(answer.ball_state, _ORIGIN, twist[:2], twist[2])
                 t = answer.time_of_arrival
-                paths = ball_path(np.stack([answer.ball_state, launched]), ball)
-                standing, ground = paths.state_at(t)
-                arc = int(paths.arc_index(np.array([t, t]))[1])
+                point, drift, velocity, arc = drift_at(answer.ball_state, launched, t, bounces,
+                                                       ball)
                 if arc != bounces:
                     answer = replace(answer, status=OUT_OF_REACH, reason='the shot from the '
                                      f'moving robot reaches the target on arc {arc}, not '
@@ -257,16 +257,16 @@ class MovingPlanner:
                     break
                 virtual = 0.5 * (previous[0] + virtual)     # back towards the last good T'
                 continue
-            residual = virtual + (ground[:3] - standing[:3]) - local
+            residual = virtual + drift - local
             size = float(np.linalg.norm(residual))
             if best is None or size < best[0]:
-                miss = float(np.linalg.norm(ground[:3] - local))
+                miss = float(np.linalg.norm(point + drift - local))
                 best = (size, miss, answer, launched, t, iteration, virtual)
             if size < self.settings.tolerance:
                 break
             if jacobian is None:
-                drift_rate = (ground[:3] - standing[:3]) / t
-                speed_h = standing[3:5] / float(standing[3] ** 2 + standing[4] ** 2)
+                drift_rate = drift / t
+                speed_h = velocity / float(velocity @ velocity)
                 jacobian = np.eye(3) + np.outer(drift_rate, [speed_h[0], speed_h[1], 0.0])
             else:
                 dx, dr = virtual - previous[0], residual - previous[1]
@@ -321,6 +321,32 @@ class MovingPlanner:
         return MovingPlan(shot, values, reference, iterations=iterations,
                           time_of_arrival=shot.time_of_arrival,
                           predicted_miss=shot.predicted_miss)
+
+
+def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
+    """
+    Where the standing path of ``kick`` (9,) is at ``t``, and what the robot's motion adds.
+
+    Returns (S(t) (3,), D(t) = G(t) - S(t) (3,), the standing path's horizontal velocity (2,),
+    the arc of the ground path G of ``launched`` at t). Both paths are flown
+    (:func:`~turtle_kick.model.ball.path.ball_path`); with ``fast``, before the first bounce
+    (k = 0) without air D = (v_G - v_S) t in closed form (both fall alike, eq. 15) and in air
+    the one-arc flight :func:`~turtle_kick.model.air.flight.flight_positions` (within 0.1 mm),
+    the velocity then the kick's (tested equal).
+    """
+    if fast and bounces == 0:
+        if ball.in_air:
+            standing, ground = flight_positions(np.stack([kick, launched]), ball, [t])[:, 0]
+            above = min(standing[2], ground[2]) >= ball.radius     # concave: not yet landed
+            return standing, ground - standing, kick[3:5], 0 if above else 1
+        fall = np.array([0.0, 0.0, 0.5 * ball.gravity * t * t])
+        drift = (launched[3:6] - kick[3:6]) * t
+        drift[2] = 0.0
+        return kick[0:3] + kick[3:6] * t - fall, drift, kick[3:5], 0
+    paths = ball_path(np.stack([kick, launched]), ball)
+    standing, ground = paths.state_at(t)
+    return (standing[0:3], ground[0:3] - standing[0:3], standing[3:5],
+            int(paths.arc_index(np.array([t, t]))[1]))
 
 
 def _floats(target) -> tuple[float, ...]:
