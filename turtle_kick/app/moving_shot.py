@@ -45,6 +45,7 @@ import math
 
 import numpy as np
 from turtle_kick.app.planner import (
+    _coordinates,
     INVALID_TARGET,
     OUT_OF_REACH,
     Planner,
@@ -141,7 +142,7 @@ class MovingPlanner:
 
         The pose is predicted ``fire_delay`` ahead; the duty cycle is the first step's.
         """
-        values = _floats(target)
+        values = _coordinates(target)
         if frame not in (ODOM, BASE_LINK):
             return self._refused(values, bounces, INVALID_TARGET,
                                  f"target frame '{frame}' is neither '{ODOM}' nor "
@@ -308,18 +309,13 @@ class MovingPlanner:
         return None
 
     def _refused(self, target, bounces, status, reason, reference=_ORIGIN) -> MovingPlan:
-        values = tuple(target) if len(target) == 3 else (math.nan,) * 3
-        whole = isinstance(bounces, (int, np.integer))
-        return self._wrap(ShotPlan(status, reason, values, int(bounces) if whole else -1),
-                          values, reference)
+        return self._wrap(Planner._reject(target, bounces, status, reason), target, reference)
 
     @staticmethod
-    def _wrap(shot: ShotPlan, target, reference, iterations=0, reason=None) -> MovingPlan:
-        if reason is not None:
-            shot = replace(shot, reason=reason)
+    def _wrap(shot: ShotPlan, target, reference) -> MovingPlan:
+        """Return a MovingPlan of a standing answer that adds nothing for the motion."""
         values = tuple(target) if len(target) == 3 else (math.nan,) * 3
-        return MovingPlan(shot, values, reference, iterations=iterations,
-                          time_of_arrival=shot.time_of_arrival,
+        return MovingPlan(shot, values, reference, time_of_arrival=shot.time_of_arrival,
                           predicted_miss=shot.predicted_miss)
 
 
@@ -347,13 +343,6 @@ def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
     standing, ground = paths.state_at(t)
     return (standing[0:3], ground[0:3] - standing[0:3], standing[3:5],
             int(paths.arc_index(np.array([t, t]))[1]))
-
-
-def _floats(target) -> tuple[float, ...]:
-    try:
-        return tuple(np.asarray(target, dtype=float).ravel().tolist())
-    except (TypeError, ValueError):
-        return ()
 
 
 def _moved(reason: str, virtual, local) -> str:

@@ -15,6 +15,11 @@ broadcast together; heights are the same in both frames (the robot drives on the
 * :func:`to_robot_frame` / :func:`to_world_frame` - points between the two frames, and
   :func:`relative_pose` - one pose in the base_link of another (exactly zero when they agree,
   so that a robot at rest sees its target exactly where it was given).
+
+The planner (:mod:`turtle_kick.app.moving_shot`) flies the ball in the fire frame (base_link at
+the fire, pose zero); a simulated world launches it in odom: the kicker's q0 at the pose turned
+by the aim yaw, with ``world_velocity`` of the twist before the turn (the robot's velocity in the
+world does not turn with its heading).
 """
 from __future__ import annotations
 
