@@ -90,9 +90,11 @@ def world_miss(robot, fired, pose, twist, target_world):
     return float(np.linalg.norm(state[:3] - target))
 
 
-def closed_loop(shipped, target, bounces, twist, compensate=True, late=LATE):
+def closed_loop(shipped, target, bounces, twist, compensate=True, late=LATE, lever_error=0.0):
     """
     Plan at t = 0 for a base_link target from a robot at the origin, fire at the delay + late.
+
+    The lever settles ``lever_error`` [rad] off its command.
 
     Returns (miss [m] or None, the refined MovingPlan).
     """
@@ -104,7 +106,7 @@ def closed_loop(shipped, target, bounces, twist, compensate=True, late=LATE):
         return None, plan
     fire = FIRE_DELAY + late
     pose = predict_pose(np.zeros(3), twist, fire)
-    set_sensors(moving.planner, fire, plan.shot.lever_angle)
+    set_sensors(moving.planner, fire, plan.shot.lever_angle + lever_error)
     # The last odometry, 10 ms old.
     moving.set_odometry(predict_pose(np.zeros(3), twist, fire - 0.01), twist, fire - 0.01)
     fired = moving.refine(plan, fire)
@@ -242,6 +244,16 @@ def test_paper_targets_from_a_moving_robot_within_3_cm(airless, motion):
                if miss is None]
     assert not refused
     assert max(miss for miss, _ in misses) < 0.03
+
+
+@pytest.mark.parametrize('lever_error', [-2.0, 2.0])
+def test_a_lever_off_by_two_degrees_on_the_move_is_made_up_at_the_fire(airless, lever_error):
+    """Step 2 re-solves for the measured lever angle and the measured pose together."""
+    for target in PAPER_TARGETS[::2]:
+        miss, fired = closed_loop(airless, target, 0, MOTIONS['diagonal 3 m/s, 2 rad/s'],
+                                  lever_error=np.radians(lever_error))
+        assert miss is not None, fired.reason
+        assert miss < 0.03
 
 
 @pytest.mark.parametrize('motion', MOTIONS)
