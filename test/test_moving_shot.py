@@ -25,8 +25,13 @@ from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
-from turtle_kick.model.robot.motion import launch_state, predict_pose, to_robot_frame, \
-    world_velocity
+from turtle_kick.model.robot.motion import (
+    launch_state,
+    predict_pose,
+    to_robot_frame,
+    to_world_frame,
+    world_velocity,
+)
 
 PAPER_TARGETS = [(d, 0.0, h) for d in (3.5, 4.5, 5.5, 6.5) for h in (0.551, 1.008, 1.510)]
 #: One-bounce targets (demo/experiment.py's and test_planner's).
@@ -188,6 +193,24 @@ def test_a_world_target_is_hit_from_a_moving_robot(airless):
     fired = moving.refine(plan, fire)
     assert fired.reachable and fired.predicted_miss < 5e-3
     assert world_miss(airless[1], fired.shot, predict_pose(pose, twist, fire), twist,
+                      world) < 0.03
+
+
+def test_a_base_link_target_is_where_the_robot_was_at_the_targets_stamp(airless):
+    """A target seen 80 ms before the odometry's stamp (a camera's latency), the robot driving."""
+    moving = moving_planner(airless)
+    twist = np.array([2.0, -1.0, 1.5])
+    moving.set_odometry(np.zeros(3), twist, 0.0)
+    seen = (4.5, 0.5, 1.0)
+    plan = moving.plan(seen, 0, 0.02, stamp=-0.08)
+    assert plan.reachable, plan.reason
+    world = to_world_frame(seen, predict_pose(np.zeros(3), twist, -0.08))
+    fire = 0.02 + FIRE_DELAY
+    set_sensors(moving.planner, fire, plan.shot.lever_angle)
+    moving.set_odometry(predict_pose(np.zeros(3), twist, fire), twist, fire)
+    fired = moving.refine(plan, fire)
+    assert fired.reachable, fired.reason
+    assert world_miss(airless[1], fired.shot, predict_pose(np.zeros(3), twist, fire), twist,
                       world) < 0.03
 
 
