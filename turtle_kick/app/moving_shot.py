@@ -8,7 +8,9 @@ in ``base_link``, as nav_msgs/Odometry carries them). A target is given in ``odo
 the standing planner, in ``base_link`` at the target's stamp. The node wires it as: odometry
 callback -> :meth:`~MovingPlanner.set_odometry`; target -> :meth:`~MovingPlanner.plan` (lever
 command); lever settled -> :meth:`~MovingPlanner.refine` (aim yaw and fire); the commands are
-those of :attr:`MovingPlan.shot`.
+those of :attr:`MovingPlan.shot`, and the target's plate in odom is :attr:`MovingPlan.target`
+in the base_link of :attr:`MovingPlan.reference` (the world the simulated robot lives in
+launches the ball with :func:`~turtle_kick.model.robot.motion.launch_state`).
 
 The plan, in the frame F = base_link at the fire (before the aim turn; a fixed frame):
 
@@ -21,7 +23,11 @@ predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the targ
    flown). The standing planner solved for a virtual target T' puts S(t') on T' at its time
    of arrival t'; the moving shot needs G(t') = T, that is the fixed point
    T' = T - D(t'(T')), solved by Broyden's method from the Jacobian I + a b^T (a = D/t',
-   b = the standing path's horizontal velocity / its square: a farther T' takes longer);
+   b = the standing path's horizontal velocity / its square: a farther T' takes longer).
+   Where the standing rule's free variable jumps (the rising or the falling crossing, apex or
+   fallback: t'(T') is discontinuous and the fixed point may lie in the jump), step 1 holds
+   the lever angle of its best T' and solves for the duty cycle and heading alone
+   (:meth:`Planner.plan_at_lever <turtle_kick.app.planner.Planner.plan_at_lever>`);
 3. step 2 solves the same fixed point with the standing planner's second step for T' (the
    duty cycle and heading for the measured lever angle), for the pose and twist measured now.
 
