@@ -24,17 +24,18 @@ flag a solution that sits on a bound of U.
 
 In air (issue 10) the direct route before the first bounce runs the same airless loop with a
 correction of the height error that one integrated path in air sets (defect correction,
-:meth:`Inverter._air_corrected`); after a bounce, and where that does not hit, Newton runs on
-the air model's paths themselves from the airless solution (:meth:`Inverter._air_fallback`).
+:meth:`AirLayer.corrected`); after a bounce, and where that does not hit, Newton runs on
+the air model's paths themselves from the airless solution (:meth:`AirLayer.fallback`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
 import operator
+from typing import NamedTuple
 
 import numpy as np
-from turtle_kick.model.air.path_point import air_range_point
+from turtle_kick.model.air.path_point import air_range_point, RangePoint
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.aim import aim, AimLimits, APEX
 from turtle_kick.model.ball.bounce import tangential_bounce
@@ -186,8 +187,46 @@ def _shortest_step(row, r):
     return (0.0, 0.0) if norm_sq == 0 else (-r * row[0] / norm_sq, -r * row[1] / norm_sq)
 
 
+class InputPoint(NamedTuple):
+    """
+    One input u's path at the target's range, in floats: what Newton reads.
+
+    ``error`` e(u) [m] (plus any correction of the air's defect), ``gradient`` de/du, ``state``
+    q0(u), ``launch_vz_gradient`` d v_z0 / du and ``path`` the path there (closed form, or the
+    air model's). On the air model's paths also ``arrival_vz``, the ball's vertical velocity
+    at the range, and its slopes in u.
+    """
+
+    error: float
+    gradient: tuple
+    state: list
+    launch_vz_gradient: tuple
+    path: PathPoint
+    arrival_vz: float = math.nan
+    arrival_vz_gradient: tuple | None = None
+
+
+class _CorrectedPoints:
+    """The airless e(u) plus a correction ``value`` of the air's height defect [m]."""
+
+    def __init__(self, points, value: float):
+        self.points, self.value = points, value
+
+    def __call__(self, u, target, bounces) -> InputPoint | None:
+        found = self.points(u, target, bounces)
+        if self.value and found is not None:
+            return found._replace(error=found.error + self.value)
+        return found
+
+
 class Inverter:
-    """Eq. (23) for one reduced map: target -> (duty cycle, lever angle, yaw)."""
+    """
+    Eq. (23) for one reduced map: target -> (duty cycle, lever angle, yaw).
+
+    The airless solver: closed-form paths with analytic gradients (:meth:`_point`), the
+    Newton loops taking their point source as an argument. In air it holds an
+    :class:`AirLayer`, which drives the same loops with corrected or air-model points.
+    """
 
     def __init__(self, reduced: ReducedMap, ball: Ball, limits: AimLimits = AimLimits(),
                  grid: tuple[int, int] = (41, 21), reserve: tuple[float, float] = (0.0, 0.0),
@@ -209,7 +248,7 @@ class Inverter:
         self._first_step_box = (reduced.lower + [0.0, reserve[1]],
                                 reduced.upper - np.asarray(reserve))
         self._span = reduced.upper - reduced.lower
-        self._in_air = getattr(ball, 'in_air', False)
+        in_air = getattr(ball, 'in_air', False)
         if start_from is None:
             duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
             lever = np.linspace(reduced.lower[1], reduced.upper[1], grid[1])
@@ -221,25 +260,21 @@ class Inverter:
             self._inside_first_step = np.all((self.grid_inputs >= low)
                                              & (self.grid_inputs <= high), 1)
             self._grid_paths = GridPaths(self.grid_states, ball)
-            self._defects = (defects or AirDefects(reduced, ball)) if self._in_air else None
-            self._last_correction = {}                       # bounces -> last correction
             self._airless_ball = ball.airless()
+            air = AirLayer(self, defects or AirDefects(reduced, ball)) if in_air else None
         else:
             if not all(np.array_equal(a, b) for a, b in zip(start_from._first_step_box,
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
             for name in ('grid_inputs', 'grid_states', '_grid_speed_h', '_inside_first_step',
-                         '_grid_paths', '_defects', '_last_correction', '_airless_ball'):
+                         '_grid_paths', '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
+            air = None if start_from._air is None else start_from._air.shared(self)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
-        # air the same airless loop plus a correction of the height error that the air
-        # evaluation of one path sets (defect correction, :meth:`_air_corrected`), and where
-        # that is not enough Newton on the air model's paths (:meth:`_air_fallback`).
+        # air the air layer's (see :class:`AirLayer`).
+        self._air = air
         self._path_point = path_point
         self._last_point = (None, None)                      # (key, _point's answer)
-        self._correction = 0.0                               # added to the airless e(u)
-        self._last_air = (None, None)                        # (key, air_range_point's answer)
-        self._exact = False          # in air: Newton on the air model's paths (the fallback)
         self._ball_range = math.hypot(*reduced.point(*reduced.lower.tolist())[0, 0:2])
 
     @staticmethod
@@ -279,41 +314,35 @@ class Inverter:
                 break
         return u
 
-    def _point(self, u, target, bounces):
+    def _point(self, u, target, bounces) -> InputPoint | None:
         """
-        Return e(u), de/du, q0(u), d v_z0 / du and the path at one input, in floats.
+        Return the closed-form path of one input: e(u), de/du, q0(u), d v_z0 / du, in floats.
 
-        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. On the air
-        model's paths (the fallback) also the vertical velocity at the target's range and its
-        slopes in u. None if the path misses arc k.
+        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
+        the path misses arc k.
         """
-        key = (u[0], u[1], bounces, self._exact, *target)
+        key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
-            found = self._last_point[1]
-        else:
-            q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
-            found = None
-            if self._exact:                                  # the air model's own paths
-                path, slopes, vz_slopes = air_point_along(q, (d_duty, d_lever), target,
-                                                          bounces, self.ball)
-                if slopes is not None:
-                    found = (path.height_error, slopes, q, (d_duty[5], d_lever[5]),
-                             PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
-            else:
-                path = self._path_point(q, target, bounces, self.ball)
-                if path.valid:
-                    gradient = path.gradient
-                    found = (path.height_error,
-                             (sum(map(operator.mul, gradient, d_duty)),
-                              sum(map(operator.mul, gradient, d_lever))),
-                             q, (d_duty[5], d_lever[5]), path)
-            self._last_point = (key, found)
-        if self._correction and found is not None:           # in air (defect correction)
-            return (found[0] + self._correction,) + found[1:]
+            return self._last_point[1]
+        q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
+        found = None
+        path = self._path_point(q, target, bounces, self.ball)
+        if path.valid:
+            gradient = path.gradient
+            found = InputPoint(path.height_error,
+                               (sum(map(operator.mul, gradient, d_duty)),
+                                sum(map(operator.mul, gradient, d_lever))),
+                               q, (d_duty[5], d_lever[5]), path)
+        self._last_point = (key, found)
         return found
 
-    def _start(self, desired, target, bounces, box):
-        """Return the grid point nearest to solving the direct route's equations, on arc k."""
+    def _start(self, desired, target, bounces, box, correction: _CorrectedPoints | None = None):
+        """
+        Return the grid point nearest to solving the direct route's equations, on arc k.
+
+        In air before the first bounce the airless errors are corrected by the defect table
+        (:meth:`AirLayer.start_correction`); its correction goes to ``correction``, if given.
+        """
         if self._grid_paths is not None:
             error, valid = self._grid_paths.height_error(target, bounces)
         else:
@@ -326,53 +355,47 @@ class Inverter:
         error = np.where(valid, error, np.inf)
         vz_cost = (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
 
-        def best(correction):
-            return self.grid_inputs[np.argmin((error + correction) ** 2 + vz_cost)]
+        def best(value):
+            return self.grid_inputs[np.argmin((error + value) ** 2 + vz_cost)]
 
-        correction = self._correction
-        u = best(correction)
-        if self._in_air and bounces == 0:
-            # The air's first correction: the defect table's at the start, which it moves.
-            for _ in range(2):
-                defect = self._defects.defect(u, math.hypot(*target[:2]), bounces)
-                if not math.isfinite(defect):
-                    break
-                correction, previous = defect, u
-                u = best(defect)
-                if np.array_equal(u, previous):
-                    break
-            if not self._exact:                              # the airless loop's correction
-                self._correction = correction
+        value = 0.0 if correction is None else correction.value
+        u = best(value)
+        if self._air is not None and bounces == 0:
+            u, value = self._air.start_correction(u, value, best, target, bounces)
+            if correction is not None:                       # the airless loop's correction
+                correction.value = value
         return u
 
-    def _direct_solve(self, u, target, bounces: int, want_z: float, box, real_apex=False):
+    def _direct_solve(self, points, u, target, bounces: int, want_z: float, box, apex=False):
         """
         Solve r(u) = [e(u), T (v_z0(u) - v_z0*)] = 0, T = 0.1 s, by Newton in floats.
 
-        A backtracking line search keeps the path on arc k; where it runs into a bound of U,
-        Newton on e alone along the input that is still free. ``real_apex``: on the air
-        model's paths the second condition is the apex rule itself, T v_z = 0 at the target
-        (the airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or
-        None.
+        ``points(u, target, bounces)`` gives each :class:`InputPoint`. A backtracking line
+        search keeps the path on arc k; where it runs into a bound of U, Newton on e alone
+        along the input that is still free. ``apex``: on the air model's paths the second
+        condition is the apex rule itself, T v_z = 0 at the target (the airless v_z0* puts the
+        apex of arc k >= 1 there only without air). Returns u or None.
         """
-        apex = real_apex and self._exact
         lower, upper = (tuple(float(v) for v in side) for side in box)
         span = self._span.tolist()
         free = None                                          # both inputs free
+        in_air = self._air is not None
 
         def clip(u):
             return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
 
         def residual(found):
-            error, gradient, q, d_vz = found[:4]
             if free is None:
-                arc, d_arc = (found[5], found[6]) if apex else (q[5] - want_z, d_vz)
-                return ((error, _VZ_WEIGHT * arc),
-                        (gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1])))
-            return (error,), ((gradient[free],),)
+                if apex:
+                    arc, d_arc = found.arrival_vz, found.arrival_vz_gradient
+                else:
+                    arc, d_arc = found.state[5] - want_z, found.launch_vz_gradient
+                return ((found.error, _VZ_WEIGHT * arc),
+                        (found.gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1])))
+            return (found.error,), ((found.gradient[free],),)
 
         u = clip(float(v) for v in u)
-        found = self._point(u, target, bounces)
+        found = points(u, target, bounces)
         if found is None:
             return None
         for _ in range(20):
@@ -391,7 +414,7 @@ class Inverter:
                     # The two conditions are nearly parallel here: a full step would throw u
                     # across the box to move v_z0 a little. Hit first: the shortest step that
                     # zeroes e.
-                    if self._in_air and abs(r[0]) < _HIT:
+                    if in_air and abs(r[0]) < _HIT:
                         # In air v_z0* is the airless aim's, and the air shot needs another:
                         # it hits already, and the backtracking would only fail.
                         return np.array(u)
@@ -404,7 +427,7 @@ class Inverter:
             size = math.hypot(*r)
             for _ in range(8):                               # backtracking
                 trial = clip((u[0] + step[0], u[1] + step[1]))
-                trial_found = self._point(trial, target, bounces)
+                trial_found = points(trial, target, bounces)
                 if trial_found is not None and math.hypot(*residual(trial_found)[0]) < size:
                     u, found = trial, trial_found
                     break
@@ -412,6 +435,28 @@ class Inverter:
             else:
                 return np.array(u)
         return np.array(u)
+
+    def _shortest_steps(self, points, u, target, bounces, box, free):
+        """
+        Zero the corrected e(u) from a u near its zero: shortest steps, in the box.
+
+        A new correction moves the zero by millimetres, and u already meets the v_z0 condition
+        (which only picks the arc): the shortest step keeps it. Along input ``free`` only, if
+        given. None if a step leaves arc k or three do not reach the zero.
+        """
+        u = tuple(float(v) for v in u)
+        for _ in range(3):
+            found = points(u, target, bounces)
+            if found is None:
+                return None
+            if abs(found.error) < _HIT:
+                return u
+            row = found.gradient if free is None else tuple(
+                v if i == free else 0.0 for i, v in enumerate(found.gradient))
+            step = _shortest_step(row, found.error)
+            u = tuple(min(max(v + d, lo), hi) for v, d, lo, hi in zip(u, step, *box))
+        found = points(u, target, bounces)
+        return u if found is not None and abs(found.error) < _HIT else None
 
     def solve_duty(self, lever_angle: float, target, bounces: int, duty_cycle: float):
         """
@@ -424,150 +469,47 @@ class Inverter:
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
 
-        def newton(u):                                       # Newton on e(d)
+        def newton(u, points=self._point, exact=False):      # Newton on e(d)
             duty = u[0]
             for _ in range(10):
-                found = self._point((duty, lever), target, bounces)
-                if found is None or abs(found[0]) < _HIT or found[1][0] == 0:
+                found = points((duty, lever), target, bounces)
+                if found is None or abs(found.error) < _HIT or found.gradient[0] == 0:
                     break
-                duty = min(max(duty - found[0] / found[1][0], lower[0]), upper[0])
+                duty = min(max(duty - found.error / found.gradient[0], lower[0]), upper[0])
             return (duty, lever)
 
-        if not self._in_air:
+        air = self._air
+        if air is None:
             return self.evaluate(newton((duty, lever)), target, bounces, 'direct')
         solution = None
         if bounces == 0:
-            u = self._air_corrected(newton, (duty, lever), target, bounces, (lower, upper),
-                                    free=0)
+            u = air.corrected(newton, (duty, lever), target, bounces, (lower, upper), free=0)
             solution = self.evaluate(u, target, bounces, 'direct')
-        return self._air_fallback(solution, newton, (duty, lever), target, bounces, None)
+        return air.fallback(solution, newton, (duty, lever), target, bounces, None)
 
-    def _air_fallback(self, solution, solve, u, target, bounces, box, restart=None):
-        """
-        Return ``solution``, or the fallback's where the defect correction did not hit.
-
-        The fallback: ``solve(u)`` with Newton on the air model's paths, differenced along the
-        inputs (:func:`air_point_along`: three air paths per step); where that does not hit
-        either, ``solve`` again from ``restart()`` if given. The best of them.
-        """
-        if solution is not None and solution.miss < _AIR_HIT:
-            return solution
-        self._exact = True
-        try:
-            for start in (lambda: u, restart):
-                if start is None:
-                    break
-                found = solve(start())                     # None: no input reaches it
-                exact = None if found is None else self.evaluate(found, target, bounces,
-                                                                 'direct', box)
-                if solution is None or (exact is not None and exact.miss < solution.miss):
-                    solution = exact
-                if solution is not None and solution.miss < _AIR_HIT:
-                    break
-        finally:
-            self._exact = False
-        return solution
-
-    def _air_grid_start(self, target, bounces: int, box, want_z: float, real_apex: bool):
-        """
-        Return the best input of a coarse grid over ``box`` by the air model's paths, or None.
-
-        The fallback's second start, where the path of the airless solution misses arc k in
-        air: 13 x 9 air paths (~5 ms), the direct route's cost of each.
-        """
-        best, best_cost = None, math.inf
-        for duty in np.linspace(box[0][0], box[1][0], 13).tolist():
-            for lever in np.linspace(box[0][1], box[1][1], 9).tolist():
-                q = self.reduced.point(duty, lever)[0].tolist()
-                point = air_range_point(q, target, bounces, self.ball)
-                if point.valid:
-                    arc = point.vertical_velocity if real_apex else q[5] - want_z
-                    cost = point.height_error ** 2 + (_VZ_WEIGHT * arc) ** 2
-                    if cost < best_cost:
-                        best, best_cost = (duty, lever), cost
-        return best
-
-    def _air_corrected(self, solve, u, target, bounces: int, box, free=None):
-        """
-        Solve e_air(u) = 0 by defect correction on the airless loop: u = ``solve(u)``.
-
-        ``solve`` zeroes the airless e(u) plus the correction c; the air evaluation of that
-        one path (:func:`~turtle_kick.model.air.path_point.air_range_point`) gives the
-        defect d = e_air - e_airless there, and the next c is the zero of the secant model
-        e_airless + d_n + m (e_airless - e_airless_n) of the defects seen so far (m = 0 at
-        first: c = d_n), until the air misses by less than ``_HIT``. The first c is the last
-        solve's for this arc count (the air effect changes slowly over the targets).
-        """
-        self._correction = self._last_correction.get(bounces, 0.0)
-        seen = None                                          # (e_airless, d) of the last step
-        try:
-            u = solve(u)
-            for _ in range(_AIR_ITERATIONS):
-                found = None if u is None else self._point(tuple(u), target, bounces)
-                if found is None:
-                    return u
-                air = self._air_point(tuple(u), found[2], target, bounces)
-                if not air.valid or abs(air.height_error) < _AIR_HIT:
-                    break
-                airless = found[0] - self._correction
-                defect = air.height_error - airless
-                slope = 0.0
-                if seen is not None and abs(airless - seen[0]) > 1e-6:
-                    slope = min(max((defect - seen[1]) / (airless - seen[0]), -0.5), 0.5)
-                seen = (airless, defect)
-                self._correction = (defect - slope * airless) / (1.0 + slope)
-                u = self._shortest_steps(u, target, bounces, box, free) or solve(u)
-            self._last_correction[bounces] = self._correction
-            return u
-        finally:
-            self._correction = 0.0
-
-    def _shortest_steps(self, u, target, bounces, box, free):
-        """
-        Zero the corrected e(u) from a u near its zero: shortest steps, in the box.
-
-        A new correction moves the zero by millimetres, and u already meets the v_z0 condition
-        (which only picks the arc): the shortest step keeps it. Along input ``free`` only, if
-        given. None if a step leaves arc k or three do not reach the zero.
-        """
-        u = tuple(float(v) for v in u)
-        for _ in range(3):
-            found = self._point(u, target, bounces)
-            if found is None:
-                return None
-            if abs(found[0]) < _HIT:
-                return u
-            row = found[1] if free is None else tuple(
-                v if i == free else 0.0 for i, v in enumerate(found[1]))
-            step = _shortest_step(row, found[0])
-            u = tuple(min(max(v + d, lo), hi) for v, d, lo, hi in zip(u, step, *box))
-        found = self._point(u, target, bounces)
-        return u if found is not None and abs(found[0]) < _HIT else None
-
-    def _air_point(self, u, q, target, bounces):
-        """Return the air model's path of input u (state q) at the target's range, cached."""
-        key = (u[0], u[1], bounces, *target)
-        if self._last_air[0] != key:
-            self._last_air = (key, air_range_point(q, target, bounces, self.ball))
-        return self._last_air[1]
-
-    def evaluate(self, u, target, bounces: int, route: str, box=None) -> Solution | None:
+    def evaluate(self, u, target, bounces: int, route: str, box=None,
+                 exact: bool = False) -> Solution | None:
         """
         Return what inputs u do to the ball; None if the path never reaches arc k's target.
 
         ``box`` is the one u was solved in (default: the whole map), for ``on_bound``. In air
-        the miss, yaw and time are the air model's.
+        the miss, yaw and time are the air model's; ``exact``: u was solved on the air model's
+        paths, and the closed-form path need not reach arc k.
         """
         u, target = (float(u[0]), float(u[1])), tuple(float(v) for v in target)
-        found = self._point(u, target, bounces)
-        if found is None:
-            return None
-        error, yaw, t, _, _ = found[4]
-        if self._in_air:
-            error, yaw, t, valid, _ = self._air_point(u, found[2], target, bounces)
+        if exact:
+            q = self.reduced.point(u[0], u[1])[0].tolist()
+        else:
+            found = self._point(u, target, bounces)
+            if found is None:
+                return None
+            q = found.state
+            error, yaw, t = found.path[:3]
+        if self._air is not None:
+            error, yaw, t, valid, _ = self._air.arrival(u, q, target, bounces)
             if not valid:
                 return None
-        return Solution(u[0], u[1], yaw, _rotated(found[2], yaw), t, abs(error),
+        return Solution(u[0], u[1], yaw, _rotated(q, yaw), t, abs(error),
                         self._on_bound(u, self._full_box if box is None else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
@@ -585,37 +527,178 @@ class Inverter:
         target = tuple(target.tolist())
         if not desired.reachable:
             return None, desired.reason
+        air = self._air
         if route == 'paper':
             u = self._paper_solve(desired.ball_state, box)
         else:
             real_apex = bounces > 0 and desired.strategy == APEX
+            want_z = desired.ball_state[5]
 
-            def direct(u):
+            def direct(u, points=self._point, exact=False):
                 if u is None:                                # the grid start
-                    u = self._start(desired.ball_state, target, bounces, box)
+                    correction = points if isinstance(points, _CorrectedPoints) else None
+                    u = self._start(desired.ball_state, target, bounces, box, correction)
                     if u is None:
                         return None
-                return self._direct_solve(u, target, bounces, desired.ball_state[5], box,
-                                          real_apex)
+                return self._direct_solve(points, u, target, bounces, want_z, box,
+                                          real_apex and exact)
 
-            def air_grid_start():
-                return self._air_grid_start(target, bounces, box, desired.ball_state[5],
-                                            real_apex)
-
-            if not self._in_air:
+            if air is None:
                 u = direct(None)
             elif bounces == 0:
-                u = self._air_corrected(direct, None, target, bounces,
-                                        tuple(side.tolist() for side in box))
+                u = air.corrected(direct, None, target, bounces,
+                                  tuple(side.tolist() for side in box))
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
                 # 40 random targets). The airless solution is the start of the fallback.
                 u = direct(None)
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
-        if self._in_air and route == 'direct':             # the fallback, and k >= 1
-            solution = self._air_fallback(solution, direct, None if u is None else tuple(u),
-                                          target, bounces, box, air_grid_start)
+        if air is not None and route == 'direct':           # the fallback, and k >= 1
+            solution = air.fallback(
+                solution, direct, None if u is None else tuple(u), target, bounces, box,
+                lambda: air.grid_start(target, bounces, box, want_z, real_apex))
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''
+
+
+class AirLayer:
+    """
+    The air (issue 10) on top of an :class:`Inverter`'s airless solver.
+
+    Before the first bounce the direct route runs the airless loop on e(u) plus a correction
+    of the height error that one integrated path in air sets (defect correction,
+    :meth:`corrected`); after a bounce, and where that does not hit, Newton runs on the air
+    model's paths themselves from the airless solution (:meth:`fallback`).
+    """
+
+    def __init__(self, inverter: Inverter, defects: AirDefects, last_correction=None):
+        self.inverter, self.ball, self.defects = inverter, inverter.ball, defects
+        self._last_correction = {} if last_correction is None else last_correction
+        self._last_point = (None, None)                      # (key, point's answer)
+        self._last_arrival = (None, None)                    # (key, arrival's answer)
+
+    def shared(self, inverter: Inverter) -> 'AirLayer':
+        """Return the air layer of a nearby map's inverter: this table and last corrections."""
+        return AirLayer(inverter, self.defects, self._last_correction)
+
+    def arrival(self, u, q, target, bounces) -> RangePoint:
+        """Return the air model's path of input u (state q) at the target's range, cached."""
+        key = (u[0], u[1], bounces, *target)
+        if self._last_arrival[0] != key:
+            self._last_arrival = (key, air_range_point(q, target, bounces, self.ball))
+        return self._last_arrival[1]
+
+    def point(self, u, target, bounces) -> InputPoint | None:
+        """
+        Return the air model's path of one input with its slopes in u (:func:`air_point_along`).
+
+        The fallback's point source; None if the path misses arc k.
+        """
+        key = (u[0], u[1], bounces, *target)
+        if self._last_point[0] == key:
+            return self._last_point[1]
+        q, d_duty, d_lever = self.inverter.reduced.point(u[0], u[1]).tolist()
+        path, slopes, vz_slopes = air_point_along(q, (d_duty, d_lever), target, bounces,
+                                                  self.ball)
+        found = None
+        if slopes is not None:
+            found = InputPoint(path.height_error, slopes, q, (d_duty[5], d_lever[5]),
+                               PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
+        self._last_point = (key, found)
+        return found
+
+    def start_correction(self, u, value, best, target, bounces):
+        """
+        Return the grid start u and the air's first correction: the defect table's at u.
+
+        ``best(c)`` is the grid start for the correction c; the table's defect there moves it
+        (twice at most).
+        """
+        for _ in range(2):
+            defect = self.defects.defect(u, math.hypot(*target[:2]), bounces)
+            if not math.isfinite(defect):
+                break
+            value, previous = defect, u
+            u = best(defect)
+            if np.array_equal(u, previous):
+                break
+        return u, value
+
+    def corrected(self, solve, u, target, bounces: int, box, free=None):
+        """
+        Solve e_air(u) = 0 by defect correction on the airless loop: u = ``solve(u, points)``.
+
+        ``solve`` zeroes the airless e(u) plus the correction c (``points``); the air
+        evaluation of that one path
+        (:func:`~turtle_kick.model.air.path_point.air_range_point`) gives the defect
+        d = e_air - e_airless there, and the next c is the zero of the secant model
+        e_airless + d_n + m (e_airless - e_airless_n) of the defects seen so far (m = 0 at
+        first: c = d_n), until the air misses by less than ``_HIT``. The first c is the last
+        solve's for this arc count (the air effect changes slowly over the targets).
+        """
+        inverter = self.inverter
+        points = _CorrectedPoints(inverter._point, self._last_correction.get(bounces, 0.0))
+        seen = None                                          # (e_airless, d) of the last step
+        u = solve(u, points)
+        for _ in range(_AIR_ITERATIONS):
+            found = None if u is None else points(tuple(u), target, bounces)
+            if found is None:
+                return u
+            air = self.arrival(tuple(u), found.state, target, bounces)
+            if not air.valid or abs(air.height_error) < _AIR_HIT:
+                break
+            airless = found.error - points.value
+            defect = air.height_error - airless
+            slope = 0.0
+            if seen is not None and abs(airless - seen[0]) > 1e-6:
+                slope = min(max((defect - seen[1]) / (airless - seen[0]), -0.5), 0.5)
+            seen = (airless, defect)
+            points.value = (defect - slope * airless) / (1.0 + slope)
+            u = (inverter._shortest_steps(points, u, target, bounces, box, free)
+                 or solve(u, points))
+        self._last_correction[bounces] = points.value
+        return u
+
+    def fallback(self, solution, solve, u, target, bounces, box, restart=None):
+        """
+        Return ``solution``, or the fallback's where the defect correction did not hit.
+
+        The fallback: ``solve(u, points, exact=True)`` with Newton on the air model's paths
+        (:meth:`point`: three air paths per step); where that does not hit either, ``solve``
+        again from ``restart()`` if given. The best of them.
+        """
+        if solution is not None and solution.miss < _AIR_HIT:
+            return solution
+        for start in (lambda: u, restart):
+            if start is None:
+                break
+            found = solve(start(), self.point, exact=True)   # None: no input reaches it
+            exact = None if found is None else self.inverter.evaluate(
+                found, target, bounces, 'direct', box, exact=True)
+            if solution is None or (exact is not None and exact.miss < solution.miss):
+                solution = exact
+            if solution is not None and solution.miss < _AIR_HIT:
+                break
+        return solution
+
+    def grid_start(self, target, bounces: int, box, want_z: float, real_apex: bool):
+        """
+        Return the best input of a coarse grid over ``box`` by the air model's paths, or None.
+
+        The fallback's second start, where the path of the airless solution misses arc k in
+        air: 13 x 9 air paths (~5 ms), the direct route's cost of each.
+        """
+        best, best_cost = None, math.inf
+        reduced = self.inverter.reduced
+        for duty in np.linspace(box[0][0], box[1][0], 13).tolist():
+            for lever in np.linspace(box[0][1], box[1][1], 9).tolist():
+                q = reduced.point(duty, lever)[0].tolist()
+                point = air_range_point(q, target, bounces, self.ball)
+                if point.valid:
+                    arc = point.vertical_velocity if real_apex else q[5] - want_z
+                    cost = point.height_error ** 2 + (_VZ_WEIGHT * arc) ** 2
+                    if cost < best_cost:
+                        best, best_cost = (duty, lever), cost
+        return best
