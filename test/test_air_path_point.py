@@ -10,6 +10,7 @@ import pytest
 from turtle_kick.app.planner import OK, Planner
 from turtle_kick.files.config import load_section
 from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.air.forces import acceleration
 from turtle_kick.model.air.path_point import _Arc, air_range_point
 from turtle_kick.model.air.trajectory import AirTrajectory
@@ -85,6 +86,29 @@ def test_the_scalar_force_law_is_air_acceleration(velocity, spin, elapsed):
     np.testing.assert_allclose(arc._accel(elapsed, velocity), expected, rtol=1e-12,
                                atol=1e-12)
 
+
+
+@settings(max_examples=200, deadline=None)
+@given(velocity=st.tuples(*[st.floats(-25.0, 25.0)] * 3),
+       spin=st.tuples(*[st.floats(-60.0, 60.0)] * 3), step=st.floats(0.01, 0.2),
+       turf=st.booleans())
+def test_the_scalar_rk4_step_is_the_flight_paths(velocity, spin, step, turf):
+    """
+    One scheme: the arc's classic RK4 step (floats) is flight_positions' (numpy) to 1e-12 m.
+
+    The arc's position quadrature h/6 (v + 2 v_2 + 2 v_3 + v_4) is the Nystroem form
+    h v + h^2/6 (a + a_2 + a_3) of flight.py; two steps, so the second also checks the
+    velocity after the first.
+    """
+    ball = TURF if turf else CONCRETE
+    start = (0.3, -0.1, 1.0)
+    arc = _Arc(0.0, start, velocity, spin, ball)
+    arc.step(step)
+    first = arc.p
+    arc.step(step)
+    expected = flight_positions([*start, *velocity, *spin], ball, [step, 2 * step],
+                                max_step=step)
+    np.testing.assert_allclose([first, arc.p], expected, rtol=0, atol=1e-12)
 
 def test_air_range_point_refuses_a_ball_below_the_floor():
     with pytest.raises(ValueError, match='below the floor'):
