@@ -12,10 +12,11 @@ from turtle_kick.files.config import load_section
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.air.forces import acceleration
-from turtle_kick.model.air.path_point import _Arc, air_range_point
+from turtle_kick.model.air.path_point import _Arc, air_range_point, arc_start
 from turtle_kick.model.air.trajectory import AirTrajectory
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.map import inversion
+from turtle_kick.model.map.inversion import Inverter
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.path_gradient import path_point
 from turtle_kick.model.robot.handling import potentiometers_from_offset
@@ -213,3 +214,26 @@ def test_air_range_point_without_air_keeps_the_spin_to_the_bounce(speed, elevati
         assert abs(point.height_error - exact.height_error) < 1e-6
         assert abs(point.yaw - exact.yaw) < 1e-6
         assert abs(point.time - exact.time) < 1e-6
+
+
+def test_the_air_grid_start_integrates_the_flights_to_arc_k_once(in_air, monkeypatch):
+    """Consistency: the grid start's shared flights pick the input a search of whole paths does."""
+    static_map, robot = in_air
+    inverter = Inverter(static_map.reduce(0.01, 0.0, 400.0), robot.ball, reserve=(0.08, 0.05))
+    box = tuple(side.tolist() for side in inverter._first_step_box)
+    calls = []
+    monkeypatch.setattr(inversion, 'arc_start', lambda *args: calls.append(1) or arc_start(*args))
+    for target, want_z, real_apex in (((7.64, -0.25, 0.46), 3.0, True),
+                                      ((5.3, 0.3, 0.26), 2.5, False)):
+        found = inverter._air.grid_start(target, 1, box, want_z, real_apex)
+        best, best_cost = None, np.inf
+        for duty in np.linspace(box[0][0], box[1][0], 13):
+            for lever in np.linspace(box[0][1], box[1][1], 9):
+                q = inverter.reduced.point(duty, lever)[0]
+                point = air_range_point(q, target, 1, robot.ball)
+                arc = point.vertical_velocity if real_apex else q[5] - want_z
+                cost = point.height_error ** 2 + (0.1 * arc) ** 2
+                if point.valid and cost < best_cost:
+                    best, best_cost = (duty, lever), cost
+        assert found is not None and found == best
+    assert len(calls) == 13 * 9                             # once, for both targets

@@ -180,6 +180,39 @@ def _time_to_range(arc, target_range):
     return -math.log1p(-shrink) / rate if shrink < 0.9 else s * 3.0
 
 
+class ArcStart(NamedTuple):
+    """
+    Where arc k of one path starts, which no target changes: the first part of a range point.
+
+    ``origin`` (x, y, z, v_z) of q0; ``arc`` (t, p, v, w) at the start of arc k, None if the
+    ball lands (rolls) at or before bounce k; ``farthest`` the largest range [m] of the bounce
+    points before it (0 for k = 0): a target no farther than that is met on an earlier arc.
+    """
+
+    origin: tuple
+    arc: tuple | None
+    farthest: float
+
+
+def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcStart:
+    """Integrate one path (9 floats) through its first ``bounces`` bounces: eq. (12-14) each."""
+    x, y, z, vx, vy, vz, wx, wy, wz = (float(c) for c in q0)
+    if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
+        raise ValueError('ball centre below the floor (z < R_b)')
+    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+    floor = _floor_residual(ball.radius)
+    farthest = 0.0
+    for _ in range(bounces):
+        arc.run(_time_to_floor(arc), max_step)
+        arc.settle(floor)
+        farthest = max(farthest, math.hypot(arc.p[0], arc.p[1]))
+        v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
+        if v[2] < ball.rolling_speed:
+            return ArcStart((x, y, z, vz), None, farthest)   # lands: rolls from here
+        arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
+    return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w), farthest)
+
+
 def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_STEP):
     """
     Return one path's (9 floats) height error, yaw, time and vertical velocity at the range.
@@ -188,27 +221,24 @@ def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_
     ~0.1 mm: the first time the ball centre is the target's range from the robot centre, valid
     if that is on arc ``bounces``, and the ball's vertical velocity there.
     """
-    x, y, z, vx, vy, vz, wx, wy, wz = (float(c) for c in q0)
+    return range_point_from(arc_start(q0, bounces, ball, max_step), target, bounces, ball,
+                            max_step)
+
+
+def range_point_from(start: ArcStart, target, bounces: int, ball: Ball,
+                     max_step: float = MAX_STEP) -> RangePoint:
+    """Finish :func:`air_range_point` from its :func:`arc_start` (which targets may share)."""
     tx, ty, tz = (float(c) for c in target)
     target_range = math.hypot(tx, ty)
-    if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
-        raise ValueError('ball centre below the floor (z < R_b)')
     invalid = RangePoint(math.nan, math.nan, math.inf, False)
-    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+    x, y, z, vz = start.origin
     if math.hypot(x, y) >= target_range:                    # already there: arc 0 at t = 0
         if bounces:
             return invalid
         return RangePoint(z - tz, _yaw(tx, ty, x, y), 0.0, True, vz)
-    floor = _floor_residual(ball.radius)
-    for _ in range(bounces):
-        arc.run(_time_to_floor(arc), max_step)
-        arc.settle(floor)
-        if math.hypot(arc.p[0], arc.p[1]) >= target_range:
-            return invalid                                  # reached it on an earlier arc
-        v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
-        if v[2] < ball.rolling_speed:
-            return invalid                                  # lands: rolls from here
-        arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
+    if start.arc is None or start.farthest >= target_range:
+        return invalid                                      # lands, or met on an earlier arc
+    arc = _Arc(*start.arc, ball)
     to_range = _time_to_range(arc, target_range)
     if not to_range < 1.5 * _time_to_floor(arc) + 0.1:
         return invalid                                      # the floor comes long before

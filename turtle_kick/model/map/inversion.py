@@ -35,7 +35,12 @@ import operator
 from typing import NamedTuple
 
 import numpy as np
-from turtle_kick.model.air.path_point import air_range_point, RangePoint
+from turtle_kick.model.air.path_point import (
+    air_range_point,
+    arc_start,
+    range_point_from,
+    RangePoint,
+)
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.aim import aim, AimLimits, APEX
 from turtle_kick.model.ball.bounce import tangential_bounce
@@ -142,7 +147,7 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     return height - target[2], wrap_angle(yaw), t, valid
 
 
-def air_point_along(q0, directions, target, bounces: int, ball: Ball):
+def air_point_along(q0, directions, target, bounces: int, ball: Ball, base=None):
     """
     Return the air model's path of q0 at the target's range and its slopes along ``directions``.
 
@@ -152,9 +157,10 @@ def air_point_along(q0, directions, target, bounces: int, ball: Ball):
     (a change of the error of about a millimetre: far above the scheme's jumps of ~1e-7 m
     where its step count changes, far below the reach of the curvature). Returns
     (RangePoint, height error slopes, vertical velocity slopes), the slopes None if the path
-    misses arc k.
+    misses arc k. ``base``: the RangePoint of q0 itself, if known.
     """
-    base = air_range_point(q0, target, bounces, ball)
+    if base is None:
+        base = air_range_point(q0, target, bounces, ball)
     if not base.valid:
         return base, None, None
     slopes = []
@@ -578,6 +584,7 @@ class AirLayer:
         self._last_correction = {} if last_correction is None else last_correction
         self._last_point = (None, None)                      # (key, point's answer)
         self._last_arrival = (None, None)                    # (key, arrival's answer)
+        self._arc_starts = {}                # (box, bounces) -> the grid start's flights
 
     def shared(self, inverter: Inverter) -> 'AirLayer':
         """Return the air layer of a nearby map's inverter: this table and last corrections."""
@@ -601,7 +608,7 @@ class AirLayer:
             return self._last_point[1]
         q, d_duty, d_lever = self.inverter.reduced.point(u[0], u[1]).tolist()
         path, slopes, vz_slopes = air_point_along(q, (d_duty, d_lever), target, bounces,
-                                                  self.ball)
+                                                  self.ball, self.arrival(u, q, target, bounces))
         found = None
         if slopes is not None:
             found = InputPoint(path.height_error, slopes, q, (d_duty[5], d_lever[5]),
@@ -688,17 +695,29 @@ class AirLayer:
         Return the best input of a coarse grid over ``box`` by the air model's paths, or None.
 
         The fallback's second start, where the path of the airless solution misses arc k in
-        air: 13 x 9 air paths (~5 ms), the direct route's cost of each.
+        air: 13 x 9 air paths, the direct route's cost of each. Their flights up to arc k do
+        not depend on the target: integrated once per box and arc count (:func:`arc_start`),
+        so a target costs arc k alone (~2 ms).
         """
         best, best_cost = None, math.inf
-        reduced = self.inverter.reduced
-        for duty in np.linspace(box[0][0], box[1][0], 13).tolist():
-            for lever in np.linspace(box[0][1], box[1][1], 9).tolist():
-                q = reduced.point(duty, lever)[0].tolist()
-                point = air_range_point(q, target, bounces, self.ball)
-                if point.valid:
-                    arc = point.vertical_velocity if real_apex else q[5] - want_z
-                    cost = point.height_error ** 2 + (_VZ_WEIGHT * arc) ** 2
-                    if cost < best_cost:
-                        best, best_cost = (duty, lever), cost
+        for duty, lever, vz0, start in self._grid_arcs(box, bounces):
+            point = range_point_from(start, target, bounces, self.ball)
+            if point.valid:
+                arc = point.vertical_velocity if real_apex else vz0 - want_z
+                cost = point.height_error ** 2 + (_VZ_WEIGHT * arc) ** 2
+                if cost < best_cost:
+                    best, best_cost = (duty, lever), cost
         return best
+
+    def _grid_arcs(self, box, bounces: int):
+        """Return (duty, lever, v_z0, :class:`ArcStart`) of the 13 x 9 grid over ``box``."""
+        key = (tuple(box[0]), tuple(box[1]), bounces)
+        arcs = self._arc_starts.get(key)
+        if arcs is None:
+            reduced, arcs = self.inverter.reduced, []
+            for duty in np.linspace(box[0][0], box[1][0], 13).tolist():
+                for lever in np.linspace(box[0][1], box[1][1], 9).tolist():
+                    q = reduced.point(duty, lever)[0].tolist()
+                    arcs.append((duty, lever, q[5], arc_start(q, bounces, self.ball)))
+            self._arc_starts[key] = arcs
+        return arcs
