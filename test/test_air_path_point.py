@@ -16,8 +16,8 @@ from turtle_kick.model.air.path_point import _Arc, air_range_point, arc_start
 from turtle_kick.model.air.trajectory import AirTrajectory
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.map import inversion
-from turtle_kick.model.map.inversion import Inverter
 from turtle_kick.model.map.air_range import air_path_at_range
+from turtle_kick.model.map.inversion import Inverter
 from turtle_kick.model.map.path_gradient import path_point
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 
@@ -88,7 +88,6 @@ def test_the_scalar_force_law_is_air_acceleration(velocity, spin, elapsed):
                                atol=1e-12)
 
 
-
 @settings(max_examples=200, deadline=None)
 @given(velocity=st.tuples(*[st.floats(-25.0, 25.0)] * 3),
        spin=st.tuples(*[st.floats(-60.0, 60.0)] * 3), step=st.floats(0.01, 0.2),
@@ -110,6 +109,7 @@ def test_the_scalar_rk4_step_is_the_flight_paths(velocity, spin, step, turf):
     expected = flight_positions([*start, *velocity, *spin], ball, [step, 2 * step],
                                 max_step=step)
     np.testing.assert_allclose([first, arc.p], expected, rtol=0, atol=1e-12)
+
 
 def test_air_range_point_refuses_a_ball_below_the_floor():
     with pytest.raises(ValueError, match='below the floor'):
