@@ -237,3 +237,21 @@ def test_the_air_grid_start_integrates_the_flights_to_arc_k_once(in_air, monkeyp
                     best, best_cost = (duty, lever), cost
         assert found is not None and found == best
     assert len(calls) == 13 * 9                             # once, for both targets
+
+
+def test_newton_on_air_paths_differences_only_where_it_steps_from(in_air, monkeypatch):
+    """A converged input costs one air path: its slopes (two more) only serve a next step."""
+    differenced = []
+
+    def recorded(q0, *args):
+        differenced.append(tuple(q0))
+        return point_along(q0, *args)
+
+    point_along = inversion.air_point_along
+    monkeypatch.setattr(inversion, 'air_point_along', recorded)
+    planner = _planner(in_air)
+    plan = planner.plan(AIR_BOUNCE_TARGETS[1], 1, NOW)
+    assert plan.status == OK and differenced               # Newton stepped on the air paths
+    inverter = next(iter(planner._inverters.values()))
+    final = tuple(inverter.reduced.point(plan.duty_cycle, plan.lever_angle)[0].tolist())
+    assert final not in differenced

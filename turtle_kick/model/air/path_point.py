@@ -51,13 +51,13 @@ def _if(condition, a, b):
 class _Arc:
     """One flight arc from (t0, p, v) with the spin w, integrated in floats by ball's law."""
 
-    def __init__(self, t0, p, v, w, ball: Ball, law=None):
+    def __init__(self, t0, p, v, w, ball: Ball, law=None, a=None):
         self.ball, self.t0, self.law = ball, t0, law or force_law(ball, math.exp, math.sqrt)
         self.axis, self.rate = spin_axis_and_rate(*w, math.sqrt)
         self._laws = self.law.acceleration, self.law.spin_decay      # looked up once per step
         self.w = w
         self.t, self.p, self.v = t0, p, v
-        self.a = self._accel(t0, v)
+        self.a = self._accel(t0, v) if a is None else a     # a: known from an equal arc
         self.a_before, self.h = self.a, 0.0
         self.jerk = (0.0, 0.0, 0.0)
 
@@ -187,6 +187,7 @@ class ArcStart(NamedTuple):
     ``origin`` (x, y, z, v_z) of q0; ``arc`` (t, p, v, w) at the start of arc k, None if the
     ball lands (rolls) at or before bounce k; ``farthest`` the largest range [m] of the bounce
     points before it (0 for k = 0): a target no farther than that is met on an earlier arc.
+    ``arc`` also holds the force law and the acceleration at its start.
     """
 
     origin: tuple
@@ -210,7 +211,7 @@ def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcSt
         if v[2] < ball.rolling_speed:
             return ArcStart((x, y, z, vz), None, farthest)   # lands: rolls from here
         arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
-    return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w), farthest)
+    return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w, arc.law, arc.a), farthest)
 
 
 def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_STEP):
@@ -238,7 +239,8 @@ def range_point_from(start: ArcStart, target, bounces: int, ball: Ball,
         return RangePoint(z - tz, _yaw(tx, ty, x, y), 0.0, True, vz)
     if start.arc is None or start.farthest >= target_range:
         return invalid                                      # lands, or met on an earlier arc
-    arc = _Arc(*start.arc, ball)
+    t, p, v, w, law, a = start.arc
+    arc = _Arc(t, p, v, w, ball, law, a)
     to_range = _time_to_range(arc, target_range)
     if not to_range < 1.5 * _time_to_floor(arc) + 0.1:
         return invalid                                      # the floor comes long before

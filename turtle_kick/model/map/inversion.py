@@ -218,8 +218,8 @@ class _CorrectedPoints:
     def __init__(self, points, value: float):
         self.points, self.value = points, value
 
-    def __call__(self, u, target, bounces) -> InputPoint | None:
-        found = self.points(u, target, bounces)
+    def __call__(self, u, target, bounces, slopes=True) -> InputPoint | None:
+        found = self.points(u, target, bounces, slopes)
         if self.value and found is not None:
             return found._replace(error=found.error + self.value)
         return found
@@ -320,12 +320,12 @@ class Inverter:
                 break
         return u
 
-    def _point(self, u, target, bounces) -> InputPoint | None:
+    def _point(self, u, target, bounces, slopes=True) -> InputPoint | None:
         """
         Return the closed-form path of one input: e(u), de/du, q0(u), d v_z0 / du, in floats.
 
-        The chain rule: the path's gradient in q0 times the map's analytic Jacobian. None if
-        the path misses arc k.
+        The chain rule: the path's gradient in q0 times the map's analytic Jacobian (always:
+        ``slopes`` is the point sources' argument). None if the path misses arc k.
         """
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
@@ -376,7 +376,9 @@ class Inverter:
         """
         Solve r(u) = [e(u), T (v_z0(u) - v_z0*)] = 0, T = 0.1 s, by Newton in floats.
 
-        ``points(u, target, bounces)`` gives each :class:`InputPoint`. A backtracking line
+        ``points(u, target, bounces, slopes=True)`` gives each :class:`InputPoint` (its
+        slopes may be None without ``slopes``: a trial of the line search needs none). A
+        backtracking line
         search keeps the path on arc k; where it runs into a bound of U, Newton on e alone
         along the input that is still free. ``apex``: on the air model's paths the second
         condition is the apex rule itself, T v_z = 0 at the target (the airless v_z0* puts the
@@ -392,24 +394,27 @@ class Inverter:
 
         def residual(found):
             if free is None:
-                if apex:
-                    arc, d_arc = found.arrival_vz, found.arrival_vz_gradient
-                else:
-                    arc, d_arc = found.state[5] - want_z, found.launch_vz_gradient
-                return ((found.error, _VZ_WEIGHT * arc),
-                        (found.gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1])))
-            return (found.error,), ((found.gradient[free],),)
+                arc = found.arrival_vz if apex else found.state[5] - want_z
+                return (found.error, _VZ_WEIGHT * arc)
+            return (found.error,)
+
+        def rows_of(found):
+            if free is None:
+                d_arc = found.arrival_vz_gradient if apex else found.launch_vz_gradient
+                return (found.gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1]))
+            return ((found.gradient[free],),)
 
         u = clip(float(v) for v in u)
-        found = points(u, target, bounces)
+        found = points(u, target, bounces, False)
         if found is None:
             return None
         for _ in range(20):
-            r, rows = residual(found)
+            r = residual(found)
             # Only the miss matters for accuracy; v_z0 just picks the arc: 5 cm/s moves its
             # apex by about 2 cm.
             if abs(r[0]) < _HIT and (free is not None or abs(r[1]) < _VZ_WEIGHT * 0.05):
                 return np.array(u)
+            rows = rows_of(points(u, target, bounces))       # the slopes where u stays
             if free is not None:
                 slope = rows[0][0]
                 step = [0.0, 0.0]
@@ -433,8 +438,8 @@ class Inverter:
             size = math.hypot(*r)
             for _ in range(8):                               # backtracking
                 trial = clip((u[0] + step[0], u[1] + step[1]))
-                trial_found = points(trial, target, bounces)
-                if trial_found is not None and math.hypot(*residual(trial_found)[0]) < size:
+                trial_found = points(trial, target, bounces, False)
+                if trial_found is not None and math.hypot(*residual(trial_found)) < size:
                     u, found = trial, trial_found
                     break
                 step = (step[0] / 2, step[1] / 2)
@@ -597,21 +602,27 @@ class AirLayer:
             self._last_arrival = (key, air_range_point(q, target, bounces, self.ball))
         return self._last_arrival[1]
 
-    def point(self, u, target, bounces) -> InputPoint | None:
+    def point(self, u, target, bounces, slopes=True) -> InputPoint | None:
         """
         Return the air model's path of one input with its slopes in u (:func:`air_point_along`).
 
-        The fallback's point source; None if the path misses arc k.
+        The fallback's point source; None if the path misses arc k. Without ``slopes`` the
+        path alone (one air path instead of three), its slopes None.
         """
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
         q, d_duty, d_lever = self.inverter.reduced.point(u[0], u[1]).tolist()
-        path, slopes, vz_slopes = air_point_along(q, (d_duty, d_lever), target, bounces,
-                                                  self.ball, self.arrival(u, q, target, bounces))
-        found = None
-        if slopes is not None:
-            found = InputPoint(path.height_error, slopes, q, (d_duty[5], d_lever[5]),
+        base = self.arrival(u, q, target, bounces)
+        if not base.valid:
+            found = None
+        elif not slopes:
+            return InputPoint(base.height_error, None, q, (d_duty[5], d_lever[5]),
+                              PathPoint(*base[:4], ()), base.vertical_velocity)
+        else:
+            path, gradient, vz_slopes = air_point_along(q, (d_duty, d_lever), target, bounces,
+                                                        self.ball, base)
+            found = InputPoint(path.height_error, gradient, q, (d_duty[5], d_lever[5]),
                                PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
         self._last_point = (key, found)
         return found
