@@ -14,6 +14,9 @@ scheme if it is far and a third-order Taylor step onto it. The drag time scale 1
 (:func:`~turtle_kick.model.ball.bounce.friction_bounce_velocity_and_spin`), the spin decays
 from each arc's start as in ``AirTrajectory`` (and not without air), and a ball that lands
 (rolls) at or before bounce k never meets the range on arc k (as ``air_path_at_range``).
+The flight up to arc k does not depend on the target (:func:`arc_start`): a batch of targets
+on the same paths shares it. The Runge-Kutta step is :mod:`~turtle_kick.model.air.flight`'s
+scheme in floats (a property test holds them equal to 1e-12 m).
 """
 from __future__ import annotations
 
@@ -184,10 +187,10 @@ class ArcStart(NamedTuple):
     """
     Where arc k of one path starts, which no target changes: the first part of a range point.
 
-    ``origin`` (x, y, z, v_z) of q0; ``arc`` (t, p, v, w) at the start of arc k, None if the
-    ball lands (rolls) at or before bounce k; ``farthest`` the largest range [m] of the bounce
-    points before it (0 for k = 0): a target no farther than that is met on an earlier arc.
-    ``arc`` also holds the force law and the acceleration at its start.
+    ``origin`` (x, y, z, v_z) of q0; ``arc`` (t, p, v, w, force law, acceleration) at the start
+    of arc k, None if the ball lands (rolls) at or before bounce k; ``farthest`` the largest
+    range [m] of the bounce points before it (0 for k = 0): a target no farther than that is
+    met on an earlier arc.
     """
 
     origin: tuple

@@ -221,7 +221,7 @@ class _CorrectedPoints:
     def __call__(self, u, target, bounces, slopes=True) -> InputPoint | None:
         found = self.points(u, target, bounces, slopes)
         if self.value and found is not None:
-            return found._replace(error=found.error + self.value)
+            return InputPoint._make((found.error + self.value,) + found[1:])
         return found
 
 
@@ -414,7 +414,9 @@ class Inverter:
             # apex by about 2 cm.
             if abs(r[0]) < _HIT and (free is not None or abs(r[1]) < _VZ_WEIGHT * 0.05):
                 return np.array(u)
-            rows = rows_of(points(u, target, bounces))       # the slopes where u stays
+            if found.gradient is None:                       # the slopes where u stays
+                found = points(u, target, bounces)
+            rows = rows_of(found)
             if free is not None:
                 slope = rows[0][0]
                 step = [0.0, 0.0]
