@@ -260,6 +260,7 @@ class Inverter:
             lever = np.linspace(reduced.lower[1], reduced.upper[1], grid[1])
             self.grid_inputs = np.stack(np.meshgrid(duty, lever, indexing='ij'),
                                         -1).reshape(-1, 2)
+            self._grid_list = self.grid_inputs.tolist()      # the same, in floats
             self.grid_states = reduced.predict(self.grid_inputs)
             self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
             low, high = self._first_step_box
@@ -272,7 +273,7 @@ class Inverter:
             if not all(np.array_equal(a, b) for a, b in zip(start_from._first_step_box,
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
-            for name in ('grid_inputs', 'grid_states', '_grid_speed_h', '_inside_first_step',
+            for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h', '_inside_first_step',
                          '_grid_paths', '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
             air = None if start_from._air is None else start_from._air.shared(self)
@@ -362,7 +363,7 @@ class Inverter:
         vz_cost = (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
 
         def best(value):
-            return self.grid_inputs[np.argmin((error + value) ** 2 + vz_cost)]
+            return self._grid_list[int(np.argmin((error + value) ** 2 + vz_cost))]
 
         value = 0.0 if correction is None else correction.value
         u = best(value)
@@ -378,11 +379,10 @@ class Inverter:
 
         ``points(u, target, bounces, slopes=True)`` gives each :class:`InputPoint` (its
         slopes may be None without ``slopes``: a trial of the line search needs none). A
-        backtracking line
-        search keeps the path on arc k; where it runs into a bound of U, Newton on e alone
-        along the input that is still free. ``apex``: on the air model's paths the second
-        condition is the apex rule itself, T v_z = 0 at the target (the airless v_z0* puts the
-        apex of arc k >= 1 there only without air). Returns u or None.
+        backtracking line search keeps the path on arc k; where it runs into a bound of U,
+        Newton on e alone along the input that is still free. ``apex``: on the air model's
+        paths the second condition is the apex rule itself, T v_z = 0 at the target (the
+        airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or None.
         """
         lower, upper = (tuple(float(v) for v in side) for side in box)
         span = self._span.tolist()
@@ -642,7 +642,7 @@ class AirLayer:
                 break
             value, previous = defect, u
             u = best(defect)
-            if np.array_equal(u, previous):
+            if u == previous:
                 break
         return u, value
 
