@@ -273,8 +273,8 @@ class Inverter:
             if not all(np.array_equal(a, b) for a, b in zip(start_from._first_step_box,
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
-            for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h', '_inside_first_step',
-                         '_grid_paths', '_airless_ball'):
+            for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h',
+                         '_inside_first_step', '_grid_paths', '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
             air = None if start_from._air is None else start_from._air.shared(self)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
