@@ -578,7 +578,7 @@ class Inverter:
 
 class AirLayer:
     """
-    The air (issue 10) on top of an :class:`Inverter`'s airless solver.
+    The air on top of an :class:`Inverter`'s airless solver.
 
     Before the first bounce the direct route runs the airless loop on e(u) plus a correction
     of the height error that one integrated path in air sets (defect correction,
@@ -710,7 +710,7 @@ class AirLayer:
         The fallback's second start, where the path of the airless solution misses arc k in
         air: 13 x 9 air paths, the direct route's cost of each. Their flights up to arc k do
         not depend on the target: integrated once per box and arc count (:func:`arc_start`),
-        so a target costs arc k alone (~2 ms).
+        so a target costs arc k alone.
         """
         best, best_cost = None, math.inf
         for duty, lever, vz0, start in self._grid_arcs(box, bounces):
