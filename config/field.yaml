@@ -1,7 +1,7 @@
-# The field's goal, in the frame of the goal (issue 20): the goal line's plane x_g = 0 faces the
+# The field's goal, in the frame of the goal: the goal line's plane x_g = 0 faces the
 # field along -x_g, the mouth's centre on the floor is the origin. Each entry: value, unit,
 # inclusive range, source. "MSL rules" is the RoboCup Middle Size Robot League Rules and
-# Regulations (MSL Technical Committee; version 19.1 of 2017-12-31 for 2018 located by a
+# Regulations (MSL Technical Committee; version 19.1 for 2018, of December 2017, located by a
 # search, its text was not readable here): the numbers below are the ones the issue quotes from
 # the current rules, not checked line by line against that text, so they say "as quoted".
 # The ball's radius comes from the ball file (config/ball.yaml), not from here.

@@ -1,4 +1,4 @@
-# The opponents as vertical cylinders (issue 20): the keeper with a reach model, the field
+# The opponents as vertical cylinders: the keeper with a reach model, the field
 # players as plain obstacles. Each entry: value, unit, inclusive range, source. "MSL rules" is the
 # RoboCup Middle Size Robot League Rules and Regulations (MSL Technical Committee; version 19.1 of
 # 2017-12-31 for 2018 located by a search, its text was not readable here; the footprint and

@@ -10,10 +10,15 @@ plans with (ball offset, capacitor voltage):
    angle) over the planner's first-step box is flown once per sensor cell (cached). Each target
    of a grid in the mouth (``lateral_targets`` x ``heights``) is then reached, after k = 0..3
    bounces, wherever the height of a grid path at the target's range crosses the target's height
-   between two neighbouring duty cycles on arc k (linear in the duty cycle), the robot turned by
-   the yaw that lines the path up with the target. Branch ``flat``: the ball still rises there
-   (or is at its apex); ``lob``: it falls into the goal. The lever sets the branch (a low lever
-   lobs), so the plan keeps it when the planner's second step re-solves the duty cycle for the
+   between two neighbouring lever angles on arc k (linear in the lever angle), the robot turned
+   by the yaw that lines the path up with the target. The roots over the duty cycles are the
+   inverse's one-parameter family through the target (the planner's rule picks one of them,
+   :mod:`turtle_kick.model.map.inversion`), from fast and low (high lever) to slow and high (low
+   lever). Two branches of it: ``lob``, where the ball's apex on the arc that crosses the line
+   is above the bar (less a ball radius), so it drops into the goal over whatever stands lower
+   in front of it, and ``flat``, where it stays below. (The inverse's high-angle branch in the
+   strict sense, the steeper of two launch angles at one speed, needs angles above 45 degrees
+   in vacuum, beyond the lever's travel.) The lever sets the branch, so the plan keeps it when the planner's second step re-solves the duty cycle for the
    measured lever angle (:meth:`Planner.refine <turtle_kick.app.planner.Planner.refine>` keeps
    the lever angle of the plan it refines).
 2. A screen: each candidate's path, interpolated between its two grid paths, gets the smallest
@@ -319,41 +324,47 @@ class ShotChooser:
             index, share, valid = at
             z = _lerp(points[..., 2], index, share)
             arc = np.take_along_axis(arcs, index[..., None], -1)[..., 0]
-            rising = (np.take_along_axis(points[..., 2], np.minimum(index + 1, times.size - 1)
-                                         [..., None], -1)[..., 0]
-                      >= np.take_along_axis(points[..., 2], index[..., None], -1)[..., 0])
             t = times[index] + share * (times[1] - times[0])
             bearing = np.arctan2(_lerp(points[..., 1], index, share),
                                  _lerp(points[..., 0], index, share))
+            on_arc = ((np.arange(times.size) <= index[..., None]) & (arcs == arc[..., None]))
+            apex = np.max(np.where(on_arc, points[..., 2], -np.inf), axis=-1)
             for i in range(targets.shape[0]):
-                found += self._roots(grid, targets[i, j], z, arc, rising, t, bearing, valid)
+                found += self._roots(grid, targets[i, j], z, arc, t, bearing, apex, valid)
         if not found:
             return []
         return self._screen(found, grid, pose, opponents)
 
-    def _roots(self, grid, target, z, arc, rising, t, bearing, valid):
-        """Return (duty, lever, k, branch, time, yaw, d index, lever index, share) per root."""
+    def _roots(self, grid, target, z, arc, t, bearing, apex, valid):
+        """
+        Return the roots of the height at the target's range along the lever, per duty cycle.
+
+        Each is (duty, lever, k, branch, time, yaw, (d, l), f): between grid inputs (d, l) and
+        (d, l + 1) at share f; ``lob`` where the apex of the arc it crosses on (before the
+        crossing) is above the bar's lower edge less a ball radius, else ``flat``.
+        """
         h = z - target[2]
-        both = valid[:-1] & valid[1:] & (arc[:-1] == arc[1:]) & (arc[:-1] <= self.settings.max_bounces)
-        crossing = both & (np.sign(h[:-1]) != np.sign(h[1:]))
+        both = (valid[:, :-1] & valid[:, 1:] & (arc[:, :-1] == arc[:, 1:])
+                & (arc[:, :-1] <= self.settings.max_bounces))
+        crossing = both & (np.sign(h[:, :-1]) != np.sign(h[:, 1:]))
         out = []
         for d, lv in zip(*np.nonzero(crossing)):
-            f = h[d, lv] / (h[d, lv] - h[d + 1, lv])
-            duty = (1 - f) * grid.inputs[d, lv, 0] + f * grid.inputs[d + 1, lv, 0]
+            f = h[d, lv] / (h[d, lv] - h[d, lv + 1])
+            lever = (1 - f) * grid.inputs[d, lv, 1] + f * grid.inputs[d, lv + 1, 1]
             yaw = math.atan2(target[1], target[0]) - ((1 - f) * bearing[d, lv]
-                                                      + f * bearing[d + 1, lv])
-            branch = FLAT if rising[d, lv] and rising[d + 1, lv] else LOB
-            out.append((duty, grid.inputs[d, lv, 1], int(arc[d, lv]), branch,
-                        (1 - f) * t[d, lv] + f * t[d + 1, lv], yaw, d, lv, f))
+                                                      + f * bearing[d, lv + 1])
+            top = (1 - f) * apex[d, lv] + f * apex[d, lv + 1]
+            branch = LOB if top > self.goal.inner_height - self.robot.ball.radius else FLAT
+            out.append((grid.inputs[d, lv, 0], lever, int(arc[d, lv]), branch,
+                        (1 - f) * t[d, lv] + f * t[d, lv + 1], yaw, (d, lv), f))
         return out
 
     def _screen(self, found, grid, pose, opponents):
         """Score each root's interpolated path; keep the best per (k, branch) and overall."""
-        d = np.array([r[6] for r in found])
-        lv = np.array([r[7] for r in found])
-        f = np.array([r[8] for r in found])[:, None, None]
+        d, lv = np.array([r[6] for r in found]).T
+        f = np.array([r[7] for r in found])[:, None, None]
         yaw = np.array([r[5] for r in found])
-        points = (1 - f) * grid.points[d, lv] + f * grid.points[d + 1, lv]   # (C, M, 3)
+        points = (1 - f) * grid.points[d, lv] + f * grid.points[d, lv + 1]   # (C, M, 3)
         points = _turned(points, yaw)
         _, s, z, last, crossed = goal_model.first_crossing(grid.times, points, pose)
         margin = self._margins(grid.times, points, pose, opponents, s, z, last, crossed)

@@ -18,7 +18,7 @@ from turtle_kick.cli.common import NEGATIVE_NUMBER, UserError
 from turtle_kick.files.config import ConfigError
 
 COMMANDS = ('predict', 'aim', 'build-map', 'plan', 'kick', 'handler', 'estimate', 'demo', 'plot',
-            'bench', 'calibrate')
+            'bench', 'calibrate', 'shoot')
 
 
 class _Parser(argparse.ArgumentParser):
