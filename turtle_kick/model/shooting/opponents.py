@@ -7,9 +7,9 @@ robot fits in 52 x 52 x 80 cm). The ball, a sphere of radius R centred at p, tou
     dist(p) = hypot(max(|p_h - c| - rho, 0), max(p_z - h, 0)) < R,
 
 the exact distance from p to the solid cylinder. A sampled path clears a cylinder if every
-segment between two samples stays at least R away: on each segment the point nearest the axis in
-the horizontal plane is tested, which is exact for a straight segment beside the cylinder and
-within the sag of the arc between samples (g dt^2 / 8) above it.
+segment between two samples stays at least R away: the distance is convex along a straight
+segment, and its least value is taken at the few points where it can be (:func:`clearance`),
+for the chord between samples, within the sag of the arc (g dt^2 / 8) of the path.
 
 The keeper reaches further with time: after its reaction time tau it accelerates at a to its top
 speed v, covering
@@ -63,14 +63,25 @@ def cylinder_distance(points, centre, radius, height) -> np.ndarray:
     return np.hypot(np.maximum(across - radius, 0.0), np.maximum(points[..., 2] - height, 0.0))
 
 
-def _nearest_on_segments(times, points, centre):
-    """Return the times (..., M-1) and points (..., M-1, 3) of each segment nearest the axis."""
+def _segment_shares(points, centre, radius):
+    """
+    Return the shares (K, ..., M-1) along each segment where its distance to a cylinder may be least.
+
+    The distance to the solid is convex along a straight segment. Beside the cylinder it is
+    least at the point nearest the axis, over its top at an end or where the segment enters or
+    leaves the footprint (the roots of |p_h(share) - c|^2 = rho^2); past the rim it is the
+    hypotenuse of both, whose least value these points bound to within millimetres (the test
+    against fine sampling).
+    """
     start, step = points[..., :-1, :], np.diff(points, axis=-2)
-    rel = np.asarray(centre, dtype=float)[0:2] - start[..., 0:2]
-    length_sq = np.sum(step[..., 0:2] ** 2, axis=-1)
-    share = np.clip(np.sum(rel * step[..., 0:2], axis=-1)
-                    / np.where(length_sq > 0, length_sq, 1.0), 0.0, 1.0)
-    return times[:-1] + share * np.diff(times), start + share[..., None] * step
+    rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
+    a = np.sum(step[..., 0:2] ** 2, axis=-1)
+    b = np.sum(rel * step[..., 0:2], axis=-1)
+    c = np.sum(rel ** 2, axis=-1) - np.asarray(radius) ** 2
+    safe = np.where(a > 0, a, 1.0)
+    root = np.sqrt(np.maximum(b * b - a * c, 0.0))
+    shares = [np.zeros_like(a), np.ones_like(a), -b / safe, (-b - root) / safe, (-b + root) / safe]
+    return np.clip(np.stack(shares), 0.0, 1.0)
 
 
 def clearance(times, points, last, centre, radius, height, ball_radius, grow=None):
@@ -79,13 +90,17 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
 
     ``times`` (M,), ``points`` (..., M, 3), ``last`` (...) the index of the last segment to test
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
-    is then (the keeper's reach), or None. Negative where the ball touches it.
+    is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
+    or None. Negative where the ball touches it.
     """
     times = np.asarray(times, dtype=float)
     points = np.asarray(points, dtype=float)
-    seg_t, seg_p = _nearest_on_segments(times, points, centre)
+    start_radius = radius if grow is None else radius + grow(times[:-1])
+    shares = _segment_shares(points, centre, start_radius)               # (5, ..., M-1)
+    seg_t = times[:-1] + shares * np.diff(times)
+    seg_p = points[..., :-1, :] + shares[..., None] * np.diff(points, axis=-2)
     widened = radius if grow is None else radius + grow(seg_t)
-    gap = cylinder_distance(seg_p, centre, widened, height) - ball_radius
+    gap = np.min(cylinder_distance(seg_p, centre, widened, height), axis=0) - ball_radius
     used = np.arange(times.size - 1) <= np.asarray(last)[..., None]
     return np.min(np.where(used, gap, np.inf), axis=-1)
 
