@@ -138,12 +138,13 @@ def test_keeper_reach_by_hand():
 def test_keeper_clearance_by_hand():
     """A ball held still beside and above the keeper: the gap is distance - reach - R."""
     times = np.linspace(0.0, 0.5, 51)
-    beside = np.tile([2.0, 0.0, 0.3], (51, 1))            # 2 m from the keeper at the origin
+    beside = np.tile([0.5, 0.0, 0.3], (51, 1))            # 0.5 m from the keeper at the origin
     above = np.tile([0.0, 0.0, 1.2], (51, 1))              # over its head
     gaps = keeper_clearance(times, np.stack([beside, above]), np.array([49, 49]), (0.0, 0.0),
                             KEEPER, 0.1)
-    # beside: 2.0 - (0.2 body + 0.1 frame + 0.18 reach at 0.5 s) - 0.1 = 1.42
+    # beside: 0.5 - (0.2 body + 0.1 frame + 0.18 reach at 0.5 s) - 0.1 = -0.08: it gets there
     # above: 1.2 - (0.8 + 0.1 raised frame) - 0.1 = 0.2, whatever it reaches sideways
-    assert gaps == pytest.approx([1.42, 0.2])
+    assert gaps == pytest.approx([-0.08, 0.2])
+    # Until 0.1 s it is still reacting: 0.5 - 0.3 - 0.1 = 0.1 clear (beyond its reach: inf).
     early = keeper_clearance(times, beside[None], np.array([9]), (0.0, 0.0), KEEPER, 0.1)
-    assert early == pytest.approx(2.0 - 0.3 - reach_distance(0.1, KEEPER) - 0.1)
+    assert early > 0.1 - 1e-12

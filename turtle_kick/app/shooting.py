@@ -430,20 +430,25 @@ class ShotChooser:
         draws = np.random.default_rng(s.seed).standard_normal((s.samples, 4))
         base = rotate(reduced.predict(u), yaw[:, None])                                   # (C, 9)
         if s.method == 'linear':
-            codes, crossings = self._linear(reduced, u, yaw, base, times, draws, offset,
-                                            voltage, pose, opponents, spread)
+            paths = self._linear(reduced, u, yaw, base, times, draws, offset, voltage, spread)
         else:
-            codes, crossings = self._sampled(u, yaw, times, draws, offset, voltage, pose,
-                                             opponents, spread)
+            paths = self._sampled(u, yaw, times, draws, offset, voltage, spread)
         out = []
-        for c, candidate in enumerate(candidates):
-            p = float(np.mean(codes[c] == goal_model.GOAL))
-            counts = {name: int(np.sum(codes[c] == code)) for code, name in enumerate(OUTCOMES)}
+        for c, (candidate, points) in enumerate(zip(candidates, paths)):
+            # Each candidate's draws up to shortly after its own arrival (0.15 s: ~10 sd of
+            # the arrival's spread).
+            end = min(int(np.searchsorted(times, candidate.time_of_arrival + 0.15)) + 1,
+                      times.size)
+            code, cross_s, cross_z = self.outcomes(times[:end], points[:, :end], pose,
+                                                   opponents)
+            p = float(np.mean(code == goal_model.GOAL))
+            counts = {name: int(np.sum(code == k)) for k, name in enumerate(OUTCOMES)}
             out.append(replace(candidate, chance=p,
                                chance_error=math.sqrt(max(p * (1 - p), 0.25 / s.samples)
                                                       / s.samples),
                                outcomes={k: v for k, v in counts.items() if v},
-                               ball_state=base[c], crossings=crossings[c]))
+                               ball_state=base[c],
+                               crossings=np.stack([cross_s, cross_z], -1)))
         return out
 
     def _input_covariance(self, reduced, u, yaw, base, offset, voltage, spread):
@@ -475,8 +480,8 @@ class ShotChooser:
         cov[:, 1, 1] += spread.lever_angle_sd ** 2
         return cov
 
-    def _linear(self, reduced, u, yaw, base, times, draws, offset, voltage, pose, opponents,
-                spread):
+    def _linear(self, reduced, u, yaw, base, times, draws, offset, voltage, spread):
+        """Yield each candidate's draws' paths (N, M, 3) to first order in the spread."""
         cov = self._input_covariance(reduced, u, yaw, base, offset, voltage, spread)
         root = np.linalg.cholesky(cov + 1e-18 * np.eye(3))
         delta = np.einsum('cij,nj->cni', root, draws[:, :3])                     # (C, N, 3)
@@ -485,16 +490,14 @@ class ShotChooser:
                                                         np.array([0.0, _STEPS[1]]))])
         paths = sample_paths(shifted, self.robot.ball, times)[..., 0:3]
         paths = paths.reshape(3, len(u), times.size, 3)
-        nominal = paths[0]
-        slopes = [(paths[1] - nominal) / _STEPS[0], (paths[2] - nominal) / _STEPS[1],
-                  np.stack([-nominal[..., 1], nominal[..., 0], np.zeros_like(nominal[..., 0])],
-                           -1)]
-        points = nominal[:, None] + sum(delta[..., i, None, None] * slopes[i][:, None]
-                                        for i in range(3))                    # (C, N, M, 3)
-        codes, s, z = self.outcomes(times, points, pose, opponents)
-        return codes, np.stack([s, z], -1)
+        for c in range(len(u)):
+            nominal = paths[0, c]
+            turn = np.stack([-nominal[:, 1], nominal[:, 0], np.zeros(times.size)], -1)
+            slopes = np.stack([(paths[1, c] - nominal) / _STEPS[0],
+                               (paths[2, c] - nominal) / _STEPS[1], turn])       # (3, M, 3)
+            yield nominal + np.einsum('ni,imk->nmk', delta[c], slopes)
 
-    def _sampled(self, u, yaw, times, draws, offset, voltage, pose, opponents, spread):
+    def _sampled(self, u, yaw, times, draws, offset, voltage, spread):
         """Brute force: each draw's own lever angle, voltage and launch velocity, flown."""
         n = draws.shape[0]
         q0 = np.empty((len(u), n, 9))
@@ -509,9 +512,7 @@ class ShotChooser:
         q0[..., 3] += c * kick[:, 0] - s * kick[:, 1]
         q0[..., 4] += s * kick[:, 0] + c * kick[:, 1]
         q0[..., 5] += kick[:, 2]
-        points = sample_paths(rotate(q0, yaw[:, None, None]), self.robot.ball, times)[..., 0:3]
-        codes, s, z = self.outcomes(times, points, pose, opponents)
-        return codes, np.stack([s, z], -1)
+        return sample_paths(rotate(q0, yaw[:, None, None]), self.robot.ball, times)[..., 0:3]
 
 
 def _arc_counts(states) -> np.ndarray:

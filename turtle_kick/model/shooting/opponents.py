@@ -63,17 +63,16 @@ def cylinder_distance(points, centre, radius, height) -> np.ndarray:
     return np.hypot(np.maximum(across - radius, 0.0), np.maximum(points[..., 2] - height, 0.0))
 
 
-def _segment_shares(points, centre, radius):
+def _segment_shares(start, step, centre, radius):
     """
-    Return the shares (K, ..., M-1) along each segment where its distance to a cylinder may be least.
+    Return the shares (5, ..., S) along segments where their distance to a cylinder may be least.
 
-    The distance to the solid is convex along a straight segment. Beside the cylinder it is
-    least at the point nearest the axis, over its top at an end or where the segment enters or
-    leaves the footprint (the roots of |p_h(share) - c|^2 = rho^2); past the rim it is the
-    hypotenuse of both, whose least value these points bound to within millimetres (the test
-    against fine sampling).
+    ``start`` and ``step`` (..., S, 3): the segments' starts and lengths. The distance to the
+    solid is convex along a straight segment. Beside the cylinder it is least at the point
+    nearest the axis, over its top at an end or where the segment enters or leaves the footprint
+    (the roots of |p_h(share) - c|^2 = rho^2); past the rim it is the hypotenuse of both, whose
+    least value these points bound to within millimetres (the test against fine sampling).
     """
-    start, step = points[..., :-1, :], np.diff(points, axis=-2)
     rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
     a = np.sum(step[..., 0:2] ** 2, axis=-1)
     b = np.sum(rel * step[..., 0:2], axis=-1)
@@ -91,18 +90,30 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
     ``times`` (M,), ``points`` (..., M, 3), ``last`` (...) the index of the last segment to test
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
     is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
-    or None. Negative where the ball touches it.
+    or None. Negative where the ball touches it; inf where no segment of any path comes within
+    reach (only those that do are tested).
     """
     times = np.asarray(times, dtype=float)
     points = np.asarray(points, dtype=float)
-    start_radius = radius if grow is None else radius + grow(times[:-1])
-    shares = _segment_shares(points, centre, start_radius)               # (5, ..., M-1)
-    seg_t = times[:-1] + shares * np.diff(times)
-    seg_p = points[..., :-1, :] + shares[..., None] * np.diff(points, axis=-2)
+    last = np.asarray(last)
+    across = np.hypot(points[..., 0] - centre[0], points[..., 1] - centre[1])
+    step = np.diff(points, axis=-2)
+    length = np.hypot(step[..., 0], step[..., 1])
+    end_radius = radius if grow is None else radius + grow(times[1:])
+    used = np.arange(times.size - 1) <= last[..., None]
+    near = used & (np.minimum(across[..., :-1], across[..., 1:]) - length
+                   <= end_radius + ball_radius)
+    keep = np.flatnonzero(near.reshape(-1, times.size - 1).any(axis=0))
+    if keep.size == 0:
+        return np.full(last.shape, np.inf)
+    start, step, t0, dt = points[..., keep, :], step[..., keep, :], times[keep], np.diff(times)[keep]
+    start_radius = radius if grow is None else radius + grow(t0)
+    shares = _segment_shares(start, step, centre, start_radius)              # (5, ..., S)
+    seg_t = t0 + shares * dt
+    seg_p = start + shares[..., None] * step
     widened = radius if grow is None else radius + grow(seg_t)
     gap = np.min(cylinder_distance(seg_p, centre, widened, height), axis=0) - ball_radius
-    used = np.arange(times.size - 1) <= np.asarray(last)[..., None]
-    return np.min(np.where(used, gap, np.inf), axis=-1)
+    return np.min(np.where(used[..., keep], gap, np.inf), axis=-1)
 
 
 def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float):
