@@ -8,6 +8,7 @@ Each function takes numpy data and an output path and draws one figure of a fixe
 - ``impacts``, :func:`impact_figure` (Fig. 12): 1200 x 500
 - ``trajectory``, :func:`trajectory_figure` (Fig. 10): 800 x 600
 - ``map``, :func:`map_figure` (Fig. 9): 800 x 600
+- ``shot``, :func:`shot_figure` (the goal seen from the ball): 800 x 500
 
 No pyplot: figures are plain :class:`matplotlib.figure.Figure` objects on an Agg canvas, so
 nothing depends on (or changes) the process's matplotlib backend.
@@ -25,7 +26,8 @@ import numpy as np
 from turtle_kick.analysis.shot_analysis import distance_to_path, plate_coordinates
 
 DPI = 100
-SIZES = {'impacts': (12.0, 5.0), 'trajectory': (8.0, 6.0), 'map': (8.0, 6.0)}   # inches
+SIZES = {'impacts': (12.0, 5.0), 'trajectory': (8.0, 6.0), 'map': (8.0, 6.0),
+         'shot': (8.0, 5.0)}   # inches
 COLOURS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple', 'tab:brown')
 
 
@@ -190,4 +192,46 @@ def map_figure(path, duty_cycles, lever_angles, values, value_label: str, points
     ax.set_zlabel(value_label)
     if title:
         ax.set_title(title)
+    return _save(figure, path)
+
+
+def shot_figure(path, goal, ball_radius: float, crossings, scored, chosen, blockers=(),
+                title: str = '') -> Path:
+    """
+    Draw the goal seen from the ball (along the goal's normal): mouth, frame, blockers, draws.
+
+    ``crossings`` (N, 2): the draws' (s, z) on the goal plane (NaN where one does not cross),
+    ``scored`` (N,) bool; ``chosen`` (s, z); ``blockers``: (label, s_low, s_high, top) boxes,
+    e.g. the keeper's reach volume at the ball's arrival and the other robots.
+    """
+    from matplotlib.patches import Rectangle
+    figure = _figure('shot')
+    axes = figure.add_subplot()
+    half, height, post = goal.inner_width / 2, goal.inner_height, goal.post_thickness
+    axes.add_patch(Rectangle((-half - post, 0.0), goal.inner_width + 2 * post, height + post,
+                             color='0.6', zorder=0))
+    axes.add_patch(Rectangle((-half, 0.0), goal.inner_width, height, color='white', zorder=1))
+    axes.add_patch(Rectangle((-half + ball_radius, ball_radius), goal.inner_width - 2 * ball_radius,
+                             height - 2 * ball_radius, fill=False, linestyle='--',
+                             edgecolor='0.4', zorder=2,
+                             label='ball centre scores inside (a ball radius off the frame)'))
+    for (label, low, high, top), colour in zip(blockers, cycle(COLOURS[1:])):
+        axes.add_patch(Rectangle((low, 0.0), high - low, top, alpha=0.3, color=colour,
+                                 zorder=3, label=label))
+    crossings = np.asarray(crossings, dtype=float).reshape(-1, 2)
+    scored = np.asarray(scored, dtype=bool)
+    for mask, colour, label in ((scored, 'tab:green', 'draws: goal'),
+                                (~scored, 'tab:red', 'draws: no goal')):
+        if mask.any():
+            axes.scatter(crossings[mask, 0], crossings[mask, 1], s=6, color=colour, zorder=4,
+                         label=label)
+    axes.plot([chosen[0]], [chosen[1]], marker='x', color='black', markersize=12, mew=2,
+              zorder=5, linestyle='none', label='chosen target')
+    axes.set_xlim(-half - 1.0, half + 1.0)
+    axes.set_ylim(0.0, height + 0.8)
+    axes.set_aspect('equal')
+    axes.set_xlabel("along the goal line s [m] (+ to the shooter's right)")
+    axes.set_ylabel('height z [m]')
+    axes.set_title(title)
+    axes.legend(loc='upper right', fontsize=7)
     return _save(figure, path)

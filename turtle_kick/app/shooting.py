@@ -155,6 +155,7 @@ class Candidate:
     outcomes: dict = field(default_factory=dict)
     ball_state: np.ndarray | None = None
     crossings: np.ndarray | None = None       # (N, 2): the draws' (s, z) on the goal plane
+    draw_outcomes: np.ndarray | None = None   # (N,): the draws' outcome codes (OUTCOMES)
 
     def plan(self, offset, voltage) -> ShotPlan:
         """The planner's first-step plan of this shot, for :meth:`Planner.refine`."""
@@ -448,7 +449,8 @@ class ShotChooser:
                                                       / s.samples),
                                outcomes={k: v for k, v in counts.items() if v},
                                ball_state=base[c],
-                               crossings=np.stack([cross_s, cross_z], -1)))
+                               crossings=np.stack([cross_s, cross_z], -1),
+                               draw_outcomes=code))
         return out
 
     def _input_covariance(self, reduced, u, yaw, base, offset, voltage, spread):

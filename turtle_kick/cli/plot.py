@@ -16,12 +16,15 @@ from turtle_kick.cli.common import (
     UserError,
     writing,
 )
+from turtle_kick.cli.shoot import add_shot_flags, decide
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.static_map import OUTPUTS, StaticMapError
 from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.shooting.goal import GOAL
+from turtle_kick.model.shooting.opponents import reach_distance
 
 SAMPLES = 200
 MAP_GRID = 40
@@ -70,6 +73,17 @@ def add_parser(subparsers) -> None:
     _common(surface, None)
     add_robot_flag(surface)
     surface.set_defaults(func=run_map)
+
+    shot = figures.add_parser(
+        'shot', help='the goal seen from the ball: mouth, keeper reach, spread, chosen point',
+        description='Choose a shot as `turtle-kick shoot` does and draw the goal seen from the '
+                    "ball: the mouth, the keeper's reach at the ball's arrival, the other "
+                    "robots, the draws' crossings of the goal plane and the chosen point.")
+    add_shot_flags(shot)
+    shot.add_argument('--output', type=Path, default=Path('shot.png'), metavar='FILE',
+                      help='PNG file to write (default: shot.png)')
+    add_json_flag(shot)
+    shot.set_defaults(func=run_shot)
 
 
 def _common(parser, default_output) -> None:
@@ -169,3 +183,32 @@ def run_map(args) -> None:
                                f'({args.ball_offset[0]:g}, {args.ball_offset[1]:g}) m, '
                                f'{voltage:g} V (Fig. 9 style)')
     _written(output, 'map', args.json)
+
+
+def run_shot(args) -> None:
+    output = _checked_output(args.output)
+    decision, chooser, pose, opponents, _, _ = decide(args)
+    shot = decision.chosen or (decision.alternatives[0] if decision.alternatives else None)
+    if shot is None:
+        raise UserError(f'{decision.status}: {decision.reason}')
+    blockers = []
+    if opponents.keeper is not None:
+        keeper = chooser.keeper
+        _, across = pose.to_goal(np.array(opponents.keeper))
+        reach = (keeper.body_radius + keeper.frame_extension
+                 + float(reach_distance(shot.time_of_arrival, keeper)))
+        blockers.append((f'keeper reach at {shot.time_of_arrival:.2f} s', across - reach,
+                         across + reach, keeper.body_height + keeper.frame_extension))
+    for obstacle in opponents.obstacles:
+        _, across = pose.to_goal(np.array(obstacle))
+        player = chooser.field_player
+        blockers.append(('robot', across - player.body_radius, across + player.body_radius,
+                         player.body_height))
+    _, s = pose.to_goal(np.array(shot.target))
+    verb = 'shoot' if decision.shoot else 'rejected, best'
+    with writing(output):
+        plots.shot_figure(output, chooser.goal, chooser.robot.ball.radius, shot.crossings,
+                          shot.draw_outcomes == GOAL, (float(s), shot.target[2]), blockers,
+                          title=f'{verb}: {shot.branch}, {shot.bounces} bounce(s), chance '
+                                f'{shot.chance:.2f} ({len(shot.crossings)} draws)')
+    _written(output, 'shot', args.json)
