@@ -10,7 +10,7 @@ import importlib
 import time
 from typing import Callable
 
-SECTIONS = ('free_ball', 'kicker', 'planner', 'estimation', 'nodes')
+SECTIONS = ('free_ball', 'kicker', 'planner', 'shooting', 'estimation', 'nodes')
 
 
 @dataclass(frozen=True)
