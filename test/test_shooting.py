@@ -116,7 +116,7 @@ def test_ties_go_to_the_earlier_arrival(setup):
      STALE_OPPONENTS, 'obstacles'),
 ])
 def test_bad_or_stale_inputs_are_refused_and_change_nothing(setup, pose, opponents, status,
-                                                             words):
+                                                            words):
     shooter = chooser(setup)
     decision = shooter.choose(pose, OFFSET, VOLTAGE, opponents, now=10.0)
     assert decision.status == status and words in decision.reason, decision.reason

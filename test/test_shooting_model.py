@@ -8,8 +8,8 @@ from turtle_kick.model.air.trajectory import AirTrajectory
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.shooting.goal import (
     first_crossing,
-    Goal,
     GOAL,
+    Goal,
     GoalPose,
     mouth_outcome,
     OVER,
@@ -69,8 +69,8 @@ def test_goal_plane_crossing_against_the_path_s_own_crossing_and_fine_sampling()
     assert np.allclose(s[ok][flying], exact_s[flying], atol=1e-3)
     assert np.allclose(z[ok][flying], exact[ok, 2][flying], atol=1e-3)
     corner = 0.5 * np.abs(exact[ok, 5]) * 0.01 + 1e-3
-    assert np.all(np.abs(z[ok] - exact[ok, 2]) <= corner) and np.allclose(s[ok], exact_s,
-                                                                            atol=5e-3)
+    assert np.all(np.abs(z[ok] - exact[ok, 2]) <= corner)
+    assert np.allclose(s[ok], exact_s, atol=5e-3)
     fine = sample_times(2.5, 2e-4)
     _, s_fine, z_fine, _, _ = first_crossing(fine, sample_paths(q0, BALL, fine)[..., 0:3], pose)
     assert np.allclose(z_fine[ok], exact[ok, 2], atol=1e-3)
@@ -129,7 +129,7 @@ KEEPER = Keeper(body_radius=0.2, body_height=0.8, frame_extension=0.1, reaction_
 
 
 def test_keeper_reach_by_hand():
-    """tau 0.2 s, a 4 m/s^2, v 2 m/s: top speed after 0.5 s of motion, at 0.5 m."""
+    """Reaction 0.2 s, 4 m/s^2, 2 m/s: top speed after 0.5 s of motion, at 0.5 m."""
     # 0.1 s: still reacting; 0.5 s: 0.3 s accelerating, 4 * 0.3^2 / 2 = 0.18 m;
     # 1.0 s: 0.5 s to top speed (0.5 m) and 0.3 s at 2 m/s (0.6 m) = 1.1 m.
     assert reach_distance([0.1, 0.5, 0.7, 1.0], KEEPER) == pytest.approx([0.0, 0.18, 0.5, 1.1])

@@ -211,9 +211,9 @@ def shot_figure(path, goal, ball_radius: float, crossings, scored, chosen, block
     axes.add_patch(Rectangle((-half - post, 0.0), goal.inner_width + 2 * post, height + post,
                              color='0.6', zorder=0))
     axes.add_patch(Rectangle((-half, 0.0), goal.inner_width, height, color='white', zorder=1))
-    axes.add_patch(Rectangle((-half + ball_radius, ball_radius), goal.inner_width - 2 * ball_radius,
-                             height - 2 * ball_radius, fill=False, linestyle='--',
-                             edgecolor='0.4', zorder=2,
+    axes.add_patch(Rectangle((-half + ball_radius, ball_radius),
+                             goal.inner_width - 2 * ball_radius, height - 2 * ball_radius,
+                             fill=False, linestyle='--', edgecolor='0.4', zorder=2,
                              label='ball centre scores inside (a ball radius off the frame)'))
     for (label, low, high, top), colour in zip(blockers, cycle(COLOURS[1:])):
         axes.add_patch(Rectangle((low, 0.0), high - low, top, alpha=0.3, color=colour,

@@ -18,9 +18,10 @@ plans with (ball offset, capacitor voltage):
    is above the bar (less a ball radius), so it drops into the goal over whatever stands lower
    in front of it, and ``flat``, where it stays below. (The inverse's high-angle branch in the
    strict sense, the steeper of two launch angles at one speed, needs angles above 45 degrees
-   in vacuum, beyond the lever's travel.) The lever sets the branch, so the plan keeps it when the planner's second step re-solves the duty cycle for the
-   measured lever angle (:meth:`Planner.refine <turtle_kick.app.planner.Planner.refine>` keeps
-   the lever angle of the plan it refines).
+   in vacuum, beyond the lever's travel.) The lever sets the branch, so the plan keeps it when
+   the planner's second step re-solves the duty cycle for the measured lever angle
+   (:meth:`Planner.refine <turtle_kick.app.planner.Planner.refine>` keeps the lever angle of
+   the plan it refines).
 2. A screen: each candidate's path, interpolated between its two grid paths, gets the smallest
    of its margins (mouth, keeper, obstacles) per second of flight; the best of each (bounces,
    branch) and the best overall (``evaluated`` in all) go on.
@@ -114,7 +115,7 @@ class KickSpread:
 
     @classmethod
     def configured(cls, defaults) -> 'KickSpread':
-        """The spread of config/shooting.yaml (:class:`~turtle_kick.files.field_config.SpreadDefaults`)."""
+        """Return the spread of config/shooting.yaml (``SpreadDefaults`` of files.field_config)."""
         return cls(defaults.lever_angle_sd, defaults.capacitor_voltage_sd,
                    np.eye(3) * defaults.launch_velocity_sd ** 2, 'configured (shooting.yaml)',
                    int(defaults.minimum_shots))
@@ -158,7 +159,7 @@ class Candidate:
     draw_outcomes: np.ndarray | None = None   # (N,): the draws' outcome codes (OUTCOMES)
 
     def plan(self, offset, voltage) -> ShotPlan:
-        """The planner's first-step plan of this shot, for :meth:`Planner.refine`."""
+        """Return the planner's first-step plan of this shot, for :meth:`Planner.refine`."""
         return ShotPlan(OK, '', self.target, self.bounces, lever_angle=self.lever_angle,
                         duty_cycle=self.duty_cycle, aim_yaw=self.aim_yaw,
                         ball_state=self.ball_state, time_of_arrival=self.time_of_arrival,
@@ -168,7 +169,11 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Decision:
-    """The answer: ``status`` ok (shoot ``chosen``), rejected, invalid_input, stale_opponents, no_shot."""
+    """
+    The answer: its ``status`` and ``reason``, the chosen shot, the ranked others.
+
+    ``status``: ok (shoot ``chosen``), rejected, invalid_input, stale_opponents or no_shot.
+    """
 
     status: str
     reason: str
@@ -290,7 +295,8 @@ class ShotChooser:
             return INVALID_INPUT, ('goal behind the robot' if pose.x < 0 else
                                    'goal beside the robot (x = 0), not in front of it')
         if pose.to_goal(np.zeros(2))[0] <= 0:
-            return INVALID_INPUT, 'the goal faces away from the robot (the robot is behind its line)'
+            return INVALID_INPUT, ('the goal faces away from the robot (the robot is behind '
+                                   'its line)')
         for reading, stamp, name in ((opponents.keeper, opponents.keeper_stamp, 'keeper'),
                                      (opponents.obstacles, opponents.obstacles_stamp,
                                       'obstacles')):
@@ -311,7 +317,7 @@ class ShotChooser:
         return pose.to_base(y, z)
 
     def candidates(self, pose: GoalPose, offset, voltage, opponents: Opponents):
-        """Return the screened candidates (module docstring, steps 1 and 2), best score first."""
+        """Return the screened shots (module docstring, steps 1 and 2), best score first."""
         grid = self.grid(offset, voltage)
         targets = self._targets(pose)                                  # (I, J, 3)
         points, arcs, times = grid.points, grid.arcs, grid.times       # (D, L, M, 3), (D, L, M)
@@ -394,7 +400,8 @@ class ShotChooser:
     def _margins(self, times, points, pose, opponents, s, z, last, crossed):
         """Return the smallest margin [m] of each path (..., M, 3): mouth, keeper, obstacles."""
         r = self.robot.ball.radius
-        margin = np.minimum(self.goal.inner_width / 2 - r - np.abs(s), self.goal.inner_height - r - z)
+        margin = np.minimum(self.goal.inner_width / 2 - r - np.abs(s),
+                            self.goal.inner_height - r - z)
         margin = np.where(crossed, margin, -np.inf)
         if opponents.keeper is not None:
             margin = np.minimum(margin, keeper_clearance(times, points, last, opponents.keeper,
@@ -470,8 +477,8 @@ class ShotChooser:
         step = np.array([0, 0, 0, 0, _VOLTAGE_STEP])
         dv = rotate((self.static_map.predict(full + step) - self.static_map.predict(full - step))
                     / (2 * _VOLTAGE_STEP), yaw[:, None])[:, 3:6]
-        c, s = np.cos(np.arctan2(base[:, 4], base[:, 3])), np.sin(np.arctan2(base[:, 4],
-                                                                           base[:, 3]))
+        heading = np.arctan2(base[:, 4], base[:, 3])
+        c, s = np.cos(heading), np.sin(heading)
         zero, one = np.zeros_like(c), np.ones_like(c)
         frame = np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1),
                           np.stack([zero, zero, one], -1)], -2)                     # (C, 3, 3)
@@ -553,5 +560,3 @@ def _turned(points, yaw):
     out[..., 0] = c * points[..., 0] - s * points[..., 1]
     out[..., 1] = s * points[..., 0] + c * points[..., 1]
     return out
-
-

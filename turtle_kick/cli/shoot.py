@@ -29,7 +29,7 @@ ALTERNATIVES = 5
 
 
 def add_shot_flags(parser) -> None:
-    """The flags of a shot request, shared with ``turtle-kick plot shot``."""
+    """Add the flags of a shot request (shared with ``turtle-kick plot shot``)."""
     parser.add_argument('--goal', type=finite_float, nargs=2, required=True, metavar=('X', 'Y'),
                         help="the goal mouth's centre on the floor in base_link [m]")
     parser.add_argument('--goal-yaw', type=finite_float, metavar='A',
@@ -66,7 +66,7 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser(
         'shoot', help='choose the shot with the best chance of a goal',
         description='Search target points in the goal mouth, 0-3 bounces and the flat and lob '
-                    'branches for the highest chance of a goal under the kick\'s spread, past '
+                    "branches for the highest chance of a goal under the kick's spread, past "
                     'the keeper and the obstacles.')
     add_shot_flags(parser)
     add_json_flag(parser)

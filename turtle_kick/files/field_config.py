@@ -1,4 +1,4 @@
-"""Load the goal (``config/field.yaml``), the opponents (``keeper.yaml``), the spread (``shooting.yaml``)."""
+"""Load the goal (``field.yaml``), the opponents (``keeper.yaml``) and the spread of a kick."""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -106,7 +106,8 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
     keep = np.flatnonzero(near.reshape(-1, times.size - 1).any(axis=0))
     if keep.size == 0:
         return np.full(last.shape, np.inf)
-    start, step, t0, dt = points[..., keep, :], step[..., keep, :], times[keep], np.diff(times)[keep]
+    start, step = points[..., keep, :], step[..., keep, :]
+    t0, dt = times[keep], np.diff(times)[keep]
     start_radius = radius if grow is None else radius + grow(t0)
     shares = _segment_shares(start, step, centre, start_radius)              # (5, ..., S)
     seg_t = t0 + shares * dt
