@@ -73,7 +73,9 @@ def test_the_linearised_chance_against_brute_force_sampling(setup):
     spread = KickSpread(0.01, 5.0, np.eye(3) * 0.15 ** 2, 'test')
     pose, opponents = GoalPose(5.0, 0.0, math.pi), Opponents(keeper=(4.9, 0.0))
     linear = chooser(setup, spread, samples=300)
-    candidates = linear.candidates(pose, OFFSET, VOLTAGE, opponents)[:3]
+    found = linear.candidates(pose, OFFSET, VOLTAGE, opponents)
+    candidates = found[:3] + [c for c in found if c.bounces >= 1][:1]      # and a bounce shot
+    assert candidates[-1].bounces >= 1
     first = linear.evaluate(candidates, pose, OFFSET, VOLTAGE, opponents, spread)
     brute = chooser(setup, spread, samples=300, method='sampled').evaluate(
         candidates, pose, OFFSET, VOLTAGE, opponents, spread)

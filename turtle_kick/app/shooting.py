@@ -67,6 +67,9 @@ METHODS = ('linear', 'sampled')
 #: the launch velocity in the capacitor voltage [V].
 _STEPS = (1e-3, 1e-3)
 _VOLTAGE_STEP = 0.5
+#: A draw is followed this long [s] after its candidate's nominal arrival (a bounce shot's
+#: arrival spreads by a few hundredths of a second); one that has not crossed by then is short.
+_LATE = 0.3
 
 
 @dataclass(frozen=True)
@@ -433,7 +436,7 @@ class ShotChooser:
         reduced = self._reduced(offset, voltage)
         u = np.array([[c.duty_cycle, c.lever_angle] for c in candidates])        # (C, 2)
         yaw = np.array([c.aim_yaw for c in candidates])
-        until = min(s.horizon, max(c.time_of_arrival for c in candidates) + 0.15)
+        until = min(s.horizon, max(c.time_of_arrival for c in candidates) + _LATE)
         times = sample_times(until, s.step)
         draws = np.random.default_rng(s.seed).standard_normal((s.samples, 4))
         base = rotate(reduced.predict(u), yaw[:, None])                                   # (C, 9)
@@ -443,9 +446,8 @@ class ShotChooser:
             paths = self._sampled(u, yaw, times, draws, offset, voltage, spread)
         out = []
         for c, (candidate, points) in enumerate(zip(candidates, paths)):
-            # Each candidate's draws up to shortly after its own arrival (0.15 s: ~10 sd of
-            # the arrival's spread).
-            end = min(int(np.searchsorted(times, candidate.time_of_arrival + 0.15)) + 1,
+            # Each candidate's draws up to shortly after its own arrival.
+            end = min(int(np.searchsorted(times, candidate.time_of_arrival + _LATE)) + 1,
                       times.size)
             code, cross_s, cross_z = self.outcomes(times[:end], points[:, :end], pose,
                                                    opponents)
