@@ -27,6 +27,7 @@ from turtle_kick.model.shooting.opponents import (
 from turtle_kick.model.shooting.paths import sample_paths, sample_times
 
 BALL = load_section(Ball, 'ball', 'ball.yaml')          # real air on turf
+STEP = 0.02       # s: the shot chooser's sample spacing (ShootSettings.step)
 GOAL_SIZE = Goal(2.0, 1.0, 0.125, 0.6)
 R = BALL.radius
 
@@ -46,7 +47,7 @@ def random_kicks(rng, n):
 
 def test_goal_plane_crossing_against_the_path_s_own_crossing_and_fine_sampling():
     """
-    Linear between 10 ms samples vs AirTrajectory.plane_crossing (Newton) and 0.2 ms samples.
+    Linear between 20 ms samples vs AirTrajectory.plane_crossing (Newton) and 0.2 ms samples.
 
     Within 1 mm in flight; where the ball bounces within a sample of the line the segment cuts
     the bounce's corner, by up to |v_z| dt / 2 in height (on the floor, where the mouth has no
@@ -55,8 +56,9 @@ def test_goal_plane_crossing_against_the_path_s_own_crossing_and_fine_sampling()
     rng = np.random.default_rng(3)
     q0 = random_kicks(rng, 40)
     pose = GoalPose(6.0, 0.2, math.pi - 0.2)
-    times = sample_times(2.5, 0.01)
-    t, s, z, _, crossed = first_crossing(times, sample_paths(q0, BALL, times)[..., 0:3], pose)
+    times = sample_times(2.5, STEP)
+    states = sample_paths(q0, BALL, times)
+    t, s, z, last, crossed = first_crossing(times, states[..., 0:3], pose)
     into_goal = [math.cos(0.2), -math.sin(0.2), 0.0]      # the plane's query: d rises through 0
     exact_t, exact = AirTrajectory(q0, BALL).plane_crossing([6.0, 0.2, 0.0], into_goal)
     ok = np.isfinite(exact_t) & (exact_t < 2.5)
@@ -68,7 +70,9 @@ def test_goal_plane_crossing_against_the_path_s_own_crossing_and_fine_sampling()
     assert np.allclose(t[ok][flying], exact_t[ok][flying], atol=2e-4)
     assert np.allclose(s[ok][flying], exact_s[flying], atol=1e-3)
     assert np.allclose(z[ok][flying], exact[ok, 2][flying], atol=1e-3)
-    corner = 0.5 * np.abs(exact[ok, 5]) * 0.01 + 1e-3
+    rows = np.flatnonzero(ok)
+    vz = np.maximum(np.abs(states[rows, last[ok], 5]), np.abs(states[rows, last[ok] + 1, 5]))
+    corner = 0.5 * vz * STEP + 1e-3
     assert np.all(np.abs(z[ok] - exact[ok, 2]) <= corner)
     assert np.allclose(s[ok], exact_s, atol=5e-3)
     fine = sample_times(2.5, 2e-4)
@@ -100,18 +104,22 @@ def test_goal_coordinates_round_trip():
 
 
 def test_cylinder_clearance_against_fine_sampling():
-    """Segments of 10 ms samples vs the exact distance of every 0.1 ms sample, near a robot."""
+    """
+    Segments of 20 ms samples vs the exact distance of every 0.1 ms sample, near a robot.
+
+    Within 5 mm: the chord cuts the corner of a bounce between two samples (2 mm at 10 ms).
+    """
     rng = np.random.default_rng(5)
     q0 = random_kicks(rng, 60)
-    coarse, fine = sample_times(1.2, 0.01), sample_times(1.2, 1e-4)
+    coarse, fine = sample_times(1.2, STEP), sample_times(1.2, 1e-4)
     paths_coarse = sample_paths(q0, BALL, coarse)[..., 0:3]
     paths_fine = sample_paths(q0, BALL, fine)[..., 0:3]
     centre, radius, height = (3.0, 0.1), 0.26, 0.8
     gap = clearance(coarse, paths_coarse, np.full(60, coarse.size), centre, radius, height, R)
     truth = np.min(cylinder_distance(paths_fine, centre, radius, height), axis=-1) - R
     assert np.any(truth < 0) and np.any(truth > 0)
-    assert np.allclose(gap, truth, atol=2e-3)
-    clear = np.abs(truth) > 2e-3
+    assert np.allclose(gap, truth, atol=5e-3)
+    clear = np.abs(truth) > 5e-3
     assert np.array_equal((gap < 0)[clear], (truth < 0)[clear])
 
 

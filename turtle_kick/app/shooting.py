@@ -85,7 +85,7 @@ class ShootSettings:
     evaluated: int = 8             # candidates whose chance is computed
     grid: tuple[int, int] = (28, 16)   # duty cycles x lever angles flown per sensor cell
     grid_step: float = 0.02        # s between the grid paths' samples
-    step: float = 0.01             # s between the evaluated paths' samples
+    step: float = 0.02             # s between the evaluated paths' samples
     horizon: float = 2.5           # s: paths are followed this long at most
     max_age: float = 0.2           # s: oldest keeper or obstacle reading used
     seed: int = 0
