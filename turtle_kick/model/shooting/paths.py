@@ -13,13 +13,13 @@ import numpy as np
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path
 
-#: Default sample spacing [s]: a 12 m/s ball moves 6 cm; the arc's sag between samples under
-#: gravity is g dt^2 / 8 = 0.03 mm.
-STEP = 0.005
 
+def sample_times(until: float, step: float) -> np.ndarray:
+    """
+    Return the common sample times (M,) from the kick to ``until`` [s], ``step`` apart at most.
 
-def sample_times(until: float, step: float = STEP) -> np.ndarray:
-    """Return the common sample times (M,) from the kick to ``until`` [s]."""
+    Between samples the arc sags by g step^2 / 8 under gravity (0.5 mm at 20 ms).
+    """
     return np.linspace(0.0, until, max(int(np.ceil(until / step)), 1) + 1)
 
 
