@@ -16,15 +16,68 @@ import pytest  # noqa: E402
 REPO = Path(__file__).resolve().parent.parent
 
 
-@pytest.fixture
-def run_cli():
-    """Run ``python -m turtle_kick ARGS`` in a subprocess; returns the CompletedProcess."""
-    import subprocess
+class CliRunner:
+    """
+    Run the ``turtle-kick`` command line; each call returns a ``subprocess.CompletedProcess``.
 
-    def run(*args, check=False):
+    A call runs ``turtle_kick.cli.main`` in this process (the imports are paid once, not per
+    call) with its own stdout and stderr, Python's default warning filters (a warning is a line on
+    stderr, as in a fresh interpreter) and an uncaught exception as exit code 1 with its
+    traceback on stderr. :meth:`subprocess` runs ``python -m turtle_kick`` for real: for the
+    commands that start rclpy or set up DDS (the demo, ``bench --section nodes``) and for the
+    entry point itself.
+    """
+
+    def __call__(self, *args, check=False):
+        import contextlib
+        import io
+        import subprocess
+        import traceback
+        import warnings
+
+        from turtle_kick.cli import main
+        argv = [str(arg) for arg in args]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                warnings.catch_warnings():
+            warnings.resetwarnings()
+            warnings.simplefilter('default')
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning,
+                             ResourceWarning):
+                warnings.simplefilter('ignore', category)
+            warnings.showwarning = _warning_to_stderr
+            try:
+                code = main(argv)
+            except SystemExit as exit_:
+                code = exit_.code if isinstance(exit_.code, int) else int(exit_.code is not None)
+                if isinstance(exit_.code, str):
+                    sys.stderr.write(exit_.code + '\n')
+            except Exception:
+                traceback.print_exc()
+                code = 1
+        result = subprocess.CompletedProcess(['turtle-kick', *argv], code, out.getvalue(),
+                                             err.getvalue())
+        if check:
+            result.check_returncode()
+        return result
+
+    @staticmethod
+    def subprocess(*args, check=False):
+        """Run ``python -m turtle_kick ARGS`` in a subprocess."""
+        import subprocess
         return subprocess.run([sys.executable, '-m', 'turtle_kick', *map(str, args)],
                               capture_output=True, text=True, timeout=120, check=check)
-    return run
+
+
+def _warning_to_stderr(message, category, filename, lineno, file=None, line=None):
+    import warnings
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+@pytest.fixture
+def run_cli():
+    """Return the ``turtle-kick`` command line, run in this process (:class:`CliRunner`)."""
+    return CliRunner()
 
 
 #: The test modules that start nodes or exchange messages over DDS (the slow tier).

@@ -93,7 +93,7 @@ def test_negative_radius_in_a_config_file_exits_2(run_cli, negative_radius_confi
 
 
 def test_python_dash_m_and_help(run_cli):
-    out = run_cli('--help', check=True)
+    out = run_cli.subprocess('--help', check=True)
     for command in ('predict', 'aim', 'bench'):
         assert command in out.stdout
 

@@ -122,7 +122,7 @@ def test_bad_options_are_one_line_and_exit_2(capsys, track_file, args):
 
 
 def test_a_bad_file_in_a_real_process_exits_2_without_a_traceback(run_cli, tmp_path):
-    out = run_cli('estimate', '--track', tmp_path / 'missing.csv')
+    out = run_cli.subprocess('estimate', '--track', tmp_path / 'missing.csv')
     assert out.returncode == 2 and 'Traceback' not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
 

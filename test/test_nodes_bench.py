@@ -3,7 +3,7 @@ import json
 
 
 def test_nodes_bench_reports_latency_echo_and_idle_cpu(run_cli):
-    out = run_cli('bench', '--section', 'nodes', '--quick', '--json', check=True)
+    out = run_cli.subprocess('bench', '--section', 'nodes', '--quick', '--json', check=True)
     results = {r['name']: r for r in json.loads(out.stdout)['results']}
     assert len(results) == 10 and all(r['section'] == 'nodes' for r in results.values())
     median, p99, echo_median, echo_p99, single, single_p99, ratio, air_median, air_p99, cpu = (
