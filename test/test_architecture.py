@@ -9,6 +9,7 @@ itself. A finding names the file, the line and the import.
 import ast
 from pathlib import Path
 import re
+import subprocess
 import sys
 
 PACKAGE = Path(__file__).resolve().parent.parent / 'turtle_kick'
@@ -104,3 +105,12 @@ def test_model_imports_only_numpy_scipy_and_itself():
             if not allowed:
                 findings.append(f'{where(path, line)}: imports {target}')
     assert not findings, 'model/ imports beyond numpy and scipy:\n' + '\n'.join(findings)
+
+
+def test_a_planner_that_does_not_log_shots_does_not_load_the_bag_format():
+    # Start-up time of every kick_planner: rosbags is loaded only by a ShotLogger.
+    code = ('import sys; import turtle_kick.nodes.kick_planner; '
+            "print(sorted(name for name in sys.modules if name.split('.')[0] == 'rosbags'))")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip() == '[]', out.stdout

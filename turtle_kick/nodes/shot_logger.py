@@ -10,11 +10,14 @@ from a target to the lever command ever waits for the disk.
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
 from turtle_kick.app.planner import predicted_path, ShotPlan
-from turtle_kick.files.shot_log import ShotRecord, write_shot
 from turtle_kick.nodes import messages, topics
+
+if TYPE_CHECKING:
+    from turtle_kick.files.shot_log import ShotRecord
 
 
 def _ns(stamp) -> int:
@@ -25,6 +28,10 @@ class ShotLogger:
     """Collects each fired shot's observations and writes it as a bag below ``directory``."""
 
     def __init__(self, node, directory: str, window: float):
+        # The bag format (rosbags, ~0.3 s to import) is loaded here, at the start of a planner
+        # that logs: one that does not log never pays for it, and no shot waits for the import.
+        from turtle_kick.files import shot_log
+        self.shot_log = shot_log
         self.node, self.directory, self.window = node, directory, window
         self.pending: ShotRecord | None = None
         self.observations: list = []
@@ -47,7 +54,7 @@ class ShotLogger:
                   'map_fingerprint': node.planner.static_map.fingerprint,
                   'compensate': node.p['compensate']}
         status = messages.status(node.get_fully_qualified_name(), 'ok', 'fired', values)
-        self.pending = ShotRecord(
+        self.pending = self.shot_log.ShotRecord(
             fired_at=fired_at, target=np.array(plan.target, dtype=float),
             left_volts=float(potentiometers[0][0]), right_volts=float(potentiometers[1][0]),
             lever_angle=float(lever_angle), capacitor_voltage=float(plan.capacitor_voltage),
@@ -88,7 +95,7 @@ class ShotLogger:
         try:
             times, states, _ = predicted_path(plan, self.node.robot.ball)
             record.path_times, record.path_positions = times, states[:, :3]
-            path = write_shot(self.directory, record, self.node.get_namespace())
+            path = self.shot_log.write_shot(self.directory, record, self.node.get_namespace())
             self.written += 1
             self.node.get_logger().info(f'shot log {path}: {len(record.observation_stamps)} '
                                         'observations')
