@@ -87,12 +87,16 @@ ROS_MODULES = ('test_nodes_', 'test_demo', 'test_install', 'test_calibration_rou
 def pytest_configure(config):
     """Register the markers (ament_lint's own plugin registers ``linter`` on a ROS install)."""
     config.addinivalue_line('markers', 'linter: a ROS code-style check (ament_flake8, pep257)')
-    config.addinivalue_line('markers', 'ros: starts nodes or talks over DDS (the slow tier; '
-                            'the fast tier is -m "not ros")')
+    config.addinivalue_line('markers', 'ros: starts nodes or talks over DDS (the DDS tier; '
+                            '-m "not ros" runs everything else)')
+    config.addinivalue_line('markers', 'slow: takes seconds (every ros test, and the calibration '
+                            'and learning runs over many estimated flights); the fast tier is '
+                            '-m "not slow", the whole suite runs them all')
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark every test of a module that starts nodes or talks over DDS with ``ros``."""
+    """Mark every test of a module that starts nodes or talks over DDS ``ros`` and ``slow``."""
     for item in items:
         if item.module.__name__.startswith(ROS_MODULES):
             item.add_marker(pytest.mark.ros)
+            item.add_marker(pytest.mark.slow)

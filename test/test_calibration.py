@@ -79,6 +79,7 @@ def calibrate(capsys, *args):
     return code, (json.loads(captured.out) if code == 0 else captured.err)
 
 
+@pytest.mark.slow
 def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, calibrated):
     _, records, true = logs
     code, output = calibrated
@@ -97,6 +98,7 @@ def test_calibrate_halves_the_held_out_velocity_error_and_the_map_loads(logs, ca
     assert (output / 'calibration_velocity.png').stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_the_spin_prior_measures_every_logged_shot(calibrated):
     # Spin-free, the fits in air of two of these 20 tracks ended in a wrong-spin optimum (3-4
     # cm rms left on the track) and were skipped; the map's predicted spin as a prior keeps them.
@@ -113,6 +115,7 @@ def test_the_camera_weights_the_flight_estimate_of_a_shot():
     assert np.linalg.norm(weighted.measured[3:6] - true[0][3:6]) < 0.1
 
 
+@pytest.mark.slow
 def test_a_correction_that_does_not_help_is_refused_with_numbers(tmp_path, capsys):
     # The model robot itself: the base map is already right, a correction can only fit noise.
     records, _ = shots(15, seed=5, robot_file='robot.yaml')
@@ -143,6 +146,7 @@ def test_a_known_linear_residual_is_recovered():
     assert np.allclose(fitted.coefficients, truth, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_an_edited_correction_is_refused(logs, calibrated, tmp_path, capsys):
     bags = logs[0]
     path = tmp_path / 'static_map_calibrated.json'
@@ -167,6 +171,7 @@ def fitted_ball(tmp_path, capsys, ball, entry):
     return result['ball']['fitted'][entry], written
 
 
+@pytest.mark.slow
 def test_the_ball_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
     fit, written = fitted_ball(tmp_path, capsys, replace(ROBOT.ball, restitution=0.78),
                                'restitution')
@@ -176,6 +181,7 @@ def test_the_ball_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
     assert written.restitution == pytest.approx(fit['value'], abs=1e-6)
 
 
+@pytest.mark.slow
 def test_the_lift_scale_is_fitted_from_tracks_with_bounces(tmp_path, capsys):
     assert ROBOT.ball.lift_coefficient_max == pytest.approx(0.485)
     fit, written = fitted_ball(tmp_path, capsys,
@@ -239,6 +245,7 @@ def _bad_bags(root, good, record) -> dict:
 KINDS = ('truncated', 'foreign', 'wrong type', 'nan', 'unfinished', 'missing')
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('kind', KINDS)
 def test_a_bad_log_is_skipped_and_named_and_the_rest_used(logs, tmp_path, run_cli, kind):
     bags, records, _ = logs
@@ -279,6 +286,7 @@ def test_an_unwritable_output_is_refused_before_any_work(tmp_path, run_cli, outp
     assert len(out.stderr.strip().splitlines()) == 1 and message in out.stderr, out.stderr
 
 
+@pytest.mark.slow
 def test_a_reused_output_ends_with_only_the_new_runs_files(logs, tmp_path, run_cli):
     output = tmp_path / 'out'
     output.mkdir()

@@ -46,6 +46,7 @@ def test_plan_with_a_nan_map_is_one_line_exit_2(run_cli, nan_map):
     assert len(out.stderr.strip().splitlines()) == 1 and out.stdout == ''
 
 
+@pytest.mark.slow
 def test_kick_planner_does_not_start_on_a_nan_map(tmp_path, nan_map):
     out = subprocess.run([node_executable('kick_planner'),
                           *ros_arguments(parameters={'map_file': str(nan_map)})],

@@ -74,6 +74,7 @@ def play(shipped, shots, learn, seed=0, correction=None, first=0):
     return np.array(misses), correction
 
 
+@pytest.mark.slow
 def test_learning_from_observed_shots_beats_the_uncorrected_map_against_a_drifting_truth(
         shipped):
     learned, correction = play(shipped, 40, learn=True)
@@ -83,6 +84,7 @@ def test_learning_from_observed_shots_beats_the_uncorrected_map_against_a_drifti
     assert correction.shots >= 35 and correction.active
 
 
+@pytest.mark.slow
 def test_the_saved_correction_makes_the_first_shot_after_a_restart_as_good(shipped, tmp_path):
     before, correction = play(shipped, 24, learn=True)
     path = tmp_path / 'static_map.correction.json'

@@ -6,6 +6,7 @@ camera model of kicker_sim (:func:`~turtle_kick.model.estimation.observations.ob
 range four times worse than the bearing; the learner is told that ratio, or not (ratio 1).
 """
 import numpy as np
+import pytest
 from turtle_kick.app.learning import (
     FiredShot, LearnSettings, Measurement, ShotLearner, start_state)
 from turtle_kick.files.static_map_file import load_checked_map
@@ -18,6 +19,7 @@ CAMERA = ObservationModel(ray_ratio=4.0, duration=0.8)
 SHOTS = 50
 
 
+@pytest.mark.slow
 def test_the_learner_weights_the_track_by_the_camera_it_is_given():
     static_map, robot = load_checked_map(ball_file='ball_paper.yaml')
     rng = np.random.default_rng(61)
