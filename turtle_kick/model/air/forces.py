@@ -20,6 +20,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.state import SPIN, VELOCITY, Z
 
 
 class ForceLaw(NamedTuple):
@@ -114,6 +115,6 @@ def spin_decay(duration, ball: Ball, exp=np.exp):
 def mechanical_energy(q, ball: Ball) -> np.ndarray:
     """Kinetic (translation and spin) plus potential energy of states (..., 9) in J."""
     q = np.asarray(q, dtype=float)
-    kinetic = 0.5 * ball.mass * np.sum(q[..., 3:6] ** 2, -1)
-    spin = 0.5 * ball.inertia * np.sum(q[..., 6:9] ** 2, -1)
-    return kinetic + spin + ball.mass * ball.gravity * q[..., 2]
+    kinetic = 0.5 * ball.mass * np.sum(q[..., VELOCITY] ** 2, -1)
+    spin = 0.5 * ball.inertia * np.sum(q[..., SPIN] ** 2, -1)
+    return kinetic + spin + ball.mass * ball.gravity * q[..., Z]

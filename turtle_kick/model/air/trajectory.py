@@ -35,12 +35,8 @@ from turtle_kick.model.ball.flight import fall_time, time_to_floor
 from turtle_kick.model.ball.hermite import polyval, quintic
 from turtle_kick.model.ball.rolling import rolled
 
-#: The explicit tableau: rows of (stage, [(earlier stage, a_ij)]), the nodes c_i, weights b_i.
-_TABLEAU_A = [[(j, float(a)) for j, a in enumerate(row) if a != 0] for row in DOP853.A]
-_TABLEAU_B = [(i, float(b)) for i, b in enumerate(DOP853.B) if b != 0]
+#: The tableau (DOP853's): the nodes c_i, the stage weights a_ij, the weights b_i and b A.
 _TABLEAU_C = [float(c) for c in DOP853.C]
-#: The same tableau as arrays for a batch: each stage sum is one weighted sum over the stages.
-#: Since sum(b) = 1, the position's quadrature p + h sum_i b_i v_i is p + h v + h^2 (b A) k.
 _BATCH_A, _BATCH_B = np.array(DOP853.A, dtype=float), np.array(DOP853.B, dtype=float)
 _BATCH_BA = _BATCH_B @ _BATCH_A
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
@@ -55,88 +51,93 @@ _SHORTEST_STEP = 0.05
 
 
 class _Floats:
-    """The arithmetic back end of a single state: Python floats."""
+    """The arithmetic back end of a single state: Python floats, the stages a list."""
 
     exp, sqrt = staticmethod(math.exp), staticmethod(math.sqrt)
+    #: The tableau as sparse rows [(stage, weight)] for the stage sums below.
+    a = [[(j, float(w)) for j, w in enumerate(row) if w != 0] for row in DOP853.A]
+    b = [(i, float(w)) for i, w in enumerate(DOP853.B) if w != 0]
+    ba = [(i, float(w)) for i, w in enumerate(_BATCH_BA) if w != 0]
 
     @staticmethod
     def where(condition, a, b):
         return a if condition else b
 
+    @staticmethod
+    def first_stage(accel):
+        return [tuple(accel)]
+
+    @staticmethod
+    def set_stage(stages, i, k):
+        stages.append(k)
+
+    @staticmethod
+    def combine(weights, stages):
+        """Return sum_j w_j k_j over the sparse ``weights`` [(j, w_j)] (a 3-tuple)."""
+        sx = sy = sz = 0.0
+        for j, w in weights:
+            kx, ky, kz = stages[j]
+            sx, sy, sz = sx + w * kx, sy + w * ky, sz + w * kz
+        return sx, sy, sz
+
+    @staticmethod
+    def axpy(x, h, y):
+        """Return x + h y of 3-tuples."""
+        return x[0] + h * y[0], x[1] + h * y[1], x[2] + h * y[2]
+
 
 class _Arrays:
-    """The arithmetic back end of a batch: numpy arrays of shape (N,)."""
+    """The arithmetic back end of a batch: (3, ...) arrays, the stages one (stages, 3, ...)."""
 
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
+    a = [_BATCH_A[i, :i] for i in range(len(_TABLEAU_C))]
+    b, ba = _BATCH_B, _BATCH_BA
+
+    @staticmethod
+    def first_stage(accel):
+        stages = np.empty((len(_TABLEAU_C),) + np.shape(accel))
+        stages[0] = accel
+        return stages
+
+    @staticmethod
+    def set_stage(stages, i, k):
+        stages[i, 0], stages[i, 1], stages[i, 2] = k
+
+    @staticmethod
+    def combine(weights, stages):
+        """
+        Return sum_j w_j k_j over the first len(weights) stages: (3, ...).
+
+        einsum's own loop, not BLAS: a threaded matrix-vector product is slower on a loaded
+        machine.
+        """
+        flat = stages.reshape(stages.shape[0], -1)[:len(weights)]
+        return np.einsum('i,ij->j', weights, flat).reshape(stages.shape[1:])
+
+    @staticmethod
+    def axpy(x, h, y):
+        """Return x + h y of (3, ...) arrays, h broadcasting against (...)."""
+        return x + h * y
 
 
-def _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp):
+def _step(t, p, v, accel, h, arc_start, axis, rate, ball, xp):
     """
-    Take one step of the tableau; return (p, v) at t + h.
+    Take one step of the tableau (DOP853's, fixed h) on v' = a(v, t); return (p, v) at t + h.
 
-    p and v are positions and velocities (3-tuples), ``accel`` the acceleration at the step's
-    start.
+    The one definition of the scheme, on floats (``xp`` = ``_Floats``: p, v, ``accel`` at the
+    step's start and the unit spin ``axis`` 3-tuples) or on a batch (``_Arrays``: (3, ...)
+    arrays, t, h, ``arc_start`` and ``rate`` broadcasting against (...)). Since sum(b) = 1, the
+    position's quadrature p + h sum_i b_i v_i is p + h v + h^2 (b A) k.
     """
-    axis, rate = spin
-    vx, vy, vz = v
-    stages = [(vx, vy, vz, accel)]
-    for i in range(1, len(_TABLEAU_C)):
-        sx = sy = sz = 0.0
-        for j, a in _TABLEAU_A[i]:
-            kx, ky, kz = stages[j][3]
-            sx, sy, sz = sx + a * kx, sy + a * ky, sz + a * kz
-        wx, wy, wz = vx + h * sx, vy + h * sy, vz + h * sz
-        decay = spin_decay(t + _TABLEAU_C[i] * h - arc_start, ball, xp.exp)
-        stages.append((wx, wy, wz, acceleration(wx, wy, wz, axis, rate * decay, ball, xp.exp,
-                                                xp.sqrt)))
-    px = py = pz = ax = ay = az = 0.0
-    for i, b in _TABLEAU_B:
-        wx, wy, wz, (kx, ky, kz) = stages[i]
-        px, py, pz = px + b * wx, py + b * wy, pz + b * wz
-        ax, ay, az = ax + b * kx, ay + b * ky, az + b * kz
-    return ((p[0] + h * px, p[1] + h * py, p[2] + h * pz), (vx + h * ax, vy + h * ay, vz + h * az))
-
-
-def _rk_block(t, p, v, accel, h, arc_start, axis, rate, ball):
-    """
-    Take one step of the tableau for a batch; return (p, v) at t + h, each (3, ...).
-
-    p, v, ``accel`` (at the step's start) and the unit spin ``axis`` are (3, ...) arrays; t, h,
-    ``arc_start`` and ``rate`` broadcast against (...). The stages live in one (stages, 3, ...)
-    array, so every stage sum is one product over the stages.
-    """
-    shape = np.shape(v)
-    stages = np.empty((len(_TABLEAU_C),) + shape)
-    stages[0] = accel
-    flat = stages.reshape(len(_TABLEAU_C), -1)
+    stages = xp.first_stage(accel)
     since = t - arc_start
     for i in range(1, len(_TABLEAU_C)):
-        w = _combine(_BATCH_A[i, :i], flat[:i]).reshape(shape)
-        w *= h
-        w += v
-        stages[i, 0], stages[i, 1], stages[i, 2] = acceleration(
-            w[0], w[1], w[2], axis, rate * spin_decay(since + _TABLEAU_C[i] * h, ball), ball)
-    return (p + h * v + (h * h) * _combine(_BATCH_BA, flat).reshape(shape),
-            v + h * _combine(_BATCH_B, flat).reshape(shape))
-
-
-def _combine(weights, stages):
-    """
-    Return the weighted sum of the stages (rows) over the stages.
-
-    einsum's own loop, not BLAS: a threaded matrix-vector product is slower on a loaded machine.
-    """
-    return np.einsum('i,ij->j', weights, stages)
-
-
-def _step(t, p, v, accel, h, arc_start, spin, ball, xp):
-    """One step of the tableau on floats (3-tuples) or on a batch (3-tuples of arrays)."""
-    if xp is _Floats:
-        return _rk_step(t, p, v, accel, h, arc_start, spin, ball, xp)
-    axis, rate = spin
-    p, v = _rk_block(t, _stack(p), _stack(v), _stack(accel), h, arc_start, _stack(axis), rate,
-                     ball)
-    return tuple(p), tuple(v)
+        w = xp.axpy(v, h, xp.combine(xp.a[i], stages))
+        decay = spin_decay(since + _TABLEAU_C[i] * h, ball, xp.exp)
+        xp.set_stage(stages, i, acceleration(w[0], w[1], w[2], axis, rate * decay, ball,
+                                             xp.exp, xp.sqrt))
+    return (xp.axpy(xp.axpy(p, h, v), h * h, xp.combine(xp.ba, stages)),
+            xp.axpy(v, h, xp.combine(xp.b, stages)))
 
 
 def _stack(components):
@@ -160,7 +161,7 @@ def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     for _ in range(_MAX_STEPS_FACTOR * steps):
         if down:
             break
-        p, v = _rk_step(t, p, v, accel, h, t0, spin, ball, xp)
+        p, v = _step(t, p, v, accel, h, t0, axis, rate, ball, xp)
         t = t + h
         accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
                              xp.exp, xp.sqrt)
@@ -193,8 +194,8 @@ def _integrate_arc_block(t0, p, v, spin, h, done, ball: Ball, steps: int):
         pick = (lambda x: x) if up is None else (lambda x: x[..., up])
         t_up, h_up, start_up, rate_up, axis_up = (
             pick(x) for x in (times[s], h, start, rate, axis))
-        p_up, v_up = _rk_block(t_up, pick(positions[s]), pick(velocities[s]),
-                               pick(accelerations[s]), h_up, start_up, axis_up, rate_up, ball)
+        p_up, v_up = _step(t_up, pick(positions[s]), pick(velocities[s]), pick(accelerations[s]),
+                           h_up, start_up, axis_up, rate_up, ball, _Arrays)
         t_up = t_up + h_up
         a_up = acceleration(*v_up, axis_up, rate_up * spin_decay(t_up - start_up, ball), ball)
         for nodes, value in ((times, t_up), (positions, p_up), (velocities, v_up),
@@ -223,7 +224,7 @@ def _take(values, j, xp):
     if xp is _Floats:
         return values[j]
     rows = np.arange(values.shape[-1])
-    return values[j, rows] if values.ndim == 2 else tuple(values[j, c, rows] for c in range(3))
+    return values[j, rows] if values.ndim == 2 else values[j, :, rows].T
 
 
 def _impact(nodes, spin, ball: Ball, xp):
@@ -242,10 +243,10 @@ def _impact(nodes, spin, ball: Ball, xp):
         value, slope = polyval(coefficients, theta)
         theta = theta - value / xp.where(slope != 0, slope, 1.0)
     # The re-start: one step of the scheme itself to the impact (the interpolant only times it).
-    p, v = _step(t0, p0, v0, a0, theta * h, times[0], spin, ball, xp)
+    axis, rate = spin
+    p, v = _step(t0, p0, v0, a0, theta * h, times[0], axis, rate, ball, xp)
     t = t0 + theta * h
     # The interpolant's error left z a little off R: a second-order Taylor step onto the floor.
-    axis, rate = spin
     a = acceleration(*v, axis, rate * spin_decay(t - times[0], ball, xp.exp), ball, xp.exp,
                      xp.sqrt)
     dt = -(p[2] - ball.radius) / xp.where(v[2] != 0, v[2], -1.0)
@@ -420,8 +421,8 @@ class AirTrajectory:
         spin = nspin[:, :-1]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         axis = np.array(axis)
-        p, v = _rk_block(t0, np.moveaxis(npos[:, :-1], -1, 0), np.moveaxis(nvel[:, :-1], -1, 0),
-                         np.moveaxis(nacc[:, :-1], -1, 0), half, t0, axis, rate, self.ball)
+        p, v = _step(t0, np.moveaxis(npos[:, :-1], -1, 0), np.moveaxis(nvel[:, :-1], -1, 0),
+                     np.moveaxis(nacc[:, :-1], -1, 0), half, t0, axis, rate, self.ball, _Arrays)
         keep = spin_decay(half, self.ball)
         a = np.stack(acceleration(*v, axis, rate * keep, self.ball))
         middle = (t0 + half, np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1), np.moveaxis(a, 0, -1),
@@ -462,9 +463,9 @@ class AirTrajectory:
         spin = nspin[rows, i]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         # The scheme's own step from the node before t (full order, unlike an interpolant).
-        p, v = _rk_block(t0, np.moveaxis(npos[rows, i], -1, 0), np.moveaxis(nvel[rows, i], -1, 0),
-                         np.moveaxis(nacc[rows, i], -1, 0), np.where(rolling, 0.0, t - t0), t0,
-                         np.array(axis), rate, self.ball)
+        p, v = _step(t0, np.moveaxis(npos[rows, i], -1, 0), np.moveaxis(nvel[rows, i], -1, 0),
+                     np.moveaxis(nacc[rows, i], -1, 0), np.where(rolling, 0.0, t - t0), t0,
+                     np.array(axis), rate, self.ball, _Arrays)
         out = np.empty(t.shape + (9,))
         out[..., 0:3], out[..., 3:6] = np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1)
         out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.state import SPIN, VX, VY, VZ, WX, WY, WZ
 
 
 def tangential_bounce(vx, vy, wx, wy, ball: Ball):
@@ -37,10 +38,10 @@ def grip_bounce(q, ball: Ball) -> np.ndarray:
     """State just after a grip bounce from the state just before it (eq. 12). (..., 9)."""
     q = np.asarray(q, dtype=float)
     out = q.copy()
-    out[..., 3], out[..., 4], out[..., 6], out[..., 7] = tangential_bounce(
-        q[..., 3], q[..., 4], q[..., 6], q[..., 7], ball)
-    out[..., 5] = -ball.restitution * q[..., 5]
-    out[..., 8] = ball.spin_z_restitution * q[..., 8]
+    out[..., VX], out[..., VY], out[..., WX], out[..., WY] = tangential_bounce(
+        q[..., VX], q[..., VY], q[..., WX], q[..., WY], ball)
+    out[..., VZ] = -ball.restitution * q[..., VZ]
+    out[..., WZ] = ball.spin_z_restitution * q[..., WZ]
     return out
 
 
@@ -85,9 +86,9 @@ def friction_bounce(q, ball: Ball) -> np.ndarray:
     """State just after a grip-slip bounce from the state just before it. (..., 9)."""
     q = np.asarray(q, dtype=float)
     out = q.copy()
-    (out[..., 3], out[..., 4], out[..., 5]), (out[..., 6], out[..., 7], out[..., 8]) = (
-        friction_bounce_velocity_and_spin((q[..., 3], q[..., 4], q[..., 5]),
-                                          (q[..., 6], q[..., 7], q[..., 8]), ball))
+    (out[..., VX], out[..., VY], out[..., VZ]), (out[..., WX], out[..., WY], out[..., WZ]) = (
+        friction_bounce_velocity_and_spin((q[..., VX], q[..., VY], q[..., VZ]),
+                                          (q[..., WX], q[..., WY], q[..., WZ]), ball))
     return out
 
 
@@ -103,5 +104,5 @@ def contact_angular_momentum(q, ball: Ball) -> np.ndarray:
     Only its horizontal components are conserved by a bounce (the normal impulse has an arm).
     """
     q = np.asarray(q, dtype=float)
-    n_cross_v = np.stack([-q[..., 4], q[..., 3], np.zeros_like(q[..., 3])], axis=-1)
-    return ball.mass * ball.radius * (ball.alpha * ball.radius * q[..., 6:9] + n_cross_v)
+    n_cross_v = np.stack([-q[..., VY], q[..., VX], np.zeros_like(q[..., VX])], axis=-1)
+    return ball.mass * ball.radius * (ball.alpha * ball.radius * q[..., SPIN] + n_cross_v)

@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-#: Slices of the state vector q = [x y z vx vy vz wx wy wz].
-POSITION, VELOCITY, SPIN = slice(0, 3), slice(3, 6), slice(6, 9)
+from turtle_kick.model.ball.state import POSITION, SIZE, VELOCITY, VZ, Z
 
 
 def propagate(q, t, gravity: float) -> np.ndarray:
@@ -16,11 +14,11 @@ def propagate(q, t, gravity: float) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     t = np.asarray(t, dtype=float)
     shape = np.broadcast_shapes(q.shape[:-1], t.shape)
-    out = np.empty(shape + (9,))
+    out = np.empty(shape + (SIZE,))
     out[...] = q
     out[..., POSITION] += q[..., VELOCITY] * t[..., None]
-    out[..., 2] -= 0.5 * gravity * t * t
-    out[..., 5] -= gravity * t
+    out[..., Z] -= 0.5 * gravity * t * t
+    out[..., VZ] -= gravity * t
     return out
 
 

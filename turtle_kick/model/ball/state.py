@@ -1,0 +1,18 @@
+"""
+The ball state q = [x y z vx vy vz wx wy wz] (paper eq. 1): its parts by name.
+
+A state is a 9-vector, a batch of states an array (..., 9): position (3), velocity (3) and
+spin (3) in base_link, the last axis indexed with the names below (``q[..., VZ]``,
+``q[..., POSITION]``) instead of bare numbers.
+"""
+from __future__ import annotations
+
+#: Number of components of a state.
+SIZE = 9
+#: Components.
+X, Y, Z, VX, VY, VZ, WX, WY, WZ = range(SIZE)
+#: Parts: position, velocity and spin (3 each).
+POSITION, VELOCITY, SPIN = slice(X, Z + 1), slice(VX, VZ + 1), slice(WX, WZ + 1)
+#: Horizontal parts: position, velocity and spin on the floor's plane (2 each).
+HORIZONTAL, HORIZONTAL_VELOCITY = slice(X, Y + 1), slice(VX, VY + 1)
+HORIZONTAL_SPIN = slice(WX, WY + 1)
