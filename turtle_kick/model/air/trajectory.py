@@ -14,16 +14,19 @@ step of the scheme from the step's start to that time gives the state there, a s
 Taylor step puts it on the floor exactly, and the grip-slip bounce resets it for the next arc.
 
 Every row of a batch steps in lockstep with its own step size, on (3, N) blocks with the stages
-in one (stages, 3, N) array and the nodes preallocated. A single state runs on floats
-(``math``), where numpy's per-call cost would dominate. The run is extended lazily, arc by arc,
-as far as the questions asked need it. A state at a time is one step of the scheme from the
-node before it (full order); a batch of whole paths can instead be interpolated with the same
+in one (stages, 3, N) array and the nodes preallocated. A single state runs the same scheme
+(:func:`_step`) on floats (``math``), where numpy's per-call cost would dominate. The result is
+an immutable :class:`AirPath` (:func:`integrate_air_path`): its arcs, integrated arc by arc as
+far as the questions asked need (a longer path is a new value). A state at a time is one step
+of the scheme from the node before it (full order); a batch of whole paths can instead be interpolated with the same
 quintic Hermite polynomial between the nodes and their steps' midpoints (``states_at(times,
 interpolate=True)``: within ~4e-7 m of those steps, one step per node instead of one per
 state). The spin keeps its axis and decays exponentially on an arc.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 import math
 
 import numpy as np
@@ -34,6 +37,8 @@ from turtle_kick.model.ball.bounce import friction_bounce_velocity_and_spin
 from turtle_kick.model.ball.flight import fall_time, time_to_floor
 from turtle_kick.model.ball.hermite import polyval, quintic
 from turtle_kick.model.ball.rolling import rolled
+from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, SIZE, SPIN,
+                                          VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
 
 #: The tableau (DOP853's): the nodes c_i, the stage weights a_ij, the weights b_i and b A.
 _TABLEAU_C = [float(c) for c in DOP853.C]
@@ -270,151 +275,82 @@ def _node_before(times, t):
     return np.arange(n)[:, None], np.clip(i - 1 - np.arange(n)[:, None] * count, 0, count - 2)
 
 
-class AirTrajectory:
+def _frozen(array) -> np.ndarray:
+    """Return a read-only view of an array (the caller's array stays as it was)."""
+    view = np.asarray(array).view()
+    view.flags.writeable = False
+    return view
+
+
+def _rows(components) -> np.ndarray:
+    """Return components (floats, or (N,) arrays) as one (N, c) array, a row per state."""
+    return np.column_stack(np.broadcast_arrays(*(np.reshape(c, -1) for c in components)))
+
+
+@dataclass(frozen=True)
+class _Front:
+    """Where every row's next arc starts: time, position, velocity, spin, and who has landed."""
+
+    t: object                    # a float, or (N,) for a batch
+    p: tuple                     # 3 floats, or 3 (N,) arrays
+    v: tuple
+    w: tuple
+    landed: np.ndarray           # (N,) bool, read-only
+
+
+@dataclass(frozen=True, eq=False)
+class _Arc:
     """
-    Integrated run of the ball in air for a batch of initial states (..., 9), extended lazily.
+    One arc of every row, integrated: its nodes, and the bounce at its end (read-only).
 
-    The same questions as :class:`~turtle_kick.model.ball.trajectory.Trajectory` answers in
-    closed form: states at times, bounce times, apexes; times are measured from the kick.
+    ``nodes`` (t, p, v, a) node index first; ``step`` the bracketing step j of the bounce;
+    ``impact`` (t, p, v, w) just before it; ``time`` (N,) its time (inf where the row had landed
+    before); ``before``, ``after`` (N, 9) the states around it; ``lands`` (N,) where it is the
+    landing. :attr:`block` and :attr:`refined` are made on first use, once.
     """
 
-    def __init__(self, q0, ball: Ball, max_step: float = 0.3, min_steps: int = 2):
-        self.q0 = np.asarray(q0, dtype=float)
-        if self.q0.shape[-1:] != (9,):
-            raise ValueError(f'a ball state has 9 components, got shape {self.q0.shape}')
-        if not np.all(np.isfinite(self.q0)):
-            raise ValueError('ball state is not finite')
-        self.ball, self.max_step, self.min_steps = ball, float(max_step), int(min_steps)
-        flat = self.q0.reshape(-1, 9)
-        time_to_floor(flat[:, 2], flat[:, 5], ball.radius, ball.gravity)   # rejects z < R
-        self._n = flat.shape[0]
-        self._xp = _Floats if self._n == 1 else _Arrays
-        pick = (lambda c: float(flat[0, c])) if self._n == 1 else (lambda c: flat[:, c].copy())
-        self._t = pick(0) * 0.0
-        self._p, self._v, self._w = (tuple(pick(c) for c in range(first, first + 3))
-                                     for first in (0, 3, 6))
-        self._landed = np.zeros(self._n, dtype=bool)
-        self.landing_time = np.full(self._n, np.inf)
-        self._landing_state = np.full((self._n, 9), np.nan)
-        self._landing_index = np.full(self._n, -1)
-        self._arcs, self._before, self._after, self._times = [], [], [], []
-        self._nodes = self._refined = None
-        self._blocks, self._refined_blocks = [], []
+    nodes: tuple
+    step: object
+    impact: tuple
+    axis: tuple
+    rate: object
+    spin: tuple
+    time: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    lands: np.ndarray
+    ball: Ball
 
-    @property
-    def batch_shape(self) -> tuple[int, ...]:
-        return self.q0.shape[:-1]
-
-    # -- integration ---------------------------------------------------------------------
-
-    def _extend_arc(self) -> None:
-        """Integrate every row's next arc and apply the bounce at its end."""
-        xp, ball = self._xp, self.ball
-        done = bool(self._landed[0]) if xp is _Floats else self._landed.copy()
-        axis, rate = spin_axis_and_rate(*self._w, xp.sqrt)
-        t_est, _ = fall_time(xp.where(self._p[2] > ball.radius, self._p[2] - ball.radius, 0.0),
-                             self._v[2], ball.gravity, xp.sqrt)
-        # |v| has branch points at the apex +- i |v_h| / g (complex time): steps of a few
-        # |v_h| / g at most keep a slow lob as accurate as a fast kick.
-        speed_h = xp.sqrt(self._v[0] ** 2 + self._v[1] ** 2)
-        longest = np.minimum(self.max_step, np.maximum(_BRANCH_POINT_STEP * speed_h / ball.gravity,
-                                                       _SHORTEST_STEP))
-        steps = np.maximum(self.min_steps, np.ceil(t_est / longest))
-        h = xp.where(done, 0.0, t_est / steps)
-        nodes = _integrate_arc(self._t, self._p, self._v, (axis, rate), h, done, ball,
-                               int(np.max(steps)), xp)
-        j, t_hit, p_hit, v_hit = _impact(nodes, (axis, rate), ball, xp)
-        keep = spin_decay(t_hit - self._t, ball, xp.exp)
-        w_hit = tuple(w * keep for w in self._w)
-        (vx, vy, vz), after_w = friction_bounce_velocity_and_spin(v_hit, w_hit, ball,
-                                                                  xp.sqrt, xp.where)
-        lands = (vz < ball.rolling_speed) & ~np.asarray(done)
-        after_v = (vx, vy, xp.where(vz < ball.rolling_speed, 0.0, vz))
-        self._arcs.append((nodes, j, (t_hit, p_hit, v_hit, w_hit), axis, rate, self._w))
-        self._nodes = self._refined = None
-        before = np.column_stack(np.broadcast_arrays(*p_hit, *v_hit, *w_hit))
-        after = np.column_stack(np.broadcast_arrays(*p_hit, *after_v, *after_w))
-        self._times.append(np.where(done, np.inf, np.reshape(t_hit, -1)))
-        self._before.append(before), self._after.append(after)
-        lands = np.reshape(lands, -1)
-        self.landing_time[lands] = np.reshape(t_hit, -1)[lands] if self._n > 1 else t_hit
-        self._landing_state[lands] = after[lands]
-        self._landing_index[lands] = len(self._times)
-        self._landed |= lands
-        self._t = t_hit
-        self._p, self._v, self._w = p_hit, after_v, after_w
-
-    def _block(self, nodes, j, impact, axis, rate, spin):
-        """One arc's nodes as (N, m) and (N, m, 3) arrays, the impact after step j."""
-        times, positions, velocities, accelerations = nodes
-        t_hit, p_hit, v_hit, w_hit = impact
-        a_hit = acceleration(*v_hit, axis, rate * spin_decay(t_hit - times[0], self.ball),
-                             self.ball)
+    @cached_property
+    def block(self) -> tuple:
+        """Return the nodes as (N, m) times and (N, m, 3) p, v, a, w; the impact after step j."""
+        times, positions, velocities, accelerations = self.nodes
+        t_hit, p_hit, v_hit, w_hit = self.impact
+        n = self.time.shape[0]
+        keep = spin_decay(t_hit - times[0], self.ball)
+        a_hit = acceleration(*v_hit, self.axis, self.rate * keep, self.ball)
         count = len(times)
-        t = np.reshape(np.array(times, dtype=float).T, (self._n, count))
+        t = np.reshape(np.array(times, dtype=float).T, (n, count))
         spin_keep = spin_decay(t - t[:, :1], self.ball)
         block = [t]
-        for values, value_hit in zip((positions, velocities, accelerations),
-                                     (p_hit, v_hit, a_hit)):
-            block.append(np.asarray(values, dtype=float).reshape(count, 3, self._n)
-                         .transpose(2, 0, 1))
-        w0 = np.column_stack(np.broadcast_arrays(*(np.reshape(w, -1) for w in spin)))
-        block.append(w0[:, None, :] * spin_keep[..., None])
-        after = np.arange(count)[None, :] > np.reshape(j, (-1, 1))
-        hit = [np.reshape(t_hit, (-1, 1))] + [
-            np.column_stack(np.broadcast_arrays(*(np.reshape(x, -1) for x in value)))[:, None]
-            for value in (p_hit, v_hit, a_hit, w_hit)]
-        return [np.where(after if b.ndim == 2 else after[..., None], hv, b)
-                for b, hv in zip(block, hit)]
+        for values in (positions, velocities, accelerations):
+            block.append(np.asarray(values, dtype=float).reshape(count, 3, n).transpose(2, 0, 1))
+        block.append(_rows(self.spin)[:, None, :] * spin_keep[..., None])
+        after = np.arange(count)[None, :] > np.reshape(self.step, (-1, 1))
+        hit = [np.reshape(t_hit, (-1, 1))] + [_rows(value)[:, None]
+                                              for value in (p_hit, v_hit, a_hit, w_hit)]
+        return tuple(_frozen(np.where(after if b.ndim == 2 else after[..., None], hv, b))
+                     for b, hv in zip(block, hit))
 
-    def _extend_until(self, until) -> None:
-        """Integrate arcs until each row is past time ``until`` (N,) or has landed."""
-        until = np.broadcast_to(until, (self._n,))
-        for _ in range(1000):
-            end = self._times[-1] if self._times else np.zeros(self._n)
-            if np.all(self._landed | (end > until)):
-                return
-            self._extend_arc()
-        raise RuntimeError('the ball never came to rest')
-
-    def _extend_bounces(self, k: int) -> None:
-        while len(self._times) < k and not np.all(self._landed):
-            self._extend_arc()
-
-    def _all_nodes(self):
-        if self._nodes is None:
-            self._nodes = [np.concatenate(parts, axis=1) for parts in zip(*self._arc_blocks())]
-        return self._nodes
-
-    def _arc_blocks(self):
-        """Return each arc's nodes (:meth:`_block`), each made once."""
-        for arc in self._arcs[len(self._blocks):]:
-            self._blocks.append(self._block(*arc))
-        return self._blocks
-
-    def _refined_nodes(self):
+    @cached_property
+    def refined(self) -> tuple:
         """
-        Return the nodes with the scheme's own midpoint of every step between them.
+        Return the nodes with the scheme's own midpoint of every step between them (N, 2m - 1).
 
-        One step of the tableau from each node over half its step (and the force there), made
-        once per arc: the quintic Hermite interpolant on half steps is 2^6 = 64 times closer
-        than on whole ones. Between two arcs the bounce is a step of length 0.
+        One step of the tableau from each node over half its step (and the force there): the
+        quintic Hermite interpolant on half steps is 2^6 = 64 times closer than on whole ones.
         """
-        if self._refined is None:
-            blocks = self._arc_blocks()
-            for block in blocks[len(self._refined_blocks):]:
-                self._refined_blocks.append(self._refine(block))
-            parts = []
-            for k, refined in enumerate(self._refined_blocks):
-                if k:
-                    parts.append([whole[:, -1:] for whole in blocks[k - 1]])
-                parts.append(refined)
-            self._refined = [np.concatenate(part, axis=1) for part in zip(*parts)]
-        return self._refined
-
-    def _refine(self, block):
-        """Return one arc's nodes (N, m) with their steps' midpoints between them (N, 2m - 1)."""
-        nt, npos, nvel, nacc, nspin = block
+        nt, npos, nvel, nacc, nspin = self.block
         t0 = nt[:, :-1]
         h = nt[:, 1:] - t0
         half = np.where(np.isfinite(h) & (h > 0), 0.5 * h, 0.0)
@@ -428,11 +364,159 @@ class AirTrajectory:
         middle = (t0 + half, np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1), np.moveaxis(a, 0, -1),
                   spin * keep[..., None])
         refined = []
-        for whole, mid in zip(block, middle):
+        for whole, mid in zip(self.block, middle):
             both = np.empty((whole.shape[0], 2 * whole.shape[1] - 1) + whole.shape[2:])
             both[:, 0::2], both[:, 1::2] = whole, mid
-            refined.append(both)
-        return refined
+            refined.append(_frozen(both))
+        return tuple(refined)
+
+
+def _next_arc(front: _Front, ball: Ball, max_step: float, min_steps: int, xp):
+    """Integrate every row's next arc from ``front``; return it and the front after its bounce."""
+    done = bool(front.landed[0]) if xp is _Floats else front.landed.copy()
+    axis, rate = spin_axis_and_rate(*front.w, xp.sqrt)
+    t_est, _ = fall_time(xp.where(front.p[Z] > ball.radius, front.p[Z] - ball.radius, 0.0),
+                         front.v[Z], ball.gravity, xp.sqrt)
+    # |v| has branch points at the apex +- i |v_h| / g (complex time): steps of a few
+    # |v_h| / g at most keep a slow lob as accurate as a fast kick.
+    speed_h = xp.sqrt(front.v[X] ** 2 + front.v[Y] ** 2)
+    longest = np.minimum(max_step, np.maximum(_BRANCH_POINT_STEP * speed_h / ball.gravity,
+                                              _SHORTEST_STEP))
+    steps = np.maximum(min_steps, np.ceil(t_est / longest))
+    h = xp.where(done, 0.0, t_est / steps)
+    nodes = _integrate_arc(front.t, front.p, front.v, (axis, rate), h, done, ball,
+                           int(np.max(steps)), xp)
+    j, t_hit, p_hit, v_hit = _impact(nodes, (axis, rate), ball, xp)
+    keep = spin_decay(t_hit - front.t, ball, xp.exp)
+    w_hit = tuple(w * keep for w in front.w)
+    (vx, vy, vz), after_w = friction_bounce_velocity_and_spin(v_hit, w_hit, ball, xp.sqrt,
+                                                              xp.where)
+    lands = np.reshape((vz < ball.rolling_speed) & ~np.asarray(done), -1)
+    after_v = (vx, vy, xp.where(vz < ball.rolling_speed, 0.0, vz))
+    if xp is _Floats:
+        nodes = tuple(tuple(values) for values in nodes)
+    arc = _Arc(nodes, j, (t_hit, p_hit, v_hit, w_hit), axis, rate, front.w,
+               _frozen(np.where(done, np.inf, np.reshape(t_hit, -1))),
+               _frozen(_rows((*p_hit, *v_hit, *w_hit))),
+               _frozen(_rows((*p_hit, *after_v, *after_w))),
+               _frozen(lands), ball)
+    return arc, _Front(t_hit, p_hit, after_v, after_w, _frozen(front.landed | lands))
+
+
+@dataclass(frozen=True, eq=False)
+class AirPath:
+    """
+    Integrated path of the ball in air for a batch of initial states (..., 9): a value.
+
+    The questions of :class:`~turtle_kick.model.ball.path.BallPath`, answered as
+    :class:`~turtle_kick.model.ball.trajectory.Trajectory` answers them in closed form; times are
+    measured from the kick. ``arcs`` are the arcs integrated so far (:func:`integrate_air_path`);
+    a question that needs more is answered on :meth:`extended`, which returns a new path and
+    leaves this one as it is. The last such extension is kept (``_longer``, a cache: no answer
+    depends on it), so questions asked one after another integrate every arc once, as far as
+    they need. ``AirPath(q0, ball)`` starts with no arc.
+    """
+
+    q0: np.ndarray
+    ball: Ball
+    max_step: float = 0.3
+    min_steps: int = 2
+    arcs: tuple = ()
+    front: _Front | None = None
+    _longer: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self):
+        if self.front is not None:
+            return
+        q0 = np.asarray(self.q0, dtype=float)
+        if q0.shape[-1:] != (SIZE,):
+            raise ValueError(f'a ball state has 9 components, got shape {q0.shape}')
+        if not np.all(np.isfinite(q0)):
+            raise ValueError('ball state is not finite')
+        flat = q0.reshape(-1, SIZE)
+        time_to_floor(flat[:, Z], flat[:, VZ], self.ball.radius, self.ball.gravity)  # z >= R
+        n = flat.shape[0]
+        pick = (lambda c: float(flat[0, c])) if n == 1 else (lambda c: flat[:, c].copy())
+        p, v, w = (tuple(pick(c) for c in range(part.start, part.stop))
+                   for part in (POSITION, VELOCITY, SPIN))
+        for name, value in (('q0', _frozen(q0)), ('max_step', float(self.max_step)),
+                            ('min_steps', int(self.min_steps)),
+                            ('front', _Front(pick(X) * 0.0, p, v, w,
+                                             _frozen(np.zeros(n, dtype=bool))))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return self.q0.shape[:-1]
+
+    @property
+    def _n(self) -> int:
+        return self.front.landed.shape[0]
+
+    @property
+    def _xp(self):
+        return _Floats if self._n == 1 else _Arrays
+
+    # -- integration ---------------------------------------------------------------------
+
+    def covers(self, until=-np.inf, bounces: int = 0) -> bool:
+        """Whether every row is integrated past time ``until`` (N,) and ``bounces``, or landed."""
+        landed = self.front.landed
+        if bounces > len(self.arcs) and not np.all(landed):
+            return False
+        end = self.arcs[-1].time if self.arcs else np.zeros(self._n)
+        return bool(np.all(landed | (end > until)))
+
+    def extended(self, until=-np.inf, bounces: int = 0) -> AirPath:
+        """Return the path integrated on, arc by arc, until it :meth:`covers` the question."""
+        until = np.broadcast_to(until, (self._n,))
+        arcs, front, path = list(self.arcs), self.front, self
+        for _ in range(1000):
+            if path.covers(until, bounces):
+                return path
+            arc, front = _next_arc(front, self.ball, self.max_step, self.min_steps, self._xp)
+            arcs.append(arc)
+            path = replace(self, arcs=tuple(arcs), front=front, _longer=[])
+        raise RuntimeError('the ball never came to rest')
+
+    def _reach(self, until=-np.inf, bounces: int = 0) -> AirPath:
+        """Return the longest path known from here if it covers the question, else extend it."""
+        longest = self._longer[0] if self._longer else self
+        if longest.covers(until, bounces):
+            return longest
+        longer = longest.extended(until, bounces)
+        self._longer[:] = [longer]
+        return longer
+
+    @cached_property
+    def _landings(self):
+        """Each row's landing: index K of the bounce (-1 if not yet), its time, the state after."""
+        index, time = np.full(self._n, -1), np.full(self._n, np.inf)
+        state = np.full((self._n, SIZE), np.nan)
+        for k, arc in enumerate(self.arcs, 1):
+            index[arc.lands], time[arc.lands] = k, arc.time[arc.lands]
+            state[arc.lands] = arc.after[arc.lands]
+        return _frozen(index), _frozen(time), _frozen(state)
+
+    @property
+    def landing_time(self) -> np.ndarray:
+        """Time of each row's landing (N,), inf where not landed within :attr:`arcs`."""
+        return self._landings[1]
+
+    @cached_property
+    def _all_nodes(self):
+        return [_frozen(np.concatenate(parts, axis=1))
+                for parts in zip(*(arc.block for arc in self.arcs))]
+
+    @cached_property
+    def _refined_nodes(self):
+        """Return the nodes with their steps' midpoints (:attr:`_Arc.refined`), arc by arc."""
+        parts = []
+        for k, arc in enumerate(self.arcs):
+            if k:
+                parts.append([whole[:, -1:] for whole in self.arcs[k - 1].block])
+            parts.append(arc.refined)
+        return [_frozen(np.concatenate(part, axis=1)) for part in zip(*parts)]
 
     # -- questions -------------------------------------------------------------------------
 
@@ -455,35 +539,37 @@ class AirTrajectory:
 
     def _states(self, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q)."""
-        self._extend_until(np.max(t, axis=1))
-        nt, npos, nvel, nacc, nspin = self._all_nodes()
+        path = self._reach(np.max(t, axis=1))
+        nt, npos, nvel, nacc, nspin = path._all_nodes
         rows, i = _node_before(nt, t)
         t0 = nt[rows, i]
-        rolling = t >= self.landing_time[:, None]
+        rolling = t >= path.landing_time[:, None]
         spin = nspin[rows, i]
         axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
         # The scheme's own step from the node before t (full order, unlike an interpolant).
         p, v = _step(t0, np.moveaxis(npos[rows, i], -1, 0), np.moveaxis(nvel[rows, i], -1, 0),
                      np.moveaxis(nacc[rows, i], -1, 0), np.where(rolling, 0.0, t - t0), t0,
                      np.array(axis), rate, self.ball, _Arrays)
-        out = np.empty(t.shape + (9,))
-        out[..., 0:3], out[..., 3:6] = np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1)
-        out[..., 6:9] = spin * spin_decay(t - t0, self.ball)[..., None]
+        out = np.empty(t.shape + (SIZE,))
+        out[..., POSITION], out[..., VELOCITY] = np.moveaxis(p, 0, -1), np.moveaxis(v, 0, -1)
+        out[..., SPIN] = spin * spin_decay(t - t0, self.ball)[..., None]
         if rolling.any():
-            out = np.where(rolling[..., None], self._rolling(t), out)
+            out = np.where(rolling[..., None], path._rolling(t), out)
         return out
 
     def _rolling(self, t) -> np.ndarray:
         """States (N, Q, 9) of the rolling ball (z = R, slowing to rest) at times t (N, Q)."""
-        start = self._landing_state[:, None, :]
-        tau = np.maximum(t - self.landing_time[:, None], 0.0)
-        speed = np.hypot(start[..., 3], start[..., 4])
+        _, landing_time, landing_state = self._landings
+        start = landing_state[:, None, :]
+        tau = np.maximum(t - landing_time[:, None], 0.0)
+        speed = np.hypot(start[..., VX], start[..., VY])
         effective, factor = rolled(speed, self.ball.rolling_deceleration, tau)
         out = np.repeat(start, t.shape[1], axis=1)
-        out[..., 0:2] += start[..., 3:5] * effective[..., None]
-        out[..., 3:5] *= factor[..., None]
-        out[..., 2], out[..., 5] = self.ball.radius, 0.0
-        out[..., 6], out[..., 7] = -out[..., 4] / self.ball.radius, out[..., 3] / self.ball.radius
+        out[..., HORIZONTAL] += start[..., HORIZONTAL_VELOCITY] * effective[..., None]
+        out[..., HORIZONTAL_VELOCITY] *= factor[..., None]
+        out[..., Z], out[..., VZ] = self.ball.radius, 0.0
+        radius = self.ball.radius
+        out[..., WX], out[..., WY] = -out[..., VY] / radius, out[..., VX] / radius
         return out
 
     def state_at(self, t) -> np.ndarray:
@@ -497,7 +583,7 @@ class AirTrajectory:
 
         Each by a step of the scheme from the node before it (full order), or with
         ``interpolate`` from the quintic Hermite interpolant between the nodes and the
-        midpoints of their steps (:meth:`_refined_nodes`): within ~4e-7 m of those steps,
+        midpoints of their steps (:attr:`_Arc.refined`): within ~4e-7 m of those steps,
         for a batch of paths sampled densely (one step per node instead of one per state).
         """
         times = np.asarray(times, dtype=float).reshape(-1)
@@ -505,12 +591,12 @@ class AirTrajectory:
             raise ValueError('times must be >= 0 (measured from the kick)')
         flat = np.broadcast_to(times, (self._n, times.size))
         states = self._interpolated(flat) if interpolate else self._states(flat)
-        return states.reshape(self.batch_shape + (times.size, 9))
+        return states.reshape(self.batch_shape + (times.size, SIZE))
 
     def _interpolated(self, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q) from the refined nodes' quintic interpolant."""
-        self._extend_until(np.max(t, axis=1))
-        return self._hermite(self._refined_nodes(), t)
+        path = self._reach(np.max(t, axis=1))
+        return path._hermite(path._refined_nodes, t)
 
     def _hermite(self, nodes, t) -> np.ndarray:
         """States (N, Q, 9) at times t (N, Q) from the quintic Hermite interpolant on nodes."""
@@ -520,15 +606,15 @@ class AirTrajectory:
         h = nt[rows, i + 1] - t0
         step = np.where(h > 0, h, 1.0)
         theta = np.where(h > 0, (t - t0) / step, 0.0)
-        out = np.empty(t.shape + (9,))
+        out = np.empty(t.shape + (SIZE,))
         p0, v0, a0 = npos[rows, i], nvel[rows, i], nacc[rows, i]
         p1, v1, a1 = npos[rows, i + 1], nvel[rows, i + 1], nacc[rows, i + 1]
         for c in range(3):
             value, slope = polyval(quintic(p0[..., c], v0[..., c], a0[..., c], p1[..., c],
                                            v1[..., c], a1[..., c], h), theta)
-            out[..., c] = value
-            out[..., 3 + c] = np.where(h > 0, slope / step, v0[..., c])
-        out[..., 6:9] = nspin[rows, i] * spin_decay(t - t0, self.ball)[..., None]
+            out[..., X + c] = value
+            out[..., VX + c] = np.where(h > 0, slope / step, v0[..., c])
+        out[..., SPIN] = nspin[rows, i] * spin_decay(t - t0, self.ball)[..., None]
         rolling = t >= self.landing_time[:, None]
         if rolling.any():
             out = np.where(rolling[..., None], self._rolling(t), out)
@@ -537,8 +623,9 @@ class AirTrajectory:
     def bounce_time(self, k) -> np.ndarray:
         """Time t_k of bounce k >= 1 (inf past the landing); 0 for k = 0."""
         k = np.asarray(k)
-        self._extend_bounces(int(np.max(k, initial=0)))
-        table = np.column_stack([np.zeros(self._n)] + self._times + [np.full(self._n, np.inf)])
+        path = self._reach(bounces=int(np.max(k, initial=0)))
+        table = np.column_stack([np.zeros(self._n)] + [arc.time for arc in path.arcs]
+                                + [np.full(self._n, np.inf)])
         shape = np.broadcast_shapes(self.batch_shape, k.shape)
         rows = np.broadcast_to(np.arange(self._n).reshape(self.batch_shape), shape)
         return table[rows, np.minimum(np.broadcast_to(k, shape), table.shape[1] - 1)]
@@ -550,35 +637,35 @@ class AirTrajectory:
     @property
     def landing(self) -> np.ndarray:
         """Index K of the landing bounce (integrates until every row has landed)."""
-        self._extend_until(np.inf)
-        return self._landing_index.reshape(self.batch_shape)
+        return self._reach(np.inf)._landings[0].reshape(self.batch_shape)
 
     def arc_index(self, t) -> np.ndarray:
         """Count the bounces at or before time t (the arc the ball is on), up to the landing."""
         flat, shape = self._flat_times(t)
-        self._extend_until(np.max(flat, axis=1))
-        table = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
+        path = self._reach(np.max(flat, axis=1))
+        table = (np.column_stack([arc.time for arc in path.arcs]) if path.arcs
+                 else np.zeros((self._n, 0)))
         return self._unflatten(np.sum(table[:, None, :] <= flat[..., None], -1), shape)
 
     def apex(self, k) -> tuple[np.ndarray, np.ndarray]:
         """Time and centre height of the highest point of arc k (its start if it only falls)."""
         k = np.broadcast_to(np.asarray(k), self.batch_shape).reshape(self._n)
         start, end = self.bounce_time(k), self.bounce_time(k + 1)
-        start = np.where(np.isfinite(start), start, self.landing_time)
+        start = np.where(np.isfinite(start), start, self._reach().landing_time)
         end = np.where(np.isfinite(end), end, start)
-        t = self.first_time(lambda q: -q[..., 5], lambda q: -self._vertical_acceleration(q),
+        t = self.first_time(lambda q: -q[..., VZ], lambda q: -self._vertical_acceleration(q),
                             start, end)
         t = np.where(np.isfinite(t), t, start)
-        height = self._states(t[:, None])[:, 0, 2]
+        height = self._states(t[:, None])[:, 0, Z]
         return t.reshape(self.batch_shape), height.reshape(self.batch_shape)
 
     def _vertical_acceleration(self, q):
-        axis, rate = spin_axis_and_rate(q[..., 6], q[..., 7], q[..., 8])
-        return acceleration(q[..., 3], q[..., 4], q[..., 5], axis, rate, self.ball)[2]
+        axis, rate = spin_axis_and_rate(q[..., WX], q[..., WY], q[..., WZ])
+        return acceleration(q[..., VX], q[..., VY], q[..., VZ], axis, rate, self.ball)[Z]
 
     def _dense(self, t) -> np.ndarray:
         """States (N, 9) at times t (N,) from the quintic Hermite interpolant (cheap, ~1e-6 m)."""
-        return self._hermite(self._all_nodes(), t[:, None])[:, 0]
+        return self._hermite(self._all_nodes, t[:, None])[:, 0]
 
     def first_time(self, function, rate, start, end, iterations: int = 4) -> np.ndarray:
         """
@@ -591,17 +678,17 @@ class AirTrajectory:
         """
         start = np.broadcast_to(np.asarray(start, dtype=float), (self._n,))
         end = np.broadcast_to(np.asarray(end, dtype=float), (self._n,))
-        self._extend_until(np.where(np.isfinite(end), end, start))
-        nt, npos, nvel, _, nspin = self._all_nodes()
+        path = self._reach(np.where(np.isfinite(end), end, start))
+        nt, npos, nvel, _, nspin = path._all_nodes
         inside = (nt > start[:, None]) & (nt < end[:, None])
         nodes = np.concatenate([npos, nvel, nspin], axis=-1)
         grid = np.concatenate([start[:, None], np.where(inside, nt, start[:, None]),
                                end[:, None]], axis=1)
         rows = np.arange(self._n)
-        values = np.concatenate([function(self._dense(start))[:, None],
+        values = np.concatenate([function(path._dense(start))[:, None],
                                  np.where(inside, function(nodes.transpose(1, 0, 2)).T,
                                           -np.inf),
-                                 function(self._dense(end))[:, None]], axis=1)
+                                 function(path._dense(end))[:, None]], axis=1)
         # Nodes outside [start, end] sit at start with value -inf: never a crossing's end.
         order = np.argsort(grid, axis=1, kind='stable')
         grid, values = np.take_along_axis(grid, order, 1), np.take_along_axis(values, order, 1)
@@ -610,41 +697,75 @@ class AirTrajectory:
         lo, hi = grid[rows, first], grid[rows, first + 1]
         t = hi.copy()
         for exact in [False] * iterations + [True]:
-            q = self._states(t[:, None])[:, 0] if exact else self._dense(t)
+            q = path._states(t[:, None])[:, 0] if exact else path._dense(t)
             slope = rate(q)
             t = np.clip(t - function(q) / np.where(slope != 0, slope, 1.0), lo, hi)
         already = values[:, 0] >= 0
         return np.where(already, start, np.where(crossed.any(axis=1), t, np.inf))
 
     def plane_crossing(self, point, normal) -> tuple[np.ndarray, np.ndarray]:
-        """First time the ball centre reaches a vertical plane, and the state then (geometry)."""
-        point = np.asarray(point, dtype=float)
-        normal = np.asarray(normal, dtype=float)[0:2]
-        normal = normal / np.linalg.norm(normal)
+        """
+        Return the first time the ball centre reaches a vertical plane, and the state then.
+
+        The plane goes through ``point`` (..., 3) with the horizontal ``normal`` (..., 3), both
+        broadcasting against the batch (one plane, or one per path); the crossing is where
+        n . (p - point) rises through 0 (the ball already beyond it crosses at t = 0).
+        ((...), (..., 9)); inf and NaN where never.
+        """
+        offset, normal = _plane(point, normal, self.batch_shape)
         horizon = self._horizon()
-        t = self.first_time(lambda q: q[..., 0:2] @ normal - point[0:2] @ normal,
-                            lambda q: q[..., 3:5] @ normal, 0.0, horizon)
+        t = self.first_time(
+            lambda q: np.sum(q[..., HORIZONTAL] * normal, -1) - offset,
+            lambda q: np.sum(q[..., HORIZONTAL_VELOCITY] * normal, -1), 0.0, horizon)
         state = self._states(np.where(np.isfinite(t), t, 0.0)[:, None])[:, 0]
         t = t.reshape(self.batch_shape)
-        return t, np.where(np.isfinite(t)[..., None], state.reshape(self.batch_shape + (9,)),
-                           np.nan)
+        return t, np.where(np.isfinite(t)[..., None],
+                           state.reshape(self.batch_shape + (SIZE,)), np.nan)
 
     def _horizon(self):
         """Return a time by which every row has stopped rolling (has landed, if it rolls on)."""
-        self._extend_until(np.inf)
+        _, landing_time, landing_state = self._reach(np.inf)._landings
         a = self.ball.rolling_deceleration
-        speed = np.hypot(self._landing_state[:, 3], self._landing_state[:, 4])
+        speed = np.hypot(landing_state[:, VX], landing_state[:, VY])
         roll = speed / a if a > 0 else 60.0
-        return self.landing_time + roll
+        return landing_time + roll
 
     def bounce_events(self, until: float = np.inf):
         """Return the bounces up to ``until`` and the landing, as the automaton's BounceEvents."""
         from turtle_kick.model.ball.automaton import BounceEvents
-        self._extend_until(np.full(self._n, until))
-        times = np.column_stack(self._times) if self._times else np.zeros((self._n, 0))
+        path = self._reach(np.full(self._n, until))
+        arcs = path.arcs
+        times = np.column_stack([a.time for a in arcs]) if arcs else np.zeros((self._n, 0))
         keep = times <= until
         count = keep.sum(1)
-        before = np.where(keep[..., None], np.stack(self._before, 1), np.nan)
-        after = np.where(keep[..., None], np.stack(self._after, 1), np.nan)
-        landed = (self._landing_index >= 1) & (self._landing_index <= count)
+        before = np.where(keep[..., None], np.stack([a.before for a in arcs], 1), np.nan)
+        after = np.where(keep[..., None], np.stack([a.after for a in arcs], 1), np.nan)
+        index = path._landings[0]
+        landed = (index >= 1) & (index <= count)
         return BounceEvents(np.where(keep, times, np.nan), before, after, count, landed)
+
+
+def _plane(point, normal, batch_shape):
+    """Return a vertical plane's offset n . point (N,) and unit horizontal normal (N, 2)."""
+    normal = np.asarray(normal, dtype=float)[..., HORIZONTAL]
+    normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+    offset = np.sum(np.asarray(point, dtype=float)[..., HORIZONTAL] * normal, -1)
+    n = int(np.prod(batch_shape))
+    return (np.broadcast_to(offset, batch_shape).reshape(n),
+            np.broadcast_to(normal, batch_shape + (2,)).reshape(n, 2))
+
+
+def integrate_air_path(q0, ball: Ball, until=-np.inf, bounces: int = 0, max_step: float = 0.3,
+                       min_steps: int = 2) -> AirPath:
+    """
+    Integrate the paths of balls kicked into states q0 (..., 9) in air; return the AirPath.
+
+    Every row is integrated arc by arc past time ``until`` (broadcasting against the batch) and
+    its bounce ``bounces``, or to its landing; the default, none. Later questions extend the
+    path as far as they need (:meth:`AirPath.extended`).
+    """
+    return AirPath(q0, ball, max_step, min_steps).extended(until, bounces)
+
+
+#: The name callers know: ``AirTrajectory(q0, ball)`` is the path with no arc yet integrated.
+AirTrajectory = AirPath
