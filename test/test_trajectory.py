@@ -153,7 +153,7 @@ def test_closest_approach_matches_a_dense_search(q0, px, py, pz):
 
 def test_plane_crossing_and_horizontal_distance():
     trajectory = Trajectory(kicked(0.0, 6.0, 0.8, 4.0, 0, -25, 0), BALL)
-    t, state = geometry.plane_crossing(trajectory, [5.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    t, state = trajectory.plane_crossing([5.0, 0.0, 0.0], [1.0, 0.0, 0.0])
     assert state[0] == pytest.approx(5.0, abs=1e-12)
     times, path = dense_path(trajectory, 5.0)
     assert t == pytest.approx(times[np.argmax(path[:, 0] >= 5.0)], abs=2e-5)

@@ -41,7 +41,6 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick.files.config import fingerprint
 from turtle_kick.files.robot_config import load_robot
-from turtle_kick.model.ball.geometry import plane_crossing
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
@@ -257,7 +256,7 @@ class KickerSim(Node):
         crossing = math.inf
         if self.plate is not None:
             normal = np.array([self.plate[0], self.plate[1], 0.0])
-            crossing, state = plane_crossing(trajectory, self.plate, normal)
+            crossing, state = trajectory.plane_crossing(self.plate, normal)
             crossing = float(crossing)
         end = crossing + PATH_AFTER_IMPACT if math.isfinite(crossing) else PATH_WITHOUT_IMPACT
         times = np.linspace(0.0, end, PATH_SAMPLES)

@@ -18,10 +18,10 @@ in one (stages, 3, N) array and the nodes preallocated. A single state runs the 
 (:func:`_step`) on floats (``math``), where numpy's per-call cost would dominate. The result is
 an immutable :class:`AirPath` (:func:`integrate_air_path`): its arcs, integrated arc by arc as
 far as the questions asked need (a longer path is a new value). A state at a time is one step
-of the scheme from the node before it (full order); a batch of whole paths can instead be interpolated with the same
-quintic Hermite polynomial between the nodes and their steps' midpoints (``states_at(times,
-interpolate=True)``: within ~4e-7 m of those steps, one step per node instead of one per
-state). The spin keeps its axis and decays exponentially on an arc.
+of the scheme from the node before it (full order); a batch of whole paths can instead be
+interpolated with the same quintic Hermite polynomial between the nodes and their steps'
+midpoints (``states_at(times, interpolate=True)``: within ~4e-7 m of those steps, one step per
+node instead of one per state). The spin keeps its axis and decays exponentially on an arc.
 """
 from __future__ import annotations
 
@@ -37,8 +37,8 @@ from turtle_kick.model.ball.bounce import friction_bounce_velocity_and_spin
 from turtle_kick.model.ball.flight import fall_time, time_to_floor
 from turtle_kick.model.ball.hermite import polyval, quintic
 from turtle_kick.model.ball.rolling import rolled
-from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, SIZE, SPIN,
-                                          VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
+from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
+                                          SIZE, SPIN, VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
 
 #: The tableau (DOP853's): the nodes c_i, the stage weights a_ij, the weights b_i and b A.
 _TABLEAU_C = [float(c) for c in DOP853.C]
@@ -275,13 +275,6 @@ def _node_before(times, t):
     return np.arange(n)[:, None], np.clip(i - 1 - np.arange(n)[:, None] * count, 0, count - 2)
 
 
-def _frozen(array) -> np.ndarray:
-    """Return a read-only view of an array (the caller's array stays as it was)."""
-    view = np.asarray(array).view()
-    view.flags.writeable = False
-    return view
-
-
 def _rows(components) -> np.ndarray:
     """Return components (floats, or (N,) arrays) as one (N, c) array, a row per state."""
     return np.column_stack(np.broadcast_arrays(*(np.reshape(c, -1) for c in components)))
@@ -339,7 +332,7 @@ class _Arc:
         after = np.arange(count)[None, :] > np.reshape(self.step, (-1, 1))
         hit = [np.reshape(t_hit, (-1, 1))] + [_rows(value)[:, None]
                                               for value in (p_hit, v_hit, a_hit, w_hit)]
-        return tuple(_frozen(np.where(after if b.ndim == 2 else after[..., None], hv, b))
+        return tuple(read_only(np.where(after if b.ndim == 2 else after[..., None], hv, b))
                      for b, hv in zip(block, hit))
 
     @cached_property
@@ -367,7 +360,7 @@ class _Arc:
         for whole, mid in zip(self.block, middle):
             both = np.empty((whole.shape[0], 2 * whole.shape[1] - 1) + whole.shape[2:])
             both[:, 0::2], both[:, 1::2] = whole, mid
-            refined.append(_frozen(both))
+            refined.append(read_only(both))
         return tuple(refined)
 
 
@@ -396,11 +389,11 @@ def _next_arc(front: _Front, ball: Ball, max_step: float, min_steps: int, xp):
     if xp is _Floats:
         nodes = tuple(tuple(values) for values in nodes)
     arc = _Arc(nodes, j, (t_hit, p_hit, v_hit, w_hit), axis, rate, front.w,
-               _frozen(np.where(done, np.inf, np.reshape(t_hit, -1))),
-               _frozen(_rows((*p_hit, *v_hit, *w_hit))),
-               _frozen(_rows((*p_hit, *after_v, *after_w))),
-               _frozen(lands), ball)
-    return arc, _Front(t_hit, p_hit, after_v, after_w, _frozen(front.landed | lands))
+               read_only(np.where(done, np.inf, np.reshape(t_hit, -1))),
+               read_only(_rows((*p_hit, *v_hit, *w_hit))),
+               read_only(_rows((*p_hit, *after_v, *after_w))),
+               read_only(lands), ball)
+    return arc, _Front(t_hit, p_hit, after_v, after_w, read_only(front.landed | lands))
 
 
 @dataclass(frozen=True, eq=False)
@@ -439,10 +432,10 @@ class AirPath:
         pick = (lambda c: float(flat[0, c])) if n == 1 else (lambda c: flat[:, c].copy())
         p, v, w = (tuple(pick(c) for c in range(part.start, part.stop))
                    for part in (POSITION, VELOCITY, SPIN))
-        for name, value in (('q0', _frozen(q0)), ('max_step', float(self.max_step)),
+        for name, value in (('q0', read_only(q0)), ('max_step', float(self.max_step)),
                             ('min_steps', int(self.min_steps)),
                             ('front', _Front(pick(X) * 0.0, p, v, w,
-                                             _frozen(np.zeros(n, dtype=bool))))):
+                                             read_only(np.zeros(n, dtype=bool))))):
             object.__setattr__(self, name, value)
 
     @property
@@ -496,7 +489,7 @@ class AirPath:
         for k, arc in enumerate(self.arcs, 1):
             index[arc.lands], time[arc.lands] = k, arc.time[arc.lands]
             state[arc.lands] = arc.after[arc.lands]
-        return _frozen(index), _frozen(time), _frozen(state)
+        return read_only(index), read_only(time), read_only(state)
 
     @property
     def landing_time(self) -> np.ndarray:
@@ -505,7 +498,7 @@ class AirPath:
 
     @cached_property
     def _all_nodes(self):
-        return [_frozen(np.concatenate(parts, axis=1))
+        return [read_only(np.concatenate(parts, axis=1))
                 for parts in zip(*(arc.block for arc in self.arcs))]
 
     @cached_property
@@ -516,7 +509,7 @@ class AirPath:
             if k:
                 parts.append([whole[:, -1:] for whole in self.arcs[k - 1].block])
             parts.append(arc.refined)
-        return [_frozen(np.concatenate(part, axis=1)) for part in zip(*parts)]
+        return [read_only(np.concatenate(part, axis=1)) for part in zip(*parts)]
 
     # -- questions -------------------------------------------------------------------------
 

@@ -3,13 +3,16 @@ Where and when a ball path meets the things a planner cares about (section V-B).
 
 All queries take a :class:`~turtle_kick.model.ball.trajectory.Trajectory` and are exact: the
 horizontal motion is linear before and after the first bounce, the height a parabola per arc.
-Results have the trajectory's batch shape; ``inf`` means never.
+Results have the trajectory's batch shape; ``inf`` means never. The crossing of a plane is a
+question every path answers itself (``plane_crossing`` of
+:class:`~turtle_kick.model.ball.path.BallPath`).
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from turtle_kick.model.ball.state import HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, VELOCITY
 from turtle_kick.model.ball.trajectory import Trajectory
 
 
@@ -40,9 +43,9 @@ def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.n
     """
     distance = np.asarray(distance, dtype=float)
     t1 = traj.first_impact_time
-    start = traj.q0[..., 0:2] - (traj.q0[..., 0:2] if center is None
+    start = traj.q0[..., HORIZONTAL] - (traj.q0[..., HORIZONTAL] if center is None
                                  else np.asarray(center, float))
-    v0 = traj.q0[..., 3:5]
+    v0 = traj.q0[..., HORIZONTAL_VELOCITY]
     bounce = start + v0 * t1[..., None]
     v1 = traj.rolling_velocity
     s0 = first_root_after(np.sum(v0 * v0, -1), 2 * np.sum(start * v0, -1),
@@ -50,32 +53,6 @@ def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.n
     s1 = first_root_after(np.sum(v1 * v1, -1), 2 * np.sum(bounce * v1, -1),
                           np.sum(bounce * bounce, -1) - distance ** 2, 0.0)
     return np.where(s0 <= t1, s0, t1 + s1)
-
-
-def plane_crossing(traj: Trajectory, point, normal) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return the first time the ball centre reaches a vertical plane, and the state then.
-
-    The plane goes through ``point`` with horizontal ``normal`` (pointing the way the ball
-    travels). ((...), (..., 9)). An integrated path (air) answers it itself.
-    """
-    if not isinstance(traj, Trajectory):
-        return traj.plane_crossing(point, normal)
-    point = np.asarray(point, dtype=float)
-    normal = np.asarray(normal, dtype=float)[..., 0:2]
-    normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
-    p0 = traj.q0[..., 0:2] - point[..., 0:2]
-    t1 = traj.first_impact_time
-    with np.errstate(divide='ignore', invalid='ignore'):
-        rate0 = np.sum(traj.q0[..., 3:5] * normal, -1)
-        gap0 = -np.sum(p0 * normal, -1)
-        t_before = np.where(gap0 <= 0, 0.0, np.where(rate0 > 0, gap0 / rate0, np.inf))
-        rate1 = np.sum(traj.rolling_velocity * normal, -1)
-        gap1 = -np.sum((traj.first_bounce_point - point[..., 0:2]) * normal, -1)
-        t_after = np.where(gap1 <= 0, t1, np.where(rate1 > 0, t1 + gap1 / rate1, np.inf))
-    t = np.where(t_before <= t1, t_before, t_after)
-    state = traj.state_at(np.where(np.isfinite(t), t, 0.0))
-    return t, np.where(np.isfinite(t)[..., None], state, np.nan)
 
 
 def closest_approach(traj: Trajectory, point, max_arcs: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -98,8 +75,8 @@ def closest_approach(traj: Trajectory, point, max_arcs: int = 8) -> tuple[np.nda
         duration = traj.arc_duration(k)
         t_start = traj.bounce_time(k)
         valid = np.isfinite(t_start)
-        rel = np.where(valid[..., None], start[..., 0:3] - point, 0.0)
-        vel = start[..., 3:6]
+        rel = np.where(valid[..., None], start[..., POSITION] - point, 0.0)
+        vel = start[..., VELOCITY]
         rolling = ~np.isfinite(duration)
         accel = np.where(rolling, 0.0, -g)
         # d2(tau) = |rel + vel tau + (0, 0, accel/2) tau^2|^2; d2'(tau)/2 = c3 t^3 + ... + c0.

@@ -7,6 +7,8 @@ spin (3) in base_link, the last axis indexed with the names below (``q[..., VZ]`
 """
 from __future__ import annotations
 
+import numpy as np
+
 #: Number of components of a state.
 SIZE = 9
 #: Components.
@@ -16,3 +18,10 @@ POSITION, VELOCITY, SPIN = slice(X, Z + 1), slice(VX, VZ + 1), slice(WX, WZ + 1)
 #: Horizontal parts: position, velocity and spin on the floor's plane (2 each).
 HORIZONTAL, HORIZONTAL_VELOCITY = slice(X, Y + 1), slice(VX, VY + 1)
 HORIZONTAL_SPIN = slice(WX, WY + 1)
+
+
+def read_only(array) -> np.ndarray:
+    """Return a read-only view of an array: what a path holds (the caller's array is untouched)."""
+    view = np.asarray(array).view()
+    view.flags.writeable = False
+    return view

@@ -22,11 +22,15 @@ the landing bounce, arcs 1 .. K-1 are flights and arc K is the roll.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball import automaton, Ball
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.rolling import rolled
+from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
+                                          SIZE, VX, VZ, WX, WZ, X, Z)
 
 
 #: What :meth:`Trajectory._derive` sets, on first use.
@@ -50,21 +54,27 @@ def landing_bounce(impact_speed, ball: Ball) -> np.ndarray:
     return k.astype(np.int64)
 
 
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """
-    Closed-form run of the hybrid automaton (Fig. 3) for a batch of initial states.
+    Closed-form run of the hybrid automaton (Fig. 3) for a batch of initial states: a value.
 
-    ``q0`` has shape (..., 9) (the batch shape is ``q0.shape[:-1]``); every per-state quantity
-    below has the batch shape. Times are measured from the kick.
+    ``q0`` has shape (..., 9) (the batch shape is ``q0.shape[:-1]``; held read-only); every
+    per-state quantity below has the batch shape. Times are measured from the kick. The
+    questions of :class:`~turtle_kick.model.ball.path.BallPath`; the run's constants are
+    derived on first use.
     """
 
-    def __init__(self, q0, ball: Ball):
-        self.q0 = np.asarray(q0, dtype=float)
-        if self.q0.shape[-1:] != (9,):
-            raise ValueError(f'a ball state has 9 components, got shape {self.q0.shape}')
-        if not np.all(np.isfinite(self.q0)):
+    q0: np.ndarray
+    ball: Ball
+
+    def __post_init__(self):
+        q0 = np.asarray(self.q0, dtype=float)
+        if q0.shape[-1:] != (SIZE,):
+            raise ValueError(f'a ball state has 9 components, got shape {q0.shape}')
+        if not np.all(np.isfinite(q0)):
             raise ValueError('ball state is not finite')
-        self.ball = ball
+        object.__setattr__(self, 'q0', read_only(q0))
 
     def __getattr__(self, name):
         """Derive the run's constants on first use (a long batch's chunks never need them)."""
@@ -77,21 +87,22 @@ class Trajectory:
         """Compute the constants of the run: the first impact, bounce 1, the landing."""
         ball = self.ball
         # One contiguous array per component: the batch arithmetic below runs on them.
-        x, y, z, vx, vy, vz, wx, wy, self._wz0 = np.moveaxis(self.q0, -1, 0)
-        self._kick_position, self._kick_velocity, self._kick_spin = (
-            (x, y, z), (vx, vy, vz), (wx, wy))
-        self.first_impact_time, self.impact_speed = time_to_floor(z, vz, ball.radius,
-                                                                  ball.gravity)
-        self._first_bounce_point = (x + vx * self.first_impact_time,
-                                    y + vy * self.first_impact_time)
+        x, y, z, vx, vy, vz, wx, wy, wz0 = np.moveaxis(self.q0, -1, 0)
+        first_impact_time, impact_speed = time_to_floor(z, vz, ball.radius, ball.gravity)
+        first_bounce_point = (x + vx * first_impact_time, y + vy * first_impact_time)
         # Flight changes neither the horizontal velocity nor the spin, so the first bounce acts
         # on them as they were at the kick; later grip bounces keep them (module docstring).
         vx1, vy1, wx1, wy1 = tangential_bounce(vx, vy, wx, wy, ball)
-        self._rolling_velocity, self._rolling_spin = (vx1, vy1), (wx1, wy1)
-        # After bounce 1 the horizontal position is a line in t with this intercept.
-        self._line_origin = tuple(p - v * self.first_impact_time
-                                  for p, v in zip(self._first_bounce_point, (vx1, vy1)))
-        self.landing = landing_bounce(self.impact_speed, ball)
+        # The derived constants go around the frozen __setattr__: set once, never changed.
+        self.__dict__.update(
+            _wz0=wz0, _kick_position=(x, y, z), _kick_velocity=(vx, vy, vz),
+            _kick_spin=(wx, wy), first_impact_time=first_impact_time,
+            impact_speed=impact_speed, _first_bounce_point=first_bounce_point,
+            _rolling_velocity=(vx1, vy1), _rolling_spin=(wx1, wy1),
+            # After bounce 1 the horizontal position is a line in t with this intercept.
+            _line_origin=tuple(p - v * first_impact_time
+                               for p, v in zip(first_bounce_point, (vx1, vy1))),
+            landing=landing_bounce(impact_speed, ball))
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -189,7 +200,7 @@ class Trajectory:
                      np.where(kicked, self._kick_velocity[2], power * self.impact_speed))
         t = t_k + tau
         base = np.where(kicked, self._kick_position[2], ball.radius)
-        out = np.empty((9,) + shape)
+        out = np.empty((SIZE,) + shape)
         if ball.rolling_deceleration > 0:                     # the roll slows (module doc)
             roll_time, factor = rolled(np.hypot(*self._rolling_velocity),
                                        ball.rolling_deceleration, tau)
@@ -198,17 +209,17 @@ class Trajectory:
         else:
             factor = 1.0
         for axis in (0, 1):
-            out[3 + axis] = np.where(kicked, self._kick_velocity[axis],
-                                     self._rolling_velocity[axis])
-            out[axis] = (np.where(kicked, self._kick_position[axis], self._line_origin[axis])
-                         + out[3 + axis] * t)
-            out[3 + axis] *= factor
-            out[6 + axis] = np.where(kicked, self._kick_spin[axis],
-                                     self._rolling_spin[axis] * factor)
-        out[2] = np.where(rolling, ball.radius, base + (u - 0.5 * ball.gravity * tau) * tau)
-        out[5] = np.where(rolling, 0.0, u - ball.gravity * tau)
+            out[VX + axis] = np.where(kicked, self._kick_velocity[axis],
+                                      self._rolling_velocity[axis])
+            out[X + axis] = (np.where(kicked, self._kick_position[axis], self._line_origin[axis])
+                             + out[VX + axis] * t)
+            out[VX + axis] *= factor
+            out[WX + axis] = np.where(kicked, self._kick_spin[axis],
+                                      self._rolling_spin[axis] * factor)
+        out[Z] = np.where(rolling, ball.radius, base + (u - 0.5 * ball.gravity * tau) * tau)
+        out[VZ] = np.where(rolling, 0.0, u - ball.gravity * tau)
         spin_z = ball.spin_z_restitution
-        out[8] = self._wz0 * (power if spin_z == ball.restitution else spin_z ** k)
+        out[WZ] = self._wz0 * (power if spin_z == ball.restitution else spin_z ** k)
         return np.moveaxis(out, 0, -1)
 
     def state_at(self, t) -> np.ndarray:
@@ -224,7 +235,7 @@ class Trajectory:
         rows = self.q0.shape[0] if self.q0.ndim == 2 else 0
         if rows > 2 * _CHUNK and t.shape in ((), (rows,)):
             t = np.broadcast_to(t, (rows,))
-            out = np.empty((rows, 9))
+            out = np.empty((rows, SIZE))
             for start in range(0, rows, _CHUNK):
                 part = slice(start, start + _CHUNK)
                 out[part] = Trajectory(self.q0[part], self.ball).state_at(t[part])
@@ -252,7 +263,37 @@ class Trajectory:
                   + u * u / (2 * self.ball.gravity))
         return start + rise, height
 
+    def plane_crossing(self, point, normal) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the first time the ball centre reaches a vertical plane, and the state then.
+
+        The plane goes through ``point`` (..., 3) with the horizontal ``normal`` (..., 3), both
+        broadcasting against the batch (one plane, or one per path); the crossing is where
+        n . (p - point) rises through 0 (the ball already beyond it crosses at t = 0).
+        ((...), (..., 9)); inf and NaN where never. Closed form: the horizontal motion is
+        linear before and after bounce 1.
+        """
+        point = np.asarray(point, dtype=float)
+        normal = np.asarray(normal, dtype=float)[..., HORIZONTAL]
+        normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+        p0 = self.q0[..., HORIZONTAL] - point[..., HORIZONTAL]
+        t1 = self.first_impact_time
+        with np.errstate(divide='ignore', invalid='ignore'):
+            rate0 = np.sum(self.q0[..., HORIZONTAL_VELOCITY] * normal, -1)
+            gap0 = -np.sum(p0 * normal, -1)
+            t_before = np.where(gap0 <= 0, 0.0, np.where(rate0 > 0, gap0 / rate0, np.inf))
+            rate1 = np.sum(self.rolling_velocity * normal, -1)
+            gap1 = -np.sum((self.first_bounce_point - point[..., HORIZONTAL]) * normal, -1)
+            t_after = np.where(gap1 <= 0, t1, np.where(rate1 > 0, t1 + gap1 / rate1, np.inf))
+        t = np.where(t_before <= t1, t_before, t_after)
+        state = self.state_at(np.where(np.isfinite(t), t, 0.0))
+        return t, np.where(np.isfinite(t)[..., None], state, np.nan)
+
+    def bounce_events(self, until: float = np.inf) -> automaton.BounceEvents:
+        """Return the bounces up to ``until`` and the landing (the automaton run, eq. 12)."""
+        return automaton.simulate(self.q0, self.ball, until=until)
+
 
 def position_after_bounces(q0, k, tau, ball: Ball) -> np.ndarray:
     """Ball position tau after bounce k as a function of the initial state only (eq. 17)."""
-    return Trajectory(q0, ball).arc_state(k, tau)[..., 0:3]
+    return Trajectory(q0, ball).arc_state(k, tau)[..., POSITION]
