@@ -36,7 +36,7 @@ from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import friction_bounce_velocity_and_spin
 from turtle_kick.model.ball.flight import fall_time, time_to_floor
 from turtle_kick.model.ball.hermite import polyval, quintic
-from turtle_kick.model.ball.rolling import rolled
+from turtle_kick.model.ball.rolling import roll_time, rolled
 from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
                                           SIZE, SPIN, VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
 
@@ -706,22 +706,21 @@ class AirPath:
         ((...), (..., 9)); inf and NaN where never.
         """
         offset, normal = _plane(point, normal, self.batch_shape)
-        horizon = self._horizon()
+        _, landed, rolling = self._reach(np.inf)._landings
         t = self.first_time(
             lambda q: np.sum(q[..., HORIZONTAL] * normal, -1) - offset,
-            lambda q: np.sum(q[..., HORIZONTAL_VELOCITY] * normal, -1), 0.0, horizon)
+            lambda q: np.sum(q[..., HORIZONTAL_VELOCITY] * normal, -1), 0.0, landed)
+        # On the roll the motion is known in closed form (:func:`roll_time` inverts it).
+        velocity = rolling[:, HORIZONTAL_VELOCITY]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            rate = np.sum(velocity * normal, -1)
+            gap = offset - np.sum(rolling[:, HORIZONTAL] * normal, -1)
+            roll = roll_time(np.hypot(*velocity.T), self.ball.rolling_deceleration, gap / rate)
+        t = np.where(np.isfinite(t) | ~(rate > 0), t, landed + roll)
         state = self._states(np.where(np.isfinite(t), t, 0.0)[:, None])[:, 0]
         t = t.reshape(self.batch_shape)
         return t, np.where(np.isfinite(t)[..., None],
                            state.reshape(self.batch_shape + (SIZE,)), np.nan)
-
-    def _horizon(self):
-        """Return a time by which every row has stopped rolling (has landed, if it rolls on)."""
-        _, landing_time, landing_state = self._reach(np.inf)._landings
-        a = self.ball.rolling_deceleration
-        speed = np.hypot(landing_state[:, VX], landing_state[:, VY])
-        roll = speed / a if a > 0 else 60.0
-        return landing_time + roll
 
     def bounce_events(self, until: float = np.inf):
         """Return the bounces up to ``until`` and the landing, as the automaton's BounceEvents."""

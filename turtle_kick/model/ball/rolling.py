@@ -25,3 +25,19 @@ def rolled(speed, deceleration: float, tau):
     rate = deceleration / np.maximum(speed, 1e-300)               # 1 / stopping time
     moving = np.minimum(tau, 1.0 / rate)
     return moving - 0.5 * rate * moving * moving, 1.0 - rate * moving
+
+
+def roll_time(speed, deceleration: float, effective):
+    """
+    Time tau after the roll's start at which :func:`rolled`'s effective time reaches ``effective``.
+
+    The inverse of effective = tau - a tau^2 / (2 v) on the rolling part, tau = 2 e / (1 +
+    sqrt(1 - 2 a e / v)); inf beyond the stop (e > v / (2 a)), e itself without deceleration.
+    """
+    effective = np.asarray(effective, dtype=float)
+    if deceleration == 0:
+        return effective
+    rate = deceleration / np.maximum(np.asarray(speed, dtype=float), 1e-300)
+    with np.errstate(invalid='ignore'):
+        root = np.sqrt(1.0 - 2.0 * rate * effective)
+    return np.where(root >= 0, 2.0 * effective / (1.0 + root), np.inf)

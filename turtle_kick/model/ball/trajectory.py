@@ -28,7 +28,7 @@ import numpy as np
 from turtle_kick.model.ball import automaton, Ball
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
-from turtle_kick.model.ball.rolling import rolled
+from turtle_kick.model.ball.rolling import roll_time, rolled
 from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
                                           SIZE, VX, VZ, WX, WZ, X, Z)
 
@@ -271,20 +271,25 @@ class Trajectory:
         broadcasting against the batch (one plane, or one per path); the crossing is where
         n . (p - point) rises through 0 (the ball already beyond it crosses at t = 0).
         ((...), (..., 9)); inf and NaN where never. Closed form: the horizontal motion is
-        linear before and after bounce 1.
+        linear before and after bounce 1, until the roll slows it (from the landing on).
         """
         point = np.asarray(point, dtype=float)
         normal = np.asarray(normal, dtype=float)[..., HORIZONTAL]
         normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
         p0 = self.q0[..., HORIZONTAL] - point[..., HORIZONTAL]
         t1 = self.first_impact_time
-        with np.errstate(divide='ignore', invalid='ignore'):
+        with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
             rate0 = np.sum(self.q0[..., HORIZONTAL_VELOCITY] * normal, -1)
             gap0 = -np.sum(p0 * normal, -1)
             t_before = np.where(gap0 <= 0, 0.0, np.where(rate0 > 0, gap0 / rate0, np.inf))
             rate1 = np.sum(self.rolling_velocity * normal, -1)
             gap1 = -np.sum((self.first_bounce_point - point[..., HORIZONTAL]) * normal, -1)
             t_after = np.where(gap1 <= 0, t1, np.where(rate1 > 0, t1 + gap1 / rate1, np.inf))
+            if self.ball.rolling_deceleration > 0:            # the roll slows (module doc)
+                landed = self.bounce_time(self.landing)
+                roll = roll_time(np.hypot(*self._rolling_velocity),
+                                 self.ball.rolling_deceleration, t_after - landed)
+                t_after = np.where(t_after > landed, landed + roll, t_after)
         t = np.where(t_before <= t1, t_before, t_after)
         state = self.state_at(np.where(np.isfinite(t), t, 0.0))
         return t, np.where(np.isfinite(t)[..., None], state, np.nan)
