@@ -193,8 +193,10 @@ def _reference_events(q, ball, bounces):
         decay = np.exp(-(time - start) / ball.spin_decay_time)
         return np.concatenate([y[3:6], acceleration(*y[3:6], axis, rate * decay, ball)])
 
-    def floor(time, y, *args):
-        return y[2] - ball.radius
+    def floor(time, y, start, spin0):
+        # Not at the arc's start, where z = R: the root finder would return the start itself
+        # when a small hop's arc fits into solve_ivp's first step.
+        return y[2] - ball.radius if time > start else 1.0
     floor.terminal, floor.direction = True, -1
     for _ in range(bounces):
         run = solve_ivp(rhs, (t, t + 30.0), q[0:6], method='DOP853', rtol=1e-13, atol=1e-13,

@@ -23,6 +23,7 @@ from turtle_kick.model.air.forces import acceleration, spin_axis_and_rate, spin_
 from turtle_kick.model.air.path_point import MAX_STEP
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.hermite import polyval, quintic
+from turtle_kick.model.ball.state import POSITION, SIZE, VELOCITY, WX, WY, WZ
 
 
 def flight_positions(q0, ball: Ball, times, max_step: float = MAX_STEP) -> np.ndarray:
@@ -33,8 +34,8 @@ def flight_positions(q0, ball: Ball, times, max_step: float = MAX_STEP) -> np.nd
     """
     q0 = np.asarray(q0, dtype=float)
     times = np.asarray(times, dtype=float)
-    q = q0.reshape(-1, 9).T                                   # (9, B)
-    axis, rate = spin_axis_and_rate(q[6], q[7], q[8])
+    q = q0.reshape(-1, SIZE).T                                # (9, B)
+    axis, rate = spin_axis_and_rate(q[WX], q[WY], q[WZ])
     axis = np.stack(axis)
     steps = max(1, math.ceil(float(np.max(times, initial=0.0)) / max_step))
     h = float(np.max(times, initial=0.0)) / steps or max_step
@@ -42,7 +43,7 @@ def flight_positions(q0, ball: Ball, times, max_step: float = MAX_STEP) -> np.nd
     def accel(t, v):
         return np.stack(acceleration(v[0], v[1], v[2], axis, rate * spin_decay(t, ball), ball))
 
-    p, v = q[0:3], q[3:6]
+    p, v = q[POSITION], q[VELOCITY]
     a = accel(0.0, v)
     nodes = [(p, v, a)]
     for i in range(steps):

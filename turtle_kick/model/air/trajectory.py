@@ -348,7 +348,7 @@ class _Arc:
         h = nt[:, 1:] - t0
         half = np.where(np.isfinite(h) & (h > 0), 0.5 * h, 0.0)
         spin = nspin[:, :-1]
-        axis, rate = spin_axis_and_rate(spin[..., 0], spin[..., 1], spin[..., 2])
+        axis, rate = spin_axis_and_rate(*np.moveaxis(spin, -1, 0))
         axis = np.array(axis)
         p, v = _step(t0, np.moveaxis(npos[:, :-1], -1, 0), np.moveaxis(nvel[:, :-1], -1, 0),
                      np.moveaxis(nacc[:, :-1], -1, 0), half, t0, axis, rate, self.ball, _Arrays)

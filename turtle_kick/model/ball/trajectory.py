@@ -247,7 +247,7 @@ class Trajectory:
         """
         Return the states at each of the times (M,) for every state of the batch: (..., M, 9).
 
-        ``interpolate`` is :class:`~turtle_kick.model.air.trajectory.AirTrajectory`'s
+        ``interpolate`` is :class:`~turtle_kick.model.air.trajectory.AirPath`'s
         option; the closed form is exact either way.
         """
         return Trajectory(self.q0[..., None, :], self.ball).state_at(
