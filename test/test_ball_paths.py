@@ -33,7 +33,8 @@ def test_both_paths_answer_the_interface_and_are_values():
     q0 = np.stack([kick(6.0, 0.6, 0.1, (0, -20, 3)), kick(3.0, 1.0)])
     closed, air = Trajectory(q0, PAPER), AirPath(q0, TURF)
     assert isinstance(closed, BallPath) and isinstance(air, BallPath)
-    assert isinstance(ball_path(q0, PAPER), Trajectory) and isinstance(ball_path(q0, TURF), AirPath)
+    assert isinstance(ball_path(q0, PAPER), Trajectory)
+    assert isinstance(ball_path(q0, TURF), AirPath)
     for path in (closed, air):
         with pytest.raises(ValueError):
             path.q0[0, 0] = 1.0                                 # read-only

@@ -44,7 +44,7 @@ def time_at_horizontal_distance(traj: Trajectory, distance, center=None) -> np.n
     distance = np.asarray(distance, dtype=float)
     t1 = traj.first_impact_time
     start = traj.q0[..., HORIZONTAL] - (traj.q0[..., HORIZONTAL] if center is None
-                                 else np.asarray(center, float))
+                                        else np.asarray(center, float))
     v0 = traj.q0[..., HORIZONTAL_VELOCITY]
     bounce = start + v0 * t1[..., None]
     v1 = traj.rolling_velocity

@@ -33,36 +33,36 @@ class BallPath(Protocol):
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
-        """The batch shape (...)."""
+        """Return the batch shape (...)."""
 
     def state_at(self, t) -> np.ndarray:
-        """State at times t >= 0, broadcasting against the batch: (broadcast shape, 9)."""
+        """Return the state at times t >= 0, broadcasting against the batch: (shape, 9)."""
 
     def states_at(self, times, interpolate: bool = False) -> np.ndarray:
-        """States at each of the times (M,) for every path: (..., M, 9)."""
+        """Return the states at each of the times (M,) for every path: (..., M, 9)."""
 
     def bounce_time(self, k) -> np.ndarray:
-        """Time of bounce k >= 1 (inf past the landing, 0 for k = 0), k broadcasting: (...)."""
+        """Return the time of bounce k >= 1 (inf past the landing, 0 for k = 0): (...)."""
 
     def bounce_events(self, until: float = np.inf) -> automaton.BounceEvents:
-        """The bounces up to ``until``: times (N, E), states before and after (N, E, 9)."""
+        """Return the bounces up to ``until``: times (N, E), states around them (N, E, 9)."""
 
     def plane_crossing(self, point, normal) -> tuple[np.ndarray, np.ndarray]:
-        """First time (...) and state (..., 9) at which the centre reaches a vertical plane."""
+        """Return the first time (...) and state (..., 9) the centre reaches a vertical plane."""
 
     def apex(self, k) -> tuple[np.ndarray, np.ndarray]:
-        """Time and centre height (...) of the highest point of arc k."""
+        """Return the time and centre height (...) of the highest point of arc k."""
 
     def arc_index(self, t) -> np.ndarray:
-        """The number of bounces at or before time t, up to the landing."""
+        """Count the bounces at or before time t, up to the landing."""
 
     @property
     def first_impact_time(self) -> np.ndarray:
-        """Time of bounce 1 (...)."""
+        """Return the time of bounce 1 (...)."""
 
     @property
     def landing(self) -> np.ndarray:
-        """Index K of the landing bounce (...)."""
+        """Return the index K of the landing bounce (...)."""
 
 
 def closed_form_holds(q0, ball: Ball) -> bool:
