@@ -46,6 +46,11 @@ def test_both_paths_answer_the_interface_and_are_values():
     assert len(air.arcs) == 0 and len(two.arcs) == 2
     np.testing.assert_array_equal(air.bounce_time(np.array([3, 3])), two.bounce_time(3))
     assert len(air.arcs) == 0 and len(two.arcs) == 2
+    # The landing time as far as integrated: known where the ball landed by bounce 3.
+    assert np.all(np.isinf(AirPath(q0, TURF).landing_time))
+    known = air.landing_time
+    np.testing.assert_array_equal(known, np.where(np.isfinite(known),
+                                                  air.bounce_time(air.landing), np.inf))
     longer = two.extended(bounces=4)
     assert len(longer.arcs) == 4 and len(two.arcs) == 2
     assert all(a is b for a, b in zip(longer.arcs, two.arcs))  # the arcs themselves shared

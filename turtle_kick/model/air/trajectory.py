@@ -493,8 +493,13 @@ class AirPath:
 
     @property
     def landing_time(self) -> np.ndarray:
-        """Time of each row's landing (N,), inf where not landed within :attr:`arcs`."""
-        return self._landings[1]
+        """
+        Return each row's landing time (N,) as far as integrated: inf where not landed yet.
+
+        As far as the questions asked so far integrated it (this path's :attr:`arcs` or the
+        longer path they were answered on); :attr:`landing` integrates every row to its landing.
+        """
+        return self._reach()._landings[1]
 
     @cached_property
     def _all_nodes(self):
@@ -644,7 +649,7 @@ class AirPath:
         """Time and centre height of the highest point of arc k (its start if it only falls)."""
         k = np.broadcast_to(np.asarray(k), self.batch_shape).reshape(self._n)
         start, end = self.bounce_time(k), self.bounce_time(k + 1)
-        start = np.where(np.isfinite(start), start, self._reach().landing_time)
+        start = np.where(np.isfinite(start), start, self.landing_time)
         end = np.where(np.isfinite(end), end, start)
         t = self.first_time(lambda q: -q[..., VZ], lambda q: -self._vertical_acceleration(q),
                             start, end)
