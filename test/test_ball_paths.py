@@ -151,3 +151,25 @@ def test_plane_crossing_is_the_first_sample_beyond_the_plane(ball, closed):
     assert np.all(np.isnan(state[~crosses]))
     assert step < 2e-3
     assert crosses.sum() >= n // 2 and (~crosses).sum() >= 1 and np.sum(first == 0) >= 1
+
+
+@settings(max_examples=25, deadline=None)
+@given(speed=st.floats(1.0, 12.0), elevation=st.floats(0.05, 1.3), heading=st.floats(-0.5, 0.5),
+       spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), height=st.floats(0.0, 1.0),
+       friction=st.sampled_from([0.05, 0.6, np.inf]))
+def test_the_float_and_the_batch_arithmetic_of_the_one_scheme_agree(speed, elevation, heading,
+                                                                    spin, height, friction):
+    """
+    One state runs the scheme on floats, a batch on arrays (two equal forms of its quadrature).
+
+    The same kick alone and in a batch: the same bounces to rounding, over 3 bounces in air.
+    """
+    ball = dataclasses.replace(TURF, bounce_friction=friction)
+    q = kick(speed, elevation, heading, spin, height)
+    alone, batch = AirPath(q, ball), AirPath(np.stack([q, kick(5.0, 0.4)]), ball)
+    ours, theirs = alone.bounce_events(), batch.bounce_events()
+    count = int(ours.count[0])
+    assert count == theirs.count[0] and ours.landed[0] == theirs.landed[0]
+    scale = 1.0 + np.abs(theirs.before[0, :count])
+    np.testing.assert_allclose(ours.time[0, :count], theirs.time[0, :count], rtol=0, atol=1e-12)
+    assert np.all(np.abs(ours.before[0, :count] - theirs.before[0, :count]) < 1e-11 * scale)

@@ -40,10 +40,9 @@ from turtle_kick.model.ball.rolling import roll_time, rolled
 from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
                                           SIZE, SPIN, VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
 
-#: The tableau (DOP853's): the nodes c_i, the stage weights a_ij, the weights b_i and b A.
+#: The tableau (DOP853's): the nodes c_i (the weights a_ij and b_i in the back ends below).
 _TABLEAU_C = [float(c) for c in DOP853.C]
-_BATCH_A, _BATCH_B = np.array(DOP853.A, dtype=float), np.array(DOP853.B, dtype=float)
-_BATCH_BA = _BATCH_B @ _BATCH_A
+_WEIGHTS_B = np.array(DOP853.B, dtype=float)
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
@@ -56,25 +55,37 @@ _SHORTEST_STEP = 0.05
 
 
 class _Floats:
-    """The arithmetic back end of a single state: Python floats, the stages a list."""
+    """The arithmetic back end of a single state: Python floats, the stages lists of 3-tuples."""
 
     exp, sqrt = staticmethod(math.exp), staticmethod(math.sqrt)
     #: The tableau as sparse rows [(stage, weight)] for the stage sums below.
     a = [[(j, float(w)) for j, w in enumerate(row) if w != 0] for row in DOP853.A]
     b = [(i, float(w)) for i, w in enumerate(DOP853.B) if w != 0]
-    ba = [(i, float(w)) for i, w in enumerate(_BATCH_BA) if w != 0]
 
     @staticmethod
     def where(condition, a, b):
         return a if condition else b
 
     @staticmethod
-    def first_stage(accel):
-        return [tuple(accel)]
+    def first_stage(v, accel):
+        """Return the stages' velocities and accelerations, holding the step's start."""
+        return [tuple(v)], [tuple(accel)]
 
     @staticmethod
-    def set_stage(stages, i, k):
-        stages.append(k)
+    def set_stage(velocities, accelerations, i, w, k):
+        velocities.append(w)
+        accelerations.append(k)
+
+    @staticmethod
+    def elapsed(t, arc_start, c, h):
+        """Return the time of stage c since the arc's start."""
+        return t + c * h - arc_start
+
+    @classmethod
+    def quadrature(cls, p, v, h, velocities, accelerations):
+        """Return p + h sum_i b_i w_i and v + h sum_i b_i k_i."""
+        return (cls.axpy(p, h, cls.combine(cls.b, velocities)),
+                cls.axpy(v, h, cls.combine(cls.b, accelerations)))
 
     @staticmethod
     def combine(weights, stages):
@@ -92,21 +103,38 @@ class _Floats:
 
 
 class _Arrays:
-    """The arithmetic back end of a batch: (3, ...) arrays, the stages one (stages, 3, ...)."""
+    """
+    The arithmetic back end of a batch: (3, ...) arrays, the stages one (stages, 3, ...) array.
+
+    Since sum(b) = 1, the position's quadrature p + h sum_i b_i w_i is p + h v + h^2 (b A) k:
+    one weighted sum over the stages' accelerations, their velocities are not kept.
+    """
 
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
-    a = [_BATCH_A[i, :i] for i in range(len(_TABLEAU_C))]
-    b, ba = _BATCH_B, _BATCH_BA
+    a = [np.array(DOP853.A, dtype=float)[i, :i] for i in range(len(_TABLEAU_C))]
+    b, ba = _WEIGHTS_B, _WEIGHTS_B @ np.array(DOP853.A, dtype=float)
 
     @staticmethod
-    def first_stage(accel):
-        stages = np.empty((len(_TABLEAU_C),) + np.shape(accel))
-        stages[0] = accel
-        return stages
+    def first_stage(v, accel):
+        """Return the stages' velocities (not kept) and accelerations, from the step's start."""
+        accelerations = np.empty((len(_TABLEAU_C),) + np.shape(accel))
+        accelerations[0] = accel
+        return None, accelerations
 
     @staticmethod
-    def set_stage(stages, i, k):
-        stages[i, 0], stages[i, 1], stages[i, 2] = k
+    def set_stage(velocities, accelerations, i, w, k):
+        accelerations[i, 0], accelerations[i, 1], accelerations[i, 2] = k
+
+    @staticmethod
+    def elapsed(t, arc_start, c, h):
+        """Return the time of stage c since the arc's start."""
+        return (t - arc_start) + c * h
+
+    @classmethod
+    def quadrature(cls, p, v, h, velocities, accelerations):
+        """Return p + h v + h^2 sum_i (b A)_i k_i and v + h sum_i b_i k_i."""
+        return (p + h * v + (h * h) * cls.combine(cls.ba, accelerations),
+                v + h * cls.combine(cls.b, accelerations))
 
     @staticmethod
     def combine(weights, stages):
@@ -131,18 +159,18 @@ def _step(t, p, v, accel, h, arc_start, axis, rate, ball, xp):
 
     The one definition of the scheme, on floats (``xp`` = ``_Floats``: p, v, ``accel`` at the
     step's start and the unit spin ``axis`` 3-tuples) or on a batch (``_Arrays``: (3, ...)
-    arrays, t, h, ``arc_start`` and ``rate`` broadcasting against (...)). Since sum(b) = 1, the
-    position's quadrature p + h sum_i b_i v_i is p + h v + h^2 (b A) k.
+    arrays, t, h, ``arc_start`` and ``rate`` broadcasting against (...)). The position by the
+    same quadrature, p + h sum_i b_i w_i over the stages' velocities w_i; the back ends write
+    it and the stage times in two equal forms, kept so that neither one's numbers change
+    (test_ball_paths proves them equal).
     """
-    stages = xp.first_stage(accel)
-    since = t - arc_start
+    velocities, accelerations = xp.first_stage(v, accel)
     for i in range(1, len(_TABLEAU_C)):
-        w = xp.axpy(v, h, xp.combine(xp.a[i], stages))
-        decay = spin_decay(since + _TABLEAU_C[i] * h, ball, xp.exp)
-        xp.set_stage(stages, i, acceleration(w[0], w[1], w[2], axis, rate * decay, ball,
-                                             xp.exp, xp.sqrt))
-    return (xp.axpy(xp.axpy(p, h, v), h * h, xp.combine(xp.ba, stages)),
-            xp.axpy(v, h, xp.combine(xp.b, stages)))
+        w = xp.axpy(v, h, xp.combine(xp.a[i], accelerations))
+        decay = spin_decay(xp.elapsed(t, arc_start, _TABLEAU_C[i], h), ball, xp.exp)
+        xp.set_stage(velocities, accelerations, i, w,
+                     acceleration(w[0], w[1], w[2], axis, rate * decay, ball, xp.exp, xp.sqrt))
+    return xp.quadrature(p, v, h, velocities, accelerations)
 
 
 def _stack(components):
@@ -733,7 +761,7 @@ class AirPath:
         path = self._reach(np.full(self._n, until))
         arcs = path.arcs
         times = np.column_stack([a.time for a in arcs]) if arcs else np.zeros((self._n, 0))
-        keep = times <= until
+        keep = np.isfinite(times) & (times <= until)     # inf: the row had landed before
         count = keep.sum(1)
         before = np.where(keep[..., None], np.stack([a.before for a in arcs], 1), np.nan)
         after = np.where(keep[..., None], np.stack([a.after for a in arcs], 1), np.nan)
