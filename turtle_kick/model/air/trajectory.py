@@ -77,9 +77,9 @@ class _Floats:
         accelerations.append(k)
 
     @staticmethod
-    def elapsed(t, arc_start, c, h):
-        """Return the time of stage c since the arc's start."""
-        return t + c * h - arc_start
+    def stage_times(t, arc_start, h):
+        """Return the stages' times since the arc's start."""
+        return [t + c * h - arc_start for c in _TABLEAU_C]
 
     @classmethod
     def quadrature(cls, p, v, h, velocities, accelerations):
@@ -126,9 +126,10 @@ class _Arrays:
         accelerations[i, 0], accelerations[i, 1], accelerations[i, 2] = k
 
     @staticmethod
-    def elapsed(t, arc_start, c, h):
-        """Return the time of stage c since the arc's start."""
-        return (t - arc_start) + c * h
+    def stage_times(t, arc_start, h):
+        """Return the stages' times since the arc's start."""
+        since = t - arc_start
+        return [since + c * h for c in _TABLEAU_C]
 
     @classmethod
     def quadrature(cls, p, v, h, velocities, accelerations):
@@ -165,9 +166,10 @@ def _step(t, p, v, accel, h, arc_start, axis, rate, ball, xp):
     (test_ball_paths proves them equal).
     """
     velocities, accelerations = xp.first_stage(v, accel)
+    times = xp.stage_times(t, arc_start, h)
     for i in range(1, len(_TABLEAU_C)):
         w = xp.axpy(v, h, xp.combine(xp.a[i], accelerations))
-        decay = spin_decay(xp.elapsed(t, arc_start, _TABLEAU_C[i], h), ball, xp.exp)
+        decay = spin_decay(times[i], ball, xp.exp)
         xp.set_stage(velocities, accelerations, i, w,
                      acceleration(w[0], w[1], w[2], axis, rate * decay, ball, xp.exp, xp.sqrt))
     return xp.quadrature(p, v, h, velocities, accelerations)
@@ -305,7 +307,7 @@ def _node_before(times, t):
 
 def _rows(components) -> np.ndarray:
     """Return components (floats, or (N,) arrays) as one (N, c) array, a row per state."""
-    return np.column_stack(np.broadcast_arrays(*(np.reshape(c, -1) for c in components)))
+    return np.column_stack(np.broadcast_arrays(*components))
 
 
 @dataclass(frozen=True)
@@ -424,6 +426,15 @@ def _next_arc(front: _Front, ball: Ball, max_step: float, min_steps: int, xp):
     return arc, _Front(t_hit, p_hit, after_v, after_w, read_only(front.landed | lands))
 
 
+def _covers(arcs, front: _Front, until, bounces: int) -> bool:
+    """Whether every row is integrated past time ``until`` (N,) and ``bounces``, or landed."""
+    landed = front.landed
+    if bounces > len(arcs) and not np.all(landed):
+        return False
+    end = arcs[-1].time if arcs else 0.0
+    return bool(np.all(landed | (end > until)))
+
+
 @dataclass(frozen=True, eq=False)
 class AirPath:
     """
@@ -482,22 +493,18 @@ class AirPath:
 
     def covers(self, until=-np.inf, bounces: int = 0) -> bool:
         """Whether every row is integrated past time ``until`` (N,) and ``bounces``, or landed."""
-        landed = self.front.landed
-        if bounces > len(self.arcs) and not np.all(landed):
-            return False
-        end = self.arcs[-1].time if self.arcs else np.zeros(self._n)
-        return bool(np.all(landed | (end > until)))
+        return _covers(self.arcs, self.front, until, bounces)
 
     def extended(self, until=-np.inf, bounces: int = 0) -> AirPath:
         """Return the path integrated on, arc by arc, until it :meth:`covers` the question."""
-        until = np.broadcast_to(until, (self._n,))
-        arcs, front, path = list(self.arcs), self.front, self
+        if self.covers(until, bounces):
+            return self
+        arcs, front = list(self.arcs), self.front
         for _ in range(1000):
-            if path.covers(until, bounces):
-                return path
             arc, front = _next_arc(front, self.ball, self.max_step, self.min_steps, self._xp)
             arcs.append(arc)
-            path = replace(self, arcs=tuple(arcs), front=front, _longer=[])
+            if _covers(arcs, front, until, bounces):
+                return replace(self, arcs=tuple(arcs), front=front, _longer=[])
         raise RuntimeError('the ball never came to rest')
 
     def _reach(self, until=-np.inf, bounces: int = 0) -> AirPath:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from turtle_kick.model.air.trajectory import AirTrajectory
+from turtle_kick.model.air.trajectory import AirPath
 from turtle_kick.model.ball import automaton, Ball
 from turtle_kick.model.ball.bounce import friction_bounce_components
 from turtle_kick.model.ball.flight import time_to_floor
@@ -87,7 +87,7 @@ def ball_path(q0, ball: Ball) -> BallPath:
     """Return the path of the ball kicked into states q0 (..., 9): closed form or integrated."""
     if closed_form_holds(q0, ball):
         return Trajectory(q0, ball)
-    return AirTrajectory(q0, ball)
+    return AirPath(q0, ball)
 
 
 def bounce_events(path: BallPath, until: float) -> automaton.BounceEvents:
