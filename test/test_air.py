@@ -269,3 +269,14 @@ def test_a_whole_path_from_the_interpolant_is_the_schemes_own_steps(ball):
     assert np.abs(whole[..., 0:3] - steps[..., 0:3]).max() < 5e-7
     assert np.abs(whole[..., 3:6] - steps[..., 3:6]).max() < 1.5e-5
     assert np.abs(whole[..., 6:9] - steps[..., 6:9]).max() < 1e-9
+
+
+def test_the_written_dop853_tableau_is_scipys():
+    """The tableau the air model carries (dop853_tableau.py) is scipy's DOP853, bit for bit."""
+    from scipy.integrate import DOP853
+    from turtle_kick.model.air import dop853_tableau
+    assert dop853_tableau.C == tuple(float(c) for c in DOP853.C)
+    assert dop853_tableau.B == tuple(float(b) for b in DOP853.B)
+    full = np.array(DOP853.A, dtype=float)
+    assert all(row == tuple(full[i, :i]) for i, row in enumerate(dop853_tableau.A))
+    assert not np.triu(full).any()

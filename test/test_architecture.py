@@ -123,3 +123,13 @@ def test_a_planner_that_does_not_log_shots_does_not_load_the_bag_format():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == '[]', out.stdout
+
+
+def test_a_node_starts_without_scipys_heavy_modules():
+    # Start-up time of every node: scipy.integrate, .optimize and .stats take ~1 s to load.
+    code = ('import sys; import turtle_kick.nodes.kick_planner, turtle_kick.nodes.kicker_sim; '
+            "print(sorted(name for name in ('scipy.integrate', 'scipy.optimize', 'scipy.stats') "
+            'if name in sys.modules))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip() == '[]', out.stdout

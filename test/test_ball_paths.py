@@ -7,7 +7,7 @@ plane crossing is checked against an independent truth, brute-force sampling of 
 """
 import dataclasses
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -59,6 +59,8 @@ def test_both_paths_answer_the_interface_and_are_values():
 
 
 @settings(max_examples=25, deadline=None)
+@example(speed=6.75, elevation=1.25, heading=-0.4375, spin=(11.0, 0.0, 0.0), height=0.0,
+         roll=0.0, batch=False)     # crosses a plane just before a bounce that turns it
 @given(speed=st.floats(1.0, 12.0), elevation=st.floats(0.05, 1.3), heading=st.floats(-0.5, 0.5),
        spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), height=st.floats(0.0, 1.0),
        roll=st.sampled_from([0.0, 0.77]), batch=st.booleans())

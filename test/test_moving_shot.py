@@ -20,7 +20,7 @@ from turtle_kick.app.moving_shot import (
 )
 from turtle_kick.app.planner import INVALID_TARGET, OK, OUT_OF_REACH, Planner, STALE_SENSORS
 from turtle_kick.files.static_map_file import load_checked_map
-from turtle_kick.model.ball.geometry import closest_approach, plane_crossing
+from turtle_kick.model.ball.geometry import closest_approach
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.handling import potentiometers_from_offset
@@ -91,7 +91,7 @@ def world_miss(robot, fired, pose, twist, target_world):
     q0 = launch_state(shot.ball_state, aimed, world_velocity(pose, twist), twist[2])
     target = np.asarray(target_world, dtype=float)
     normal = np.array([target[0] - pose[0], target[1] - pose[1], 0.0])
-    _, state = plane_crossing(ball_path(q0, robot.ball), target, normal)
+    _, state = ball_path(q0, robot.ball).plane_crossing(target, normal)
     return float(np.linalg.norm(state[:3] - target))
 
 

@@ -15,7 +15,7 @@ from turtle_kick.model.map.static_map import OUTPUTS
 LOWER, UPPER = np.array([0.15, -0.4]), np.array([1.0, 0.5])
 VX = OUTPUTS.index('vx')
 #: No outlier gate and no change test: the plain filter.
-PLAIN = {'gate': math.inf, 'change_alpha': 1e-300}
+PLAIN = {'gate': math.inf, 'change_alpha': 0.0}
 
 
 def random_inputs(rng, n):
@@ -149,7 +149,7 @@ def test_one_outlier_is_not_used_but_two_in_a_row_are_a_step_of_the_world():
 
 def test_refused_shots_in_a_row_reset_the_correction():
     """Without the change test, outliers in a row are what tells that the world moved."""
-    settings = CorrectionSettings(max_rejections=2, change_alpha=1e-300)
+    settings = CorrectionSettings(max_rejections=2, change_alpha=0.0)
     kalman = OnlineCorrection(LOWER, UPPER, settings)
     for _ in range(5):
         kalman.update(np.array([0.6, 0.0]), np.zeros(9), np.zeros(9))

@@ -30,7 +30,7 @@ from functools import cached_property
 import math
 
 import numpy as np
-from scipy.integrate import DOP853
+from turtle_kick.model.air import dop853_tableau
 from turtle_kick.model.air.forces import acceleration, spin_axis_and_rate, spin_decay
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import friction_bounce_velocity_and_spin
@@ -40,9 +40,10 @@ from turtle_kick.model.ball.rolling import roll_time, rolled
 from turtle_kick.model.ball.state import (HORIZONTAL, HORIZONTAL_VELOCITY, POSITION, read_only,
                                           SIZE, SPIN, VELOCITY, VX, VY, VZ, WX, WY, WZ, X, Y, Z)
 
-#: The tableau (DOP853's): the nodes c_i (the weights a_ij and b_i in the back ends below).
-_TABLEAU_C = [float(c) for c in DOP853.C]
-_WEIGHTS_B = np.array(DOP853.B, dtype=float)
+#: The tableau (DOP853's): the nodes c_i, the weights a_ij (a square matrix) and b_i.
+_TABLEAU_C = list(dop853_tableau.C)
+_WEIGHTS_A = np.array([row + (0.0,) * (len(_TABLEAU_C) - len(row)) for row in dop853_tableau.A])
+_WEIGHTS_B = np.array(dop853_tableau.B)
 #: Safety bound on the steps of one arc (a backspin lob flies longer than in vacuum).
 _MAX_STEPS_FACTOR = 6
 _NEWTON_ITERATIONS = 8
@@ -59,8 +60,8 @@ class _Floats:
 
     exp, sqrt = staticmethod(math.exp), staticmethod(math.sqrt)
     #: The tableau as sparse rows [(stage, weight)] for the stage sums below.
-    a = [[(j, float(w)) for j, w in enumerate(row) if w != 0] for row in DOP853.A]
-    b = [(i, float(w)) for i, w in enumerate(DOP853.B) if w != 0]
+    a = [[(j, float(w)) for j, w in enumerate(row) if w != 0] for row in _WEIGHTS_A]
+    b = [(i, float(w)) for i, w in enumerate(_WEIGHTS_B) if w != 0]
 
     @staticmethod
     def where(condition, a, b):
@@ -111,8 +112,8 @@ class _Arrays:
     """
 
     exp, sqrt, where = staticmethod(np.exp), staticmethod(np.sqrt), staticmethod(np.where)
-    a = [np.array(DOP853.A, dtype=float)[i, :i] for i in range(len(_TABLEAU_C))]
-    b, ba = _WEIGHTS_B, _WEIGHTS_B @ np.array(DOP853.A, dtype=float)
+    a = [_WEIGHTS_A[i, :i] for i in range(len(_TABLEAU_C))]
+    b, ba = _WEIGHTS_B, _WEIGHTS_B @ _WEIGHTS_A
 
     @staticmethod
     def first_stage(v, accel):
@@ -728,7 +729,11 @@ class AirPath:
         crossed = (values[:, 1:] >= 0) & (values[:, :-1] < 0)
         first = np.argmax(crossed, axis=1)
         lo, hi = grid[rows, first], grid[rows, first + 1]
-        t = hi.copy()
+        # From the secant, inside the bracket: at its ends a bounce may change the rate.
+        below, above = values[rows, first], values[rows, first + 1]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t = np.where(above > below, lo + (hi - lo) * -below / (above - below), hi)
+        t = np.where(np.isfinite(t), np.clip(t, lo, hi), hi)
         for exact in [False] * iterations + [True]:
             q = path._states(t[:, None])[:, 0] if exact else path._dense(t)
             slope = rate(q)

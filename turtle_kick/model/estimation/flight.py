@@ -48,7 +48,6 @@ import contextlib
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
-from scipy.optimize import least_squares
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path, bounce_events
@@ -261,6 +260,7 @@ def _straight_gravity_start(dt, positions, ball: Ball, noise: float) -> np.ndarr
     def residual(c):
         return (design @ c.reshape(2, 3) - p).ravel()
 
+    from scipy.optimize import least_squares   # loaded on the first fit: a node starts faster
     c = least_squares(residual, coefficients.ravel(), loss='soft_l1', f_scale=noise).x
     c = c.reshape(2, 3)
     q = np.zeros(9)
@@ -289,6 +289,7 @@ def _fit(model: _Model, positions, noise: float, loss: str, tolerance: float = 1
     def jacobian(p):
         return np.vstack([model.whitened_jacobian(p), model.anchor_jacobian(p.size)])
 
+    from scipy.optimize import least_squares
     return least_squares(residual, start, jac=jacobian, bounds=(low, high), loss=loss,
                          f_scale=noise, x_scale='jac', method='trf', max_nfev=200,
                          ftol=tolerance, xtol=tolerance, gtol=tolerance)

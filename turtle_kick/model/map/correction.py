@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 import hashlib
 
 import numpy as np
-from scipy.stats import t as t_distribution
+from scipy.special import stdtrit
 from turtle_kick.model.map.static_map import scale, StaticMap
 
 #: Components of q0 corrected by default: position and velocity (a flight without bounces
@@ -136,7 +136,7 @@ def correct(static_map: StaticMap, inputs, measured, k: int = 5,
     best = min(validation, key=lambda ridge: validation[ridge]['after'])
     gain = runs[best]['before'] ** 2 - runs[best]['after'] ** 2         # per shot, m^2/s^2
     spread = np.std(gain, ddof=1) / np.sqrt(len(gain))
-    if not np.mean(gain) > t_distribution.ppf(SIGNIFICANCE, len(gain) - 1) * spread:
+    if not np.mean(gain) > stdtrit(len(gain) - 1, SIGNIFICANCE) * spread:
         raise CorrectionRefused(
             f'the correction does not beat the uncorrected map on held-out shots beyond chance '
             f'(one-sided paired t-test at {SIGNIFICANCE:g}): RMS initial velocity error '

@@ -66,7 +66,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtri
 from turtle_kick.model.map.static_map import OUTPUTS, scale
 
 FORMAT = 'turtle_kick.online_correction'
@@ -109,7 +109,7 @@ class CorrectionSettings:
     #: Per component: the map's held-out fit error (None: the kind's floor).
     prior: tuple[float, ...] | None = None
     significance: float = 0.99         # a component is applied above this chi^2 quantile
-    change_alpha: float = 0.01         # two shots in a row beyond 1 - this quantile: a step
+    change_alpha: float = 0.01         # two in a row beyond 1 - this quantile: a step (0: off)
     gate: float = 6.0                  # standard deviations
     max_rejections: int = 3            # outliers in a row before a reset
     max_covariance: float = 100.0      # times the change prior's trace
@@ -125,10 +125,10 @@ class CorrectionSettings:
         if self.prior is not None and (len(self.prior) != len(self.components) or not all(
                 math.isfinite(p) and p >= 0.0 for p in self.prior)):
             raise ValueError('the prior needs one finite, non-negative value per component')
-        for name, value, low, high in (('significance', self.significance, 0.0, 1.0),
-                                       ('change_alpha', self.change_alpha, 0.0, 0.5)):
-            if not low < value < high:
-                raise ValueError(f'{name} must be in ({low:g}, {high:g})')
+        if not 0.0 < self.significance < 1.0:
+            raise ValueError('significance must be in (0, 1)')
+        if not 0.0 <= self.change_alpha < 0.5:
+            raise ValueError('change_alpha must be in [0, 0.5) (0: no change test)')
         if not (self.gate > 0 and self.max_covariance > 0 and self.max_rejections >= 1
                 and self.window >= 1):
             raise ValueError('gate, max_covariance, max_rejections and window must be positive')
@@ -189,8 +189,8 @@ class OnlineCorrection:
         self._noise = floor ** 2 + fit ** 2
         self._bound = np.array([k['bound'] for k in kinds])
         self._jump = np.array([k['jump'] for k in kinds])
-        self._significant = chi2.ppf(settings.significance, f)
-        self._disagree = math.sqrt(chi2.ppf(1.0 - settings.change_alpha / len(kinds), 1))
+        self._significant = chdtri(f, 1.0 - settings.significance)
+        self._disagree = math.sqrt(chdtri(1, settings.change_alpha / len(kinds)))
         corners = np.array([[a, b] for a in (self.lower[0], self.upper[0])
                             for b in (self.lower[1], self.upper[1])])
         self._corners = self.features(corners)                      # (4, F)
