@@ -115,7 +115,7 @@ def test_learning_makes_the_last_10_of_40_shots_3_times_better_and_survives_a_re
             miss, learned = shot(ros, camera, namespace, TARGETS[i % 12])
             misses[namespace].append(miss)
             if learned is not None:
-                assert 'correction' in status_of(learned)
+                assert 'shots' in status_of(learned)['correction']
     learn, plain = (np.array(misses[n], dtype=float) for n in (LEARN, PLAIN))
     print(f'last 10 of 40: learning {100 * np.mean(learn[-10:]):.1f} cm, '
           f'without {100 * np.mean(plain[-10:]):.1f} cm')

@@ -136,7 +136,7 @@ def test_a_new_target_replaces_the_pending_one_and_a_rejected_one_cancels_it(rig
         hardware.lever_offset = 0.0
     decision = decision_after(ros, NAMESPACE, statuses)
     assert status_of(decision)['phase'] == 'fired'
-    assert status_of(decision)['target'] == '[6.5, 0, 1.51]'
+    assert status_of(decision)['target'] == '6.5, 0, 1.51'
     ros.wait_for(NAMESPACE, topics.STATUS, phase_is('ready'), statuses)
     assert ros.count(NAMESPACE, topics.DUTY_CYCLE_CMD) == duty + 1
 

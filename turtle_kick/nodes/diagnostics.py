@@ -23,7 +23,6 @@ kicker_sim
 from __future__ import annotations
 
 from collections import Counter, deque
-import json
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -116,10 +115,7 @@ class Diagnostics:
             state = ('applied' if learned.get('active') else 'not applied') + (
                 f": {learned['reason']}" if learned.get('reason') else '')
             message = f"{learned.get('shots', 0)} shots learned, {state}"
-            values = {key: (json.dumps(value, separators=(',', ':'))
-                            if isinstance(value, dict) else value)
-                      for key, value in learned.items()}
-            parts.append((LEARNED_CORRECTION, 'ok', message, values))
+            parts.append((LEARNED_CORRECTION, 'ok', message, learned))
         name = self.node.get_fully_qualified_name()
         statuses = []
         for part, level, message, values in parts:
@@ -141,10 +137,11 @@ def planner_parts(node, now: float) -> list:
         readiness = ('error', f'will not fire: {node.duplicates.reason()}')
     elif problem is not None:
         readiness = ('warn', f'not ready: {problem.reason}')
-    elif node.state == 'cooldown':
-        readiness = ('warn', f'not ready: cooling down for {node.ready_at - now:.2f} s more')
+    elif node.sequence.state == 'cooldown':
+        readiness = ('warn', 'not ready: cooling down for '
+                     f'{node.sequence.ready_at - now:.2f} s more')
     else:
-        readiness = ('ok', 'aiming' if node.state == 'aiming' else 'ready')
+        readiness = ('ok', 'aiming' if node.sequence.state == 'aiming' else 'ready')
     sensors = node.sensors.values(now)
     ages = {name: node.sensors.age(name, now) for name in node.sensors.times}
     stale = [name for name, age in ages.items() if name != 'capacitor voltage'
@@ -159,7 +156,7 @@ def planner_parts(node, now: float) -> list:
     lost = node.storage.lost
     storage = ('warn', 'not saved: ' + ', '.join(lost)) if lost else ('ok', 'nothing lost')
     return [
-        ('readiness', *readiness, {'state': node.state, 'compensate': p['compensate']}),
+        ('readiness', *readiness, {'state': node.sequence.state, 'compensate': p['compensate']}),
         ('sensors', *sensor_level, {**sensors, 'max_sensor_age': f'{p["max_sensor_age"]:g} s'}),
         ('static map', 'ok', static_map.fingerprint,
          {'fingerprint': static_map.fingerprint, **box, **quality}),
@@ -170,12 +167,12 @@ def planner_parts(node, now: float) -> list:
 
 def sim_parts(node, now: float) -> list:
     """Return the parts of a kicker_sim (see the module docstring)."""
-    voltage = node.capacitor_voltage(now)
-    charged = voltage >= 0.98 * node.charged
+    voltage = node.sim.capacitor_voltage(now)
+    charged = voltage >= 0.98 * node.sim.charged
     readiness = ('ok', 'charged') if charged else ('warn', f'recharging: {voltage:.1f} V')
     return [
         ('readiness', *readiness, {'capacitor voltage': f'{voltage:.1f} V',
-                                   'charge level': f'{node.charged:.1f} V'}),
+                                   'charge level': f'{node.sim.charged:.1f} V'}),
         ('sensors', 'ok', 'publishing', node.sensors.values(now)),
         ('robot', 'ok', node.robot_fingerprint, {'fingerprint': node.robot_fingerprint}),
         ('shots', 'ok', f'{node.shots.fired} kicks', node.shots.values()),

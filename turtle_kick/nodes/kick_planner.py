@@ -1,7 +1,9 @@
 """
 kick_planner: target + sensor values -> lever angle, then duty-cycle command (doc/ros.md).
 
-A shot is a small state machine, driven by the target callback and a check timer:
+A shot is a small state machine (:mod:`turtle_kick.app.shot_sequence`, which decides; this
+node only wires topics, parameters and timers to it), driven by the target callback and a check
+timer:
 
 ``idle`` --target accepted--> ``aiming``: publish ``kicker/lever_angle_cmd`` (first, it is what
 takes time), ``kick/aim_yaw``, the planned ball velocity, the predicted path, markers and an OK
@@ -36,12 +38,13 @@ import math
 from pathlib import Path
 import traceback
 
-import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick.app import planner as shot_planner
 from turtle_kick.app.planner import Planner, PlannerSettings, predicted_path, ShotPlan
+from turtle_kick.app.shot_sequence import (
+    Abort, AIMING, Command, Fire, IDLE, Ready, Rejected, SequenceSettings, ShotSequence)
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.map.inversion import ROUTES
 from turtle_kick.nodes import messages, topics
@@ -94,9 +97,8 @@ PARAMETERS = (
 PREDICTION_DELAY = 0.005
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
              'cooldown'}
-DUPLICATE_PLANNER, STALE_TARGET, SHUTDOWN = 'duplicate_planner', 'stale_target', 'shutdown'
+DUPLICATE_PLANNER, STALE_TARGET = 'duplicate_planner', 'stale_target'
 DUPLICATE_SENSOR = 'duplicate_sensor'
-IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
 
 
 class KickPlanner(Node):
@@ -111,13 +113,12 @@ class KickPlanner(Node):
         static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'],
                                                   self.p['ball_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
-        RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner,
-                          lambda names: setattr(self.planner, 'settings', self._settings()))
+        self.sequence = ShotSequence(self.planner, self._sequence_settings(), self._blocked)
+        RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner, self._apply_settings)
         self.sensors = SensorMonitor(('left potentiometer', 'right potentiometer',
                                       'lever angle', 'capacitor voltage'))
         self.shots = ShotCounter()
         self.storage = Storage(self.get_logger())
-        self.state, self.pending, self.commanded_at, self.ready_at = IDLE, None, 0.0, 0.0
         self.potentiometers = [None, None]    # (volts, stamp) of the left and right one
         self.lever_angle = None               # the latest measured lever angle [rad]
         self.pub = {topic: topics.publisher(self, topic) for topic in (
@@ -156,6 +157,14 @@ class KickPlanner(Node):
     def _settings(self) -> PlannerSettings:
         return PlannerSettings(**{name: self.p[name] for name in (
             'max_sensor_age', 'settle_tolerance', 'settle_time', 'route', 'compensate')})
+
+    def _sequence_settings(self) -> SequenceSettings:
+        return SequenceSettings(**{name: self.p[name] for name in (
+            'bounces', 'lever_tolerance', 'settle_time', 'settle_timeout', 'cooldown')})
+
+    def _apply_settings(self, names) -> None:
+        self.planner.settings = self._settings()
+        self.sequence.settings = self._sequence_settings()
 
     def destroy_node(self):
         """Finish the learning step in progress and the open shot log, then destroy the node."""
@@ -196,123 +205,98 @@ class KickPlanner(Node):
     def on_target(self, message) -> None:
         target = messages.point_xyz(message.point)
         try:
-            self._accept(target, message.header.frame_id, message.header.stamp)
+            now = self.now()
+            self._decided(self.sequence.accept(target, now, self._refusal(
+                message.header.frame_id, message.header.stamp, now)))
         except Exception:  # noqa: BLE001 - a bad message must never stop the kicker
             self._internal_error(target)
 
-    def _accept(self, target, frame_id: str, stamp) -> None:
-        now = self.now()
+    def _refusal(self, frame_id: str, stamp, now: float) -> tuple[str, str] | None:
+        """Return what is wrong with a target message besides its point (code, reason), or None."""
         stamped = stamp.sec + 1e-9 * stamp.nanosec
         age = now - stamped if stamped else 0.0     # a zero stamp means now
-        replacing = self.state == AIMING
-        if self.state == COOLDOWN:
-            self._reject(target, 'cooldown', f'cooling down for {self.ready_at - now:.2f} s '
-                         'more (capacitor recharging)')
-            return
         if frame_id not in ('', self.p['frame_id']):
-            self._reject(target, shot_planner.INVALID_TARGET,
-                         f"target frame '{messages.shorten(frame_id)}' is not "
-                         f"'{self.p['frame_id']}'")
-            return
+            return (shot_planner.INVALID_TARGET, f"target frame '{messages.shorten(frame_id)}' "
+                    f"is not '{self.p['frame_id']}'")
         if abs(age) > self.p['max_target_age']:
-            self._reject(target, STALE_TARGET, (
+            return STALE_TARGET, (
                 f'target stamped {age:.2f} s ago' if age > 0 else
-                f'target stamped {-age:.2f} s in the future') +
+                f'target stamped {-age:.2f} s in the future') + (
                 f' (max_target_age {self.p["max_target_age"]:g} s)')
-            return
         if self.duplicates.current:     # as of the last check; checked afresh before the fire
-            self._reject(target, self._duplicate_code(), self._duplicate_reason())
-            return
-        plan = self.planner.plan(target, self.p['bounces'], now)
-        if not plan.reachable:
-            self._reject(target, plan.status, plan.reason)
-            return
+            return self._duplicate_code(), self._duplicate_reason()
+        return None
+
+    def _blocked(self) -> tuple[str, str] | None:
+        """Return why a second publisher forbids the fire now (code, reason), or None."""
+        if not self.duplicates.check():
+            return None
+        return self._duplicate_code(), self._duplicate_reason()
+
+    def on_tick(self) -> None:
+        pending = self.sequence.pending
+        try:
+            self._decided(self.sequence.tick(self.now(), self.lever_angle))
+        except Exception:  # noqa: BLE001
+            self._internal_error(pending.target if pending else (math.nan,) * 3)
+
+    def _follow(self) -> None:
+        """Stop the check timer and the prediction that the sequence's state no longer needs."""
+        if self.sequence.state != AIMING:
+            self._prediction = None              # an aimed plan's prediction is old news now
+        if self.sequence.state == IDLE:
+            self.timer.cancel()
+
+    def _decided(self, decision) -> None:
+        """Publish and log what the shot sequence decided."""
+        self._follow()
+        if isinstance(decision, Command):
+            self._aim(decision)
+        elif isinstance(decision, Fire):
+            self._fire(decision)
+        elif isinstance(decision, Abort):
+            self._publish_status('error', f'aborted: {decision.reason}', 'aborted',
+                                 decision.code, decision.target)
+            self.get_logger().error(f'shot at {decision.target} aborted: {decision.reason}')
+        elif isinstance(decision, Rejected):
+            self._reject(decision)
+        elif isinstance(decision, Ready):
+            self._publish_status('ok', 'ready: the capacitor is recharged', 'ready', 'ok')
+
+    def _aim(self, command: Command) -> None:
+        plan = command.plan
         self.pub[topics.LEVER_ANGLE_CMD].publish(messages.float64(plan.lever_angle))
         self.pub[topics.AIM_YAW].publish(messages.float64(plan.aim_yaw))
-        self.state, self.pending, self.commanded_at = AIMING, plan, now
         self._publish_status('ok', f'aiming: lever to {plan.lever_angle:.4f} rad'
-                             + (' (replaces the pending shot)' if replacing else ''), 'aiming',
-                             plan.status, plan.target, plan)
+                             + (' (replaces the pending shot)' if command.replaces else ''),
+                             'aiming', plan.status, plan.target, plan)
         self._prediction = plan
         self._prediction_timer.reset()
         self.timer.reset()
 
-    def on_tick(self) -> None:
-        try:
-            self._tick(self.now())
-        except Exception:  # noqa: BLE001
-            self._internal_error(self.pending.target if self.pending else (math.nan,) * 3)
-
-    def _tick(self, now: float) -> None:
-        if self.state == COOLDOWN:
-            if now >= self.ready_at:
-                self._finish(IDLE)
-                self._publish_status('ok', 'ready: the capacitor is recharged', 'ready', 'ok')
-            return
-        if self.state != AIMING:
-            return
-        plan = self.pending
-        problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
-        if problem is not None:         # a sensor died or the ball went: say which, at once
-            self._abort(plan, problem.status, problem.reason)
-        elif self._lever_arrived(plan, now):
-            self._fire(self.planner.refine(plan, now), now)
-        elif now - self.commanded_at > self.p['settle_timeout']:
-            self._abort(plan, shot_planner.LEVER_NOT_SETTLED,
-                        f'the measured lever angle did not settle at {plan.lever_angle:.4f} rad '
-                        f'within {self.p["settle_timeout"]:g} s')
-
-    def _lever_arrived(self, plan: ShotPlan, now: float) -> bool:
-        return (now - self.commanded_at >= self.p['settle_time']
-                and self.lever_angle is not None
-                and abs(self.lever_angle - plan.lever_angle) <= self.p['lever_tolerance']
-                and self.planner.lever_settled(now))
-
-    def _fire(self, refined: ShotPlan, now: float) -> None:
-        if not refined.reachable:
-            self._abort(refined, refined.status, refined.reason)
-            return
-        if self.duplicates.check():
-            self._abort(refined, self._duplicate_code(), self._duplicate_reason())
-            return
-        duty = float(np.clip(refined.duty_cycle, 0.0, 1.0))
+    def _fire(self, fire: Fire) -> None:
+        refined, duty = fire.plan, fire.duty
         self.pub[topics.AIM_YAW].publish(messages.float64(refined.aim_yaw))
         self.pub[topics.DUTY_CYCLE_CMD].publish(messages.float64(duty))
         if self.shot_logger is not None:   # after the fire: never delays it
-            self.shot_logger.fired(refined, duty, self.lever_angle, self.pending.lever_angle,
+            self.shot_logger.fired(refined, duty, fire.lever_angle, fire.lever_angle_cmd,
                                    self.potentiometers, self.get_clock().now().nanoseconds)
-        self.ready_at = now + self.p['cooldown']
-        self._finish(COOLDOWN)
         self._publish_plan(refined, 'fired', f'fired: duty cycle {duty:.4f} at lever '
-                           f'{self.lever_angle:.4f} rad')
+                           f'{fire.lever_angle:.4f} rad')
         self.get_logger().info(f'fired at {refined.target}: duty {refined.duty_cycle:.4f}, '
                                f'predicted miss {1000 * refined.predicted_miss:.1f} mm')
-        self.learning.fired(refined, now)
+        self.learning.fired(refined, fire.time)
 
     def publish_learning(self, level: str, message: str, code: str) -> None:
         """Publish what a shot's observations did to the learned correction."""
         self._publish_status(level, message, 'learned', code)
 
-    def _finish(self, state: str) -> None:
-        self.state = state
-        self.pending = None
-        self._prediction = None                  # an aimed plan's prediction is old news now
-        if state == IDLE:
-            self.timer.cancel()
-
-    def _abort(self, plan: ShotPlan, code: str, reason: str) -> None:
-        self._finish(IDLE)
-        self._publish_status('error', f'aborted: {reason}', 'aborted', code, plan.target)
-        self.get_logger().error(f'shot at {plan.target} aborted: {reason}')
-
-    def _reject(self, target, code: str, reason: str) -> None:
-        if self.state == AIMING:
-            self._finish(IDLE)
-            reason += '; the pending shot is cancelled'
-        level = 'warn' if code in NOT_READY else 'error'
-        self._publish_status(level, reason, 'rejected', code, target)
-        self.pub[topics.MARKERS].publish(messages.shot_markers(self._header(), target))
-        self.get_logger().warn(f'target {target} rejected: {reason}', throttle_duration_sec=0.5)
+    def _reject(self, rejected: Rejected) -> None:
+        level = 'warn' if rejected.code in NOT_READY else 'error'
+        self._publish_status(level, rejected.reason, 'rejected', rejected.code, rejected.target)
+        self.pub[topics.MARKERS].publish(messages.shot_markers(self._header(), rejected.target))
+        self.get_logger().warn(f'target {rejected.target} rejected: {rejected.reason}',
+                               throttle_duration_sec=0.5)
 
     def _duplicate_code(self) -> str:
         return (DUPLICATE_PLANNER if self.pub[topics.DUTY_CYCLE_CMD].topic_name
@@ -325,23 +309,24 @@ class KickPlanner(Node):
         if found:
             self._publish_status('error', self._duplicate_reason(), 'blocked',
                                  self._duplicate_code())
-        elif self.state == IDLE:
+        elif self.sequence.state == IDLE:
             self._publish_status('ok', 'ready: one publisher on each sensor and command topic '
                                  'again', 'ready', 'ok')
 
     def on_stop(self) -> None:
         """Say that a pending shot is cancelled when the node is stopped (runner)."""
-        if self.state != AIMING:
+        aborted = self.sequence.stop()
+        if aborted is None:
             return
-        target = self.pending.target
-        self._finish(IDLE)
-        reason = 'the node is stopping; the pending shot is cancelled'
-        self._publish_status('error', f'aborted: {reason}', 'aborted', SHUTDOWN, target)
-        self.get_logger().warn(f'shot at {target} aborted: {reason}')
+        self._follow()
+        self._publish_status('error', f'aborted: {aborted.reason}', 'aborted', aborted.code,
+                             aborted.target)
+        self.get_logger().warn(f'shot at {aborted.target} aborted: {aborted.reason}')
         self.pub[topics.STATUS].wait_for_all_acked(Duration(seconds=1.0))
 
     def _internal_error(self, target) -> None:
-        self._finish(IDLE)
+        self.sequence.cancel()
+        self._follow()
         self.get_logger().error(f'internal error, shot cancelled:\n{traceback.format_exc()}')
         self._publish_status('error', 'internal error, shot cancelled (see the log)',
                              'aborted', 'internal_error', target)

@@ -1,6 +1,8 @@
 """
 kicker_sim: the robot's kicker and ball handler, simulated with the full interaction model.
 
+The robot itself is :class:`turtle_kick.app.simulated_robot.SimulatedRobot`; this node wires
+its topics, parameters and timers to it, and publishes the shot, the plate impact and the camera.
 What it simulates (all in ``frame_id``, the base_link the target was given in):
 
 * the lever: first order towards the commanded angle plus ``lever_error`` (a steady error),
@@ -34,18 +36,18 @@ lever sample and the n-th charge level do not depend on timing).
 """
 from __future__ import annotations
 
+from dataclasses import fields
 import math
 
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
+from turtle_kick.app.simulated_robot import RobotErrors, SimulatedRobot
 from turtle_kick.files.config import fingerprint
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.model.ball.geometry import plane_crossing
 from turtle_kick.model.ball.path import ball_path
-from turtle_kick.model.map.inversion import rotate
-from turtle_kick.model.robot.handling import HandlerError, potentiometers_from_offset
-from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.robot.handling import HandlerError
 from turtle_kick.nodes import messages, observation_publisher, topics
 from turtle_kick.nodes.diagnostics import Diagnostics, monitored, ShotCounter, sim_parts
 from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
@@ -92,7 +94,6 @@ PARAMETERS = (
     Param('lever_wander', 0.0, 'standard deviation per shot of a random walk added to the lever '
           'error (seeded)', 'rad', 0.0, 0.01),
 ) + observation_publisher.PARAMETERS + (EXECUTOR,)
-NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread', 'lever_wander')
 SENSOR_NAMES = {topics.LEVER_ANGLE: 'lever angle', topics.LEFT_POTENTIOMETER: 'left potentiometer',
                 topics.RIGHT_POTENTIOMETER: 'right potentiometer',
                 topics.CAPACITOR_VOLTAGE: 'capacitor voltage'}
@@ -108,25 +109,12 @@ class KickerSim(Node):
         super().__init__('kicker_sim')
         self.p = declare(self, PARAMETERS)
         self.robot = load_robot(self.p['robot_file'], self.p['ball_file'])
-        offset = (self.p['ball_offset_x'], self.p['ball_offset_y'])
         try:
-            self.robot.inputs.check(ball_offset_x=offset[0], ball_offset_y=offset[1])
-            self.potentiometers = [float(v) for v in potentiometers_from_offset(
-                self.robot.handler, self.robot.ball.radius, offset)]
+            self.sim = SimulatedRobot(self.robot, RobotErrors(**{
+                field.name: self.p[field.name] for field in fields(RobotErrors)}), self.now())
         except (ValueError, HandlerError) as error:
             raise NodeConfigError(f'ball offset: {error}') from None
-        # One stream per source, so that e.g. the charge levels do not depend on how many
-        # noisy lever samples happened to be published before a kick.
-        self.rng = dict(zip(NOISE, (np.random.default_rng(s) for s in
-                                    np.random.SeedSequence(self.p['seed']).spawn(len(NOISE)))))
-        self.lever_range = self.robot.inputs.lever_angle
-        self.lever = self.lever_command = float(np.clip(self.p['initial_lever_angle'],
-                                                        *self.lever_range))
-        self.charged = self._charge_level()
-        self.kicked_at = None                 # a kick empties the capacitor
-        self.updated = self.now()
-        self.aim_yaw, self.plate = 0.0, None
-        self.lever_walk = 0.0                  # drift: the lever's random walk over the shots
+        self.plate = None
         self.camera = observation_publisher.ObservationPublisher(self, self.p, self.p['frame_id'],
                                                                  self.p['seed'])
         self.pub = {topic: topics.publisher(self, topic) for topic in (
@@ -143,57 +131,21 @@ class KickerSim(Node):
         self.create_timer(1.0 / self.p['lever_rate'], self.publish_lever)
         self.create_timer(1.0 / self.p['sensor_rate'], self.publish_sensors)
         self.get_logger().info(
-            f'ready: ball offset {offset} m, lever error {self.p["lever_error"]:g} rad, '
-            f'capacitor {self.charged:.1f} V')
+            f'ready: ball offset {self.sim.ball_offset} m, lever error '
+            f'{self.p["lever_error"]:g} rad, capacitor {self.sim.charged:.1f} V')
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    # -- hardware state ------------------------------------------------------------------------
-    def _charge_level(self) -> float:
-        nominal = self.robot.solenoid.nominal_voltage * (1 + self.p['capacitor_voltage_error'])
-        spread = self._noise('capacitor_spread')
-        return float(np.clip(nominal * (1 + spread), *self.robot.inputs.capacitor_voltage))
-
-    def _advance(self, now: float) -> None:
-        """Move the lever towards its command from the last update to ``now``."""
-        dt, self.updated = max(now - self.updated, 0.0), now
-        error = self.p['lever_error'] + self.p['lever_drift'] * self.shots.fired + self.lever_walk
-        goal = float(np.clip(self.lever_command + error, *self.lever_range))
-        tau = self.p['lever_time_constant']
-        self.lever = goal + (self.lever - goal) * (math.exp(-dt / tau) if tau > 0 else 0.0)
-
-    def coil_factor(self) -> float:
-        """Return what the coil makes of the capacitor voltage at the next shot (drift, step)."""
-        fired, step_shot = self.shots.fired, self.p['coil_step_shot']
-        stepped = 0 < step_shot <= fired + 1
-        return (1 + self.p['coil_drift'] * fired) * (1 + (self.p['coil_step'] if stepped else 0))
-
-    def capacitor_voltage(self, now: float) -> float:
-        """Charged, or recharging from 0 V since the last kick."""
-        if self.kicked_at is None:
-            return self.charged
-        elapsed = now - self.kicked_at
-        return self.charged * -math.expm1(-elapsed / self.p['recharge_time_constant'])
-
-    def _noise(self, name: str) -> float:
-        """
-        Return a normal draw with the standard deviation of parameter ``name``.
-
-        The draw is 0 if that standard deviation is 0.
-        """
-        return float(self.rng[name].normal(0.0, self.p[name])) if self.p[name] else 0.0
-
+    # -- sensors -------------------------------------------------------------------------------
     def publish_lever(self) -> None:
-        self._advance(self.now())
-        measured = self.lever + self._noise('lever_noise')
-        self.pub[topics.LEVER_ANGLE].publish(messages.float64(measured))
+        self.pub[topics.LEVER_ANGLE].publish(messages.float64(self.sim.lever_reading(self.now())))
 
     def publish_sensors(self) -> None:
         for topic, volts in zip((topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER),
-                                self.potentiometers):
-            self.pub[topic].publish(messages.float64(volts + self._noise('potentiometer_noise')))
-        voltage = self.capacitor_voltage(self.now())
+                                self.sim.potentiometer_readings()):
+            self.pub[topic].publish(messages.float64(volts))
+        voltage = self.sim.capacitor_voltage(self.now())
         self.pub[topics.CAPACITOR_VOLTAGE].publish(messages.float64(voltage))
 
     # -- commands ------------------------------------------------------------------------------
@@ -201,13 +153,12 @@ class KickerSim(Node):
         if not math.isfinite(message.data):
             self.get_logger().warn('ignoring a non-finite lever angle command')
             return
-        self._advance(self.now())
-        self.lever_command = float(np.clip(message.data, *self.lever_range))
+        self.sim.command_lever(message.data, self.now())
 
     def on_aim_yaw(self, message) -> None:
         # A heading change is at most half a turn either way: more is a mistake, not an aim.
         if abs(message.data) <= math.pi:
-            self.aim_yaw = message.data
+            self.sim.aim_yaw = message.data
         else:
             self.get_logger().warn(f'ignoring aim yaw {message.data:g} rad (must be in [-pi, pi])')
 
@@ -227,26 +178,17 @@ class KickerSim(Node):
             self.get_logger().warn(f'ignoring duty cycle {duty!r} (must be in [0, 1])')
             self.shots.count('rejected', 'invalid_duty_cycle')
             return
-        now = self.now()
-        self._advance(now)
-        voltage = self.capacitor_voltage(now)
-        offset = (self.p['ball_offset_x'], self.p['ball_offset_y'])
         try:
-            coil = voltage * self.coil_factor()
-            shot = kick(self.robot, duty, self.lever, *offset, coil)
+            shot = self.sim.kick(duty, self.now())
         except ValueError as error:
             self.get_logger().error(f'no kick: {error}')
             self.shots.count('rejected', 'no_kick')
             return
         self.shots.count('fired', 'ok')
-        q0 = rotate(shot.ball_state, self.aim_yaw)
-        self.get_logger().info(f'kick: duty {duty:.4f}, lever {self.lever:.4f} rad, '
-                               f'{voltage:.1f} V, yaw {self.aim_yaw:.4f} rad, '
+        self.get_logger().info(f'kick: duty {duty:.4f}, lever {shot.lever_angle:.4f} rad, '
+                               f'{shot.voltage:.1f} V, yaw {shot.aim_yaw:.4f} rad, '
                                f'speed {shot.speed:.2f} m/s')
-        self.aim_yaw = 0.0
-        self.kicked_at, self.charged = now, self._charge_level()
-        self.lever_walk += self._noise('lever_wander')
-        self._publish_shot(q0)
+        self._publish_shot(shot.ball_state)
 
     def _publish_shot(self, q0) -> None:
         kicked = self.get_clock().now()

@@ -100,22 +100,51 @@ def _text(value) -> str:
     if isinstance(value, str):
         return value
     if isinstance(value, (list, tuple, np.ndarray)):
-        return '[' + ', '.join(_text(v) for v in np.ravel(value)) + ']'
+        return ', '.join(_text(v) for v in np.ravel(value))
     if isinstance(value, (bool, np.bool_)):
         return 'true' if value else 'false'
     return f'{float(value):.6g}'
 
 
+def _flat(values: dict, prefix: str = ''):
+    for key, value in values.items():
+        if isinstance(value, dict):
+            yield from _flat(value, f'{prefix}{key}.')
+        elif value is not None:
+            yield f'{prefix}{key}', _text(value)
+
+
 def status(name: str, level: str, message: str, values: dict) -> DiagnosticStatus:
-    """Return a DiagnosticStatus with ``level`` 'ok', 'warn' or 'error' and the values as text."""
+    """
+    Return a DiagnosticStatus with ``level`` 'ok', 'warn' or 'error' and the values as text.
+
+    Every value is one plain line a person reads as it is, no JSON: a number as ``%.6g``
+    (``0.0125``, ``3``), a flag as ``true``/``false``, a vector or a list as its items joined by
+    ``, `` (``6.5, 0, 1.51``; ``vx, vz``; empty: ``''``), text as it is. A nested dict becomes one
+    key per leaf, the names joined by dots (``correction.shots``,
+    ``correction.estimates.vx.bias``). A value None is left out.
+    """
     return DiagnosticStatus(level=LEVELS[level], name=name, message=message,
-                            values=[KeyValue(key=key, value=_text(value))
-                                    for key, value in values.items() if value is not None])
+                            values=[KeyValue(key=key, value=value)
+                                    for key, value in _flat(values)])
 
 
 def status_values(message: DiagnosticStatus) -> dict:
-    """Return the key/values of a status as a dict of strings."""
-    return {item.key: item.value for item in message.values}
+    """
+    Return the key/values of a status as a dict of strings, dotted keys as nested dicts.
+
+    The inverse of :func:`status` up to the text: ``correction.shots`` comes back as
+    ``values['correction']['shots']``; a reader converts what it needs (``float(text)``, or
+    ``float`` per ``', '`` item of a vector).
+    """
+    values: dict = {}
+    for item in message.values:
+        *groups, key = item.key.split('.')
+        leaf = values
+        for group in groups:
+            leaf = leaf.setdefault(group, {})
+        leaf[key] = item.value
+    return values
 
 
 def shorten(text: str, limit: int = 64) -> str:

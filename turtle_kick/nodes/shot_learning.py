@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections import Counter, deque
 from concurrent.futures import ThreadPoolExecutor
 import hashlib
-import json
 import math
 import os
 from pathlib import Path
@@ -258,10 +257,9 @@ class ShotLearning:
                                                        plan.time_of_arrival)
         return {'expected_miss_learned': learned, 'expected_miss_map': alone}
 
-    def summary(self) -> str:
-        """Return the correction's state as one JSON line (for every status)."""
-        return json.dumps(self.correction.summary() | {'learn': self.p['learn']},
-                          separators=(',', ':'))
+    def summary(self) -> dict:
+        """Return the correction's state (for every status, as flat keys ``correction.*``)."""
+        return self.correction.summary() | {'learn': self.p['learn']}
 
     def close(self) -> None:
         """Finish the estimate in progress, apply it, and save."""

@@ -1,0 +1,155 @@
+"""kick_planner's shot sequence, driven by a fake clock on the shipped map (no ROS)."""
+import pytest
+from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, PlannerSettings, STALE_SENSORS
+from turtle_kick.app.shot_sequence import (
+    Abort, AIMING, Command, COOLDOWN, Fire, IDLE, Ready, Rejected, SequenceSettings, ShotSequence)
+from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+
+TARGET, OTHER = (4.5, 0.0, 1.008), (5.5, 0.0, 0.551)
+START, STEP = 100.0, 0.004         # s: the fake clock's start and the check period (250 Hz)
+SETTINGS = SequenceSettings(bounces=0, lever_tolerance=0.05, settle_time=0.05,
+                            settle_timeout=1.0, cooldown=2.0)
+
+
+@pytest.fixture(scope='module')
+def shipped():
+    return load_checked_map(ball_file='ball_paper.yaml')
+
+
+class Bench:
+    """A shot sequence and a robot whose sensors read fresh at every step of a fake clock."""
+
+    def __init__(self, shipped, lever_error=0.01, blocked=lambda: None):
+        static_map, robot = shipped
+        self.planner = Planner(static_map, robot, settings=PlannerSettings(
+            settle_time=SETTINGS.settle_time, settle_tolerance=0.002))
+        self.sequence = ShotSequence(self.planner, SETTINGS, blocked)
+        self.volts = [float(v) for v in potentiometers_from_offset(
+            robot.handler, robot.ball.radius, (0.01, 0.0))]
+        self.voltage = robot.solenoid.nominal_voltage * 0.95
+        self.now, self.lever, self.lever_error, self.handler_alive = START, 0.0, lever_error, True
+        self.feed()
+
+    def feed(self) -> None:
+        if self.handler_alive:
+            self.planner.set_potentiometers(*self.volts, self.now)
+        self.planner.set_capacitor_voltage(self.voltage, self.now)
+        self.planner.set_lever_angle(self.lever, self.now)
+
+    def accept(self, target, refusal=None):
+        decision = self.sequence.accept(target, self.now, refusal)
+        if isinstance(decision, Command):    # an instant lever, settling off by its error
+            self.lever = decision.plan.lever_angle + self.lever_error
+        return decision
+
+    def run(self, seconds: float) -> list:
+        """Step the clock for ``seconds``; return the decisions of the ticks, with their times."""
+        decisions = []
+        for _ in range(round(seconds / STEP)):
+            self.now += STEP
+            self.feed()
+            decision = self.sequence.tick(self.now, self.lever)
+            if decision is not None:
+                decisions.append((self.now, decision))
+        return decisions
+
+
+def test_a_target_is_aimed_settled_fired_once_and_ready_after_the_cooldown(shipped):
+    bench = Bench(shipped)
+    command = bench.accept(TARGET)
+    assert isinstance(command, Command) and not command.replaces
+    assert bench.sequence.state == AIMING and command.plan.reachable
+    assert bench.run(SETTINGS.settle_time - 2 * STEP) == []     # before settle_time: nothing
+    fired = bench.run(0.1)
+    assert len(fired) == 1
+    fired_at, fire = fired[0]
+    assert isinstance(fire, Fire) and bench.sequence.state == COOLDOWN
+    assert fired_at - START >= SETTINGS.settle_time and fire.time == fired_at
+    assert fire.lever_angle_cmd == command.plan.lever_angle
+    assert fire.lever_angle == pytest.approx(command.plan.lever_angle + 0.01)
+    # The refined plan: re-solved for the measured lever angle and capacitor voltage.
+    assert fire.plan.lever_angle == pytest.approx(fire.lever_angle)
+    assert fire.plan.duty_cycle != command.plan.duty_cycle
+    assert fire.duty == pytest.approx(fire.plan.duty_cycle) and 0.0 <= fire.duty <= 1.0
+    assert bench.sequence.ready_at == fired_at + SETTINGS.cooldown
+    rest = bench.run(SETTINGS.cooldown + 0.01)
+    assert len(rest) == 1 and isinstance(rest[0][1], Ready)
+    assert rest[0][0] == pytest.approx(fired_at + SETTINGS.cooldown, abs=1.01 * STEP)
+    assert rest[0][0] >= bench.sequence.ready_at
+    assert bench.sequence.state == IDLE and bench.run(0.1) == []
+
+
+def test_a_target_during_the_cooldown_is_rejected(shipped):
+    bench = Bench(shipped)
+    bench.accept(TARGET)
+    bench.run(0.1)
+    bench.now += 0.5
+    rejected = bench.accept(OTHER)
+    assert isinstance(rejected, Rejected) and rejected.code == 'cooldown'
+    assert rejected.reason == 'cooling down for 1.45 s more (capacitor recharging)'
+    assert rejected.target == OTHER and bench.sequence.state == COOLDOWN
+
+
+def test_a_second_target_while_aiming_replaces_the_first(shipped):
+    bench = Bench(shipped)
+    first = bench.accept(TARGET)
+    bench.run(0.02)
+    second = bench.accept(OTHER)
+    assert isinstance(second, Command) and second.replaces
+    assert second.plan.lever_angle != first.plan.lever_angle
+    assert bench.sequence.commanded_at == bench.now
+    fired = bench.run(0.1)
+    assert [type(d) for _, d in fired] == [Fire] and fired[0][1].plan.target == OTHER
+    assert fired[0][0] - bench.sequence.commanded_at >= SETTINGS.settle_time
+
+
+def test_a_refused_target_while_aiming_cancels_the_pending_shot(shipped):
+    bench = Bench(shipped)
+    bench.accept(TARGET)
+    rejected = bench.accept(OTHER, ('stale_target', 'target stamped 3.00 s ago'))
+    assert rejected == Rejected(OTHER, 'stale_target', 'target stamped 3.00 s ago; the '
+                                'pending shot is cancelled')
+    assert bench.sequence.state == IDLE and bench.run(0.2) == []
+
+
+def test_an_unreachable_target_is_rejected_without_a_command(shipped):
+    bench = Bench(shipped)
+    rejected = bench.accept((40.0, 0.0, 1.0))
+    assert isinstance(rejected, Rejected) and rejected.code == 'out_of_reach'
+    assert bench.sequence.state == IDLE
+
+
+def test_a_sensor_problem_aborts_the_shot_at_once(shipped):
+    bench = Bench(shipped)
+    bench.accept(TARGET)
+    bench.lever += 0.1                 # not arrived: the shot waits
+    assert bench.run(0.1) == []
+    bench.handler_alive = False        # the potentiometers stop
+    aborted = bench.run(0.2)
+    assert len(aborted) == 1 and isinstance(aborted[0][1], Abort)
+    assert aborted[0][1].code == STALE_SENSORS and aborted[0][1].target == TARGET
+    assert 'potentiometer' in aborted[0][1].reason and bench.sequence.state == IDLE
+
+
+def test_a_lever_that_does_not_settle_in_time_aborts_the_shot(shipped):
+    bench = Bench(shipped, lever_error=0.2)          # beyond lever_tolerance
+    command = bench.accept(TARGET)
+    aborted = bench.run(SETTINGS.settle_timeout + 0.1)
+    assert len(aborted) == 1
+    at, abort = aborted[0]
+    assert at - START > SETTINGS.settle_timeout and at - START <= SETTINGS.settle_timeout + STEP
+    assert abort == Abort(TARGET, LEVER_NOT_SETTLED, 'the measured lever angle did not settle '
+                          f'at {command.plan.lever_angle:.4f} rad within 1 s')
+    assert bench.sequence.state == IDLE
+
+
+def test_a_blocked_fire_is_aborted_and_a_stop_cancels(shipped):
+    bench = Bench(shipped, blocked=lambda: ('duplicate_planner', 'two planners'))
+    bench.accept(TARGET)
+    aborted = bench.run(0.1)
+    assert [d for _, d in aborted] == [Abort(TARGET, 'duplicate_planner', 'two planners')]
+    bench.accept(TARGET)
+    assert bench.sequence.stop() == Abort(TARGET, 'shutdown', 'the node is stopping; the '
+                                          'pending shot is cancelled')
+    assert bench.sequence.state == IDLE and bench.sequence.stop() is None

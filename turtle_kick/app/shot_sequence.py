@@ -1,0 +1,176 @@
+"""
+The shot sequence of kick_planner: target -> lever command -> fire -> cooldown (no ROS).
+
+``idle`` --:meth:`ShotSequence.accept`--> ``aiming`` (a :class:`Command`: the lever to the
+plan's angle). Each :meth:`ShotSequence.tick` then checks the sensors (a problem aborts at
+once, naming it) and whether the measured lever angle is within ``lever_tolerance`` of the
+command and has settled (:meth:`Planner.lever_settled`) ``settle_time`` after the command; then
+the plan is refined for the lever angle and capacitor voltage measured then and fired (a
+:class:`Fire`, exactly one per shot), else after ``settle_timeout`` the shot is aborted
+(an :class:`Abort`). A fire starts ``cooldown`` s in which targets are rejected; its end is a
+:class:`Ready`. A new target while aiming replaces the pending shot; a rejected one cancels it.
+
+Time comes in as arguments (``now``, s); the sequence never publishes: it returns decisions,
+which the node turns into messages and logs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, ShotPlan
+
+IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
+SHUTDOWN = 'shutdown'
+
+
+@dataclass(frozen=True)
+class SequenceSettings:
+    """When the lever counts as arrived, how long it may take, and the cooldown after a fire."""
+
+    bounces: int = 0                   # before the ball reaches the target
+    lever_tolerance: float = 0.05      # rad: measured - commanded, to count as arrived
+    settle_time: float = 0.05          # s after the command before a fire
+    settle_timeout: float = 1.0        # s after the command before the shot is aborted
+    cooldown: float = 2.0              # s after a fire in which targets are rejected
+
+
+@dataclass(frozen=True)
+class Command:
+    """Aim: move the lever to ``plan.lever_angle`` (``replaces``: a pending shot is dropped)."""
+
+    plan: ShotPlan
+    replaces: bool
+
+
+@dataclass(frozen=True)
+class Fire:
+    """Fire ``duty`` for the refined ``plan`` at ``time`` (the lever measured: ``lever_angle``)."""
+
+    plan: ShotPlan
+    duty: float
+    lever_angle: float
+    lever_angle_cmd: float
+    time: float
+
+
+@dataclass(frozen=True)
+class Abort:
+    """The pending shot at ``target`` is given up: ``code`` and ``reason``."""
+
+    target: tuple
+    code: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """A target is refused (``reason`` says if it cancelled the pending shot)."""
+
+    target: tuple
+    code: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Ready:
+    """The cooldown is over: the capacitor is recharged."""
+
+
+class ShotSequence:
+    """
+    The state of one shot at a time and its decisions, driven by targets and ticks.
+
+    ``blocked()`` is asked right before a fire: a (code, reason) that forbids it, or None.
+    """
+
+    def __init__(self, planner: Planner, settings: SequenceSettings = SequenceSettings(),
+                 blocked: Callable[[], tuple[str, str] | None] = lambda: None):
+        self.planner, self.settings, self.blocked = planner, settings, blocked
+        self.state, self.pending = IDLE, None
+        self.commanded_at = self.ready_at = 0.0
+
+    def accept(self, target, now: float, refusal: tuple[str, str] | None = None
+               ) -> Command | Rejected:
+        """
+        Plan a shot at ``target`` or reject it.
+
+        ``refusal`` is the caller's (code, reason) against the target message (its frame, its
+        stamp, a second publisher): it rejects the target unless the cooldown already does.
+        """
+        if self.state == COOLDOWN:
+            return self._reject(target, COOLDOWN, f'cooling down for {self.ready_at - now:.2f} '
+                                's more (capacitor recharging)')
+        if refusal is not None:
+            return self._reject(target, *refusal)
+        plan = self.planner.plan(target, self.settings.bounces, now)
+        if not plan.reachable:
+            return self._reject(target, plan.status, plan.reason)
+        replaces = self.state == AIMING
+        self.state, self.pending, self.commanded_at = AIMING, plan, now
+        return Command(plan, replaces)
+
+    def tick(self, now: float, lever_angle: float | None) -> Fire | Abort | Ready | None:
+        """Decide what the measured ``lever_angle`` at ``now`` means for the pending shot."""
+        if self.state == COOLDOWN:
+            if now < self.ready_at:
+                return None
+            self._finish(IDLE)
+            return Ready()
+        if self.state != AIMING:
+            return None
+        plan = self.pending
+        problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
+        if problem is not None:         # a sensor died or the ball went: say which, at once
+            return self._abort(plan.target, problem.status, problem.reason)
+        if self._lever_arrived(plan, now, lever_angle):
+            return self._fire(self.planner.refine(plan, now), now, lever_angle)
+        if now - self.commanded_at > self.settings.settle_timeout:
+            return self._abort(plan.target, LEVER_NOT_SETTLED,
+                               f'the measured lever angle did not settle at '
+                               f'{plan.lever_angle:.4f} rad within '
+                               f'{self.settings.settle_timeout:g} s')
+        return None
+
+    def stop(self) -> Abort | None:
+        """Cancel the pending shot, if any, because the node stops."""
+        if self.state != AIMING:
+            return None
+        return self._abort(self.pending.target, SHUTDOWN,
+                           'the node is stopping; the pending shot is cancelled')
+
+    def cancel(self) -> None:
+        """Drop whatever is in progress (after an internal error): idle."""
+        self._finish(IDLE)
+
+    def _lever_arrived(self, plan: ShotPlan, now: float, lever_angle: float | None) -> bool:
+        return (now - self.commanded_at >= self.settings.settle_time
+                and lever_angle is not None
+                and abs(lever_angle - plan.lever_angle) <= self.settings.lever_tolerance
+                and self.planner.lever_settled(now))
+
+    def _fire(self, refined: ShotPlan, now: float, lever_angle: float) -> Fire | Abort:
+        if not refined.reachable:
+            return self._abort(refined.target, refined.status, refined.reason)
+        blocked = self.blocked()
+        if blocked is not None:
+            return self._abort(refined.target, *blocked)
+        fire = Fire(refined, float(np.clip(refined.duty_cycle, 0.0, 1.0)), lever_angle,
+                    self.pending.lever_angle, now)
+        self.ready_at = now + self.settings.cooldown
+        self._finish(COOLDOWN)
+        return fire
+
+    def _abort(self, target, code: str, reason: str) -> Abort:
+        self._finish(IDLE)
+        return Abort(target, code, reason)
+
+    def _reject(self, target, code: str, reason: str) -> Rejected:
+        if self.state == AIMING:
+            self._finish(IDLE)
+            reason += '; the pending shot is cancelled'
+        return Rejected(target, code, reason)
+
+    def _finish(self, state: str) -> None:
+        self.state, self.pending = state, None
