@@ -18,24 +18,42 @@ def shipped():
 
 
 class Bench:
-    """A shot sequence and a robot whose sensors read fresh at every step of a fake clock."""
+    """
+    A shot sequence and a robot whose sensors read fresh at every step of a fake clock.
+
+    With ``delivering`` False the readings still come, stamped when they came, but wait, as in
+    the queue of an executor that fell behind, until the sequence asks ``refresh()`` for them.
+    """
 
     def __init__(self, shipped, lever_error=0.01, blocked=lambda: None):
         static_map, robot = shipped
         self.planner = Planner(static_map, robot, settings=PlannerSettings(
             settle_time=SETTINGS.settle_time, settle_tolerance=0.002))
-        self.sequence = ShotSequence(self.planner, SETTINGS, blocked)
+        self.sequence = ShotSequence(self.planner, SETTINGS, blocked, self.refresh)
         self.volts = [float(v) for v in potentiometers_from_offset(
             robot.handler, robot.ball.radius, (0.01, 0.0))]
         self.voltage = robot.solenoid.nominal_voltage * 0.95
         self.now, self.lever, self.lever_error, self.handler_alive = START, 0.0, lever_error, True
+        self.delivering, self.held, self.refreshes = True, [], 0
         self.feed()
 
     def feed(self) -> None:
+        readings = [(self.planner.set_capacitor_voltage, (self.voltage, self.now)),
+                    (self.planner.set_lever_angle, (self.lever, self.now))]
         if self.handler_alive:
-            self.planner.set_potentiometers(*self.volts, self.now)
-        self.planner.set_capacitor_voltage(self.voltage, self.now)
-        self.planner.set_lever_angle(self.lever, self.now)
+            readings.append((self.planner.set_potentiometers, (*self.volts, self.now)))
+        if not self.delivering:
+            self.held += readings
+            return
+        for deliver, args in readings:
+            deliver(*args)
+
+    def refresh(self) -> bool:
+        self.refreshes += 1
+        for deliver, args in self.held:
+            deliver(*args)
+        held, self.held = bool(self.held), []
+        return held
 
     def accept(self, target, refusal=None):
         decision = self.sequence.accept(target, self.now, refusal)
@@ -153,3 +171,41 @@ def test_a_blocked_fire_is_aborted_and_a_stop_cancels(shipped):
     assert bench.sequence.stop() == Abort(TARGET, 'shutdown', 'the node is stopping; the '
                                           'pending shot is cancelled')
     assert bench.sequence.state == IDLE and bench.sequence.stop() is None
+
+
+def test_readings_held_up_on_their_way_are_taken_at_each_tick_while_aiming(shipped):
+    """
+    A shot whose readings are never delivered (the executor fell behind or missed them) fires.
+
+    Each tick while aiming takes them (refresh), and only then: not while idle or cooling down.
+    """
+    bench = Bench(shipped)
+    bench.delivering = False
+    bench.run(0.3)
+    assert bench.refreshes == 0                    # idle: no ticks that take readings
+    command = bench.accept(TARGET)                 # stale: taken before the verdict
+    assert isinstance(command, Command) and bench.refreshes == 1
+    fired = bench.run(0.3)
+    assert [type(d) for _, d in fired] == [Fire] and bench.sequence.state == COOLDOWN
+    ticks = round((fired[0][0] - bench.sequence.commanded_at) / STEP)
+    assert bench.refreshes == 1 + ticks
+    bench.run(0.1)
+    assert bench.refreshes == 1 + ticks            # cooling down: none
+
+
+def test_a_held_reading_counts_as_old_as_it_is(shipped):
+    """The age is from when a reading came, not from when it was handed over: 0.3 s old aborts."""
+    bench = Bench(shipped)
+    bench.accept(TARGET)
+    bench.lever += 0.1                 # not arrived: the shot waits
+    bench.run(0.02)
+    bench.delivering, bench.handler_alive = False, False
+    bench.run(0.1)
+    bench.handler_alive = True
+    bench.feed()                       # one potentiometer reading held, as old as it gets now
+    held_at, bench.handler_alive = bench.now, False
+    aborted = bench.run(0.3)
+    assert len(aborted) == 1 and isinstance(aborted[0][1], Abort)
+    at, abort = aborted[0]
+    assert abort.code == STALE_SENSORS and 'potentiometer' in abort.reason
+    assert at - held_at > 0.2 >= at - held_at - STEP

@@ -11,7 +11,10 @@ the plan is refined for the lever angle and capacitor voltage measured then and 
 :class:`Ready`. A new target while aiming replaces the pending shot; a rejected one cancels it.
 
 Time comes in as arguments (``now``, s); the sequence never publishes: it returns decisions,
-which the node turns into messages and logs.
+which the node turns into messages and logs. Each tick while aiming first asks ``refresh()``
+to hand over the readings that have arrived but not been delivered yet (an executor that fell
+behind or missed them), so a decision sees every reading that came, each as old as it is: a
+reading is too old only when its sensor fell silent, not when the node did.
 """
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, ShotPlan
+from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, ShotPlan, STALE_SENSORS
 
 IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
 SHUTDOWN = 'shutdown'
@@ -83,11 +86,15 @@ class ShotSequence:
     The state of one shot at a time and its decisions, driven by targets and ticks.
 
     ``blocked()`` is asked right before a fire: a (code, reason) that forbids it, or None.
+    ``refresh()`` hands the planner the readings that have arrived but not been delivered (True
+    if any): at each tick while aiming, and before a stale reading rejects a target.
     """
 
     def __init__(self, planner: Planner, settings: SequenceSettings = SequenceSettings(),
-                 blocked: Callable[[], tuple[str, str] | None] = lambda: None):
-        self.planner, self.settings, self.blocked = planner, settings, blocked
+                 blocked: Callable[[], tuple[str, str] | None] = lambda: None,
+                 refresh: Callable[[], bool] = lambda: False):
+        self.planner, self.settings = planner, settings
+        self.blocked, self.refresh = blocked, refresh
         self.state, self.pending = IDLE, None
         self.commanded_at = self.ready_at = 0.0
 
@@ -105,6 +112,8 @@ class ShotSequence:
         if refusal is not None:
             return self._reject(target, *refusal)
         plan = self.planner.plan(target, self.settings.bounces, now)
+        if plan.status == STALE_SENSORS and self.refresh():
+            plan = self.planner.plan(target, self.settings.bounces, now)
         if not plan.reachable:
             return self._reject(target, plan.status, plan.reason)
         replaces = self.state == AIMING
@@ -121,6 +130,7 @@ class ShotSequence:
         if self.state != AIMING:
             return None
         plan = self.pending
+        self.refresh()
         problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
         if problem is not None:         # a sensor died or the ball went: say which, at once
             return self._abort(plan.target, problem.status, problem.reason)

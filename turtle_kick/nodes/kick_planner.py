@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+import time
 import traceback
 
 from rclpy.duration import Duration
@@ -113,7 +114,8 @@ class KickPlanner(Node):
         static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'],
                                                   self.p['ball_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
-        self.sequence = ShotSequence(self.planner, self._sequence_settings(), self._blocked)
+        self.sequence = ShotSequence(self.planner, self._sequence_settings(), self._blocked,
+                                     self._refresh_sensors)
         RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner, self._apply_settings)
         self.sensors = SensorMonitor(('left potentiometer', 'right potentiometer',
                                       'lever angle', 'capacitor voltage'))
@@ -124,13 +126,13 @@ class KickPlanner(Node):
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.AIM_YAW,
             topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH, topics.MARKERS, topics.STATUS)}
-        sensors = [
-            topics.subscription(self, topics.LEFT_POTENTIOMETER,
-                                lambda m: self.on_potentiometer(0, m)),
-            topics.subscription(self, topics.RIGHT_POTENTIOMETER,
-                                lambda m: self.on_potentiometer(1, m)),
-            topics.subscription(self, topics.LEVER_ANGLE, self.on_lever_angle),
-            topics.subscription(self, topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage)]
+        self._sensor_subscriptions = [(topics.subscription(self, topic, handler), handler)
+                                      for topic, handler in (
+            (topics.LEFT_POTENTIOMETER, lambda m, stamp=None: self.on_potentiometer(0, m, stamp)),
+            (topics.RIGHT_POTENTIOMETER, lambda m, stamp=None: self.on_potentiometer(1, m, stamp)),
+            (topics.LEVER_ANGLE, self.on_lever_angle),
+            (topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage))]
+        sensors = [subscription for subscription, _ in self._sensor_subscriptions]
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
         # The predicted path and markers of a new plan go out a moment after its lever command,
@@ -180,26 +182,55 @@ class KickPlanner(Node):
         self.get_logger().warn(f'ignoring a non-finite {what}', throttle_duration_sec=1.0)
         return False
 
-    def on_potentiometer(self, side: int, message) -> None:
+    def _stamp(self, name: str, stamp: float | None) -> float:
+        """Return when a reading of ``name`` came: ``stamp``, or now; never before the last one."""
+        times = self.sensors.times[name]
+        return self.now() if stamp is None else max(stamp, times[-1] if times else stamp)
+
+    def on_potentiometer(self, side: int, message, stamp: float | None = None) -> None:
         if not self._finite(message, 'potentiometer voltage'):
             return
-        self.potentiometers[side] = (message.data, self.now())
-        self.sensors.seen(('left potentiometer', 'right potentiometer')[side], self.now())
+        name = ('left potentiometer', 'right potentiometer')[side]
+        stamp = self._stamp(name, stamp)
+        self.potentiometers[side] = (message.data, stamp)
+        self.sensors.seen(name, stamp)
         if None not in self.potentiometers:
             (left, left_stamp), (right, right_stamp) = self.potentiometers
             self.planner.set_potentiometers(left, right, min(left_stamp, right_stamp))
 
-    def on_lever_angle(self, message) -> None:
+    def on_lever_angle(self, message, stamp: float | None = None) -> None:
         if self._finite(message, 'lever angle'):
+            stamp = self._stamp('lever angle', stamp)
             self.lever_angle = message.data
-            self.planner.set_lever_angle(message.data, self.now())
-            self.sensors.seen('lever angle', self.now())
+            self.planner.set_lever_angle(message.data, stamp)
+            self.sensors.seen('lever angle', stamp)
 
-    def on_capacitor_voltage(self, message) -> None:
+    def on_capacitor_voltage(self, message, stamp: float | None = None) -> None:
         # Checked in either mode; only with compensate does the planner plan with it.
         if self._finite(message, 'capacitor voltage'):
-            self.planner.set_capacitor_voltage(message.data, self.now())
-            self.sensors.seen('capacitor voltage', self.now())
+            stamp = self._stamp('capacitor voltage', stamp)
+            self.planner.set_capacitor_voltage(message.data, stamp)
+            self.sensors.seen('capacitor voltage', stamp)
+
+    def _refresh_sensors(self) -> bool:
+        """
+        Hand over the sensor readings the middleware holds but the executor has not delivered.
+
+        Asked by the shot sequence at each tick while aiming: on a loaded machine the tick can
+        come before queued readings, and the EventsExecutor can miss a subscription's readings
+        for longer than ``max_sensor_age`` (readings waiting in the middleware, none delivered).
+        Each is stamped with the time the middleware received it. Returns True if any was taken.
+        """
+        taken = False
+        for subscription, handler in self._sensor_subscriptions:
+            with subscription.handle:
+                while (sample := subscription.handle.take_message(subscription.msg_type,
+                                                                  subscription.raw)) is not None:
+                    message, info = sample
+                    waited = max(time.time_ns() - info['received_timestamp'], 0) * 1e-9
+                    handler(message, self.now() - waited)
+                    taken = True
+        return taken
 
     # -- the shot ------------------------------------------------------------------------------
     def on_target(self, message) -> None:
