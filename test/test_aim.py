@@ -3,7 +3,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim, AimLimits, APEX, FALLBACK_DESCENDING
+from turtle_kick.model.ball.aim import aim, aim_one, AimLimits, APEX, FALLBACK_DESCENDING
 from turtle_kick.model.ball.trajectory import Trajectory
 
 BALL = Ball()
@@ -93,6 +93,11 @@ def test_one_target_in_floats_is_the_batch_code(target, start, spin, bounces):
     assert one.reason == batch.reason[0] and one.strategy == batch.strategy[0]
     np.testing.assert_allclose(one.ball_state, batch.ball_state[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.time_of_arrival, batch.time_of_arrival[0], rtol=1e-12)
+    floats = aim_one(target, BALL, bounces=bounces, ball_position=start, spin=spin)
+    assert (floats.reachable, floats.reason, floats.strategy) == (one.reachable, one.reason,
+                                                                  one.strategy)
+    np.testing.assert_array_equal(floats.ball_state, one.ball_state)
+    np.testing.assert_array_equal(floats.time_of_arrival, one.time_of_arrival)
 
 
 @pytest.mark.parametrize('target', [(1e200, 0.0, 1.0), (3.0, 1e200, 1.0), (3.0, 0.0, 1e200),
@@ -103,5 +108,6 @@ def test_one_huge_target_is_unreachable_as_in_the_batch_code(target, bounces):
     with np.errstate(all='ignore'):
         batch = aim(np.array([target]), BALL, bounces=bounces, ball_position=START)
     one = aim(np.array(target), BALL, bounces=bounces, ball_position=START)
-    assert not one.reachable and not batch.reachable[0]
-    assert one.reason == batch.reason[0]
+    floats = aim_one(target, BALL, bounces=bounces, ball_position=START)
+    assert not one.reachable and not batch.reachable[0] and not floats.reachable
+    assert one.reason == batch.reason[0] == floats.reason

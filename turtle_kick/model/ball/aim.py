@@ -191,6 +191,24 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         return _aim_batch(target, ball, limits, bounces, ball_position, spin)
 
 
+def aim_one(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
+            ball_position=(0.0, 0.0), spin=(0.0, 0.0, 0.0)) -> AimResult:
+    """
+    Compute :func:`aim` for one target (3 numbers): the planner's call, in plain floats.
+
+    The same answers as :func:`aim` (the same code once the input is checked), without its
+    numpy checks where the input is one target, ball position and spin in finite floats.
+    """
+    values = [float(v) for v in (*target, *ball_position, *spin)]
+    if (len(target) == 3 and len(ball_position) == 2 and len(values) == 8
+            and type(bounces) is int and bounces >= 0 and not ball.in_air
+            and all(map(math.isfinite, values))):
+        one = _aim_one(values[0:3], ball, limits, bounces, values[3:5], values[5:8])
+        if one is not None:
+            return one
+    return aim(target, ball, limits, bounces, ball_position, spin)
+
+
 def _aim_batch(target, ball: Ball, limits: AimLimits, bounces: int, ball_position, spin
                ) -> AimResult:
     """Compute :func:`aim` for checked arrays: the batch code."""

@@ -42,7 +42,7 @@ from turtle_kick.model.air.path_point import (
     RangePoint,
 )
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim, AimLimits, APEX
+from turtle_kick.model.ball.aim import aim_one, AimLimits, APEX
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after, wrap_angle
@@ -299,8 +299,7 @@ class Inverter:
         heading = math.atan2(target[1], target[0])
         start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
         # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
-        return aim(np.asarray(target, dtype=float), self._airless_ball, self.limits, bounces,
-                   start, spin)
+        return aim_one(target, self._airless_ball, self.limits, bounces, start, spin)
 
     def _paper_cost(self, desired):
         """L of eq. (23) over the grid: the horizontal and vertical launch speed errors."""
@@ -535,9 +534,9 @@ class Inverter:
         if route not in ROUTES:
             raise ValueError(f'route must be one of {ROUTES}')
         box = self._first_step_box
-        target = np.asarray(target, dtype=float)
+        target = (tuple(map(float, target)) if type(target) is tuple else
+                  tuple(np.asarray(target, dtype=float).tolist()))
         desired = self.desired_state(target, bounces, spin)
-        target = tuple(target.tolist())
         if not desired.reachable:
             return None, desired.reason
         air = self._air
