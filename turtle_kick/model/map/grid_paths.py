@@ -36,15 +36,23 @@ class GridPaths:
     def _range_terms(x, y, vx, vy):
         a = vx * vx + vy * vy
         b = 2.0 * (x * vx + y * vy)
-        return b * b, -b / (2.0 * a), 1.0 / (4.0 * a * a), 1.0 / a, x * x + y * y
+        start_sq = x * x + y * y
+        return (b * b, -b / (2.0 * a), 1.0 / (4.0 * a * a), 1.0 / a, start_sq,
+                float(start_sq.max(initial=-np.inf)))
 
     @staticmethod
     def _crossing(terms, range_sq):
         """Time to reach the range from inside it (the later root); nan from outside."""
-        b_sq, middle, inverse_4a_sq, inverse_a, start_sq = terms
+        b_sq, middle, inverse_4a_sq, inverse_a, start_sq, farthest_sq = terms
         gap = start_sq - range_sq                            # < 0 inside the range
+
+        def later_root():
+            return middle + np.sqrt((b_sq - 4.0 * gap / inverse_a) * inverse_4a_sq)
+
+        if range_sq > farthest_sq:     # all inside: b^2 - 4 a gap > 0, the root is real
+            return later_root()
         with np.errstate(invalid='ignore'):
-            root = middle + np.sqrt((b_sq - 4.0 * gap / inverse_a) * inverse_4a_sq)
+            root = later_root()
         return np.where(gap < 0, root, np.nan)
 
     def height_error(self, target, bounces: int):

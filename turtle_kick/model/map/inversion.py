@@ -264,9 +264,11 @@ class Inverter:
             self.grid_states = reduced.predict(self.grid_inputs)
             self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
             low, high = self._first_step_box
-            self._inside_first_step = np.all((self.grid_inputs >= low)
-                                             & (self.grid_inputs <= high), 1)
-            self._grid_paths = GridPaths(self.grid_states, ball)
+            inside = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
+            # The grid start's rows: the grid points in the first step's box.
+            self._start_list = [u for u, keep in zip(self._grid_list, inside.tolist()) if keep]
+            self._start_states = self.grid_states[inside]
+            self._grid_paths = GridPaths(self._start_states, ball)
             self._airless_ball = ball.airless()
             air = AirLayer(self, defects or AirDefects(reduced, ball)) if in_air else None
         else:
@@ -274,7 +276,7 @@ class Inverter:
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
             for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h',
-                         '_inside_first_step', '_grid_paths', '_airless_ball'):
+                         '_start_list', '_start_states', '_grid_paths', '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
             air = None if start_from._air is None else start_from._air.shared(self)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
@@ -342,27 +344,28 @@ class Inverter:
         self._last_point = (key, found)
         return found
 
-    def _start(self, desired, target, bounces, box, correction: _CorrectedPoints | None = None):
+    def _start(self, desired, target, bounces, correction: _CorrectedPoints | None = None):
         """
-        Return the grid point nearest to solving the direct route's equations, on arc k.
+        Return the grid point in the first step's box nearest to solving the direct route's
+        equations, on arc k; None if no grid path meets the target's range on arc k.
 
         In air before the first bounce the airless errors are corrected by the defect table
         (:meth:`AirLayer.start_correction`); its correction goes to ``correction``, if given.
         """
-        if self._grid_paths is not None:
-            error, valid = self._grid_paths.height_error(target, bounces)
+        paths = self._grid_paths
+        if paths is not None:
+            error, valid = paths.height_error(target, bounces)
         else:
-            error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
-        inside = (self._inside_first_step if box is self._first_step_box else
-                  np.all((self.grid_inputs >= box[0]) & (self.grid_inputs <= box[1]), axis=1))
-        valid = valid & inside
+            error, _, _, valid = path_at_range(self._start_states, target, bounces, self.ball)
         if not valid.any():
             return None
         error = np.where(valid, error, np.inf)
-        vz_cost = (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
+        vz = self._start_states[:, 5] if paths is None else paths.vz
+        vz_cost = (_VZ_WEIGHT * (vz - desired[5])) ** 2
+        rows = self._start_list
 
         def best(value):
-            return self._grid_list[int(np.argmin((error + value) ** 2 + vz_cost))]
+            return rows[((error + value) ** 2 + vz_cost).argmin()]
 
         value = 0.0 if correction is None else correction.value
         u = best(value)
@@ -549,7 +552,7 @@ class Inverter:
             def direct(u, points=self._point, exact=False):
                 if u is None:                                # the grid start
                     correction = points if isinstance(points, _CorrectedPoints) else None
-                    u = self._start(desired.ball_state, target, bounces, box, correction)
+                    u = self._start(desired.ball_state, target, bounces, correction)
                     if u is None:
                         return None
                 return self._direct_solve(points, u, target, bounces, want_z, box,
