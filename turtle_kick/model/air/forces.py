@@ -52,9 +52,10 @@ def force_law(ball: Ball, exp=np.exp, sqrt=np.sqrt) -> ForceLaw:
     crisis, width = ball.drag_crisis_speed, ball.drag_crisis_width
     lift_max, ratio_scale = ball.lift_coefficient_max, ball.lift_spin_ratio_scale
     in_air, decay_time = ball.in_air, ball.spin_decay_time
+    drop = low - high                    # of C_d through the drag crisis
 
     def drag_coefficient(speed):
-        return high + (low - high) / (1.0 + exp((speed - crisis) / width))
+        return high + drop / (1.0 + exp((speed - crisis) / width))
 
     def lift_coefficient(spin_ratio):
         return lift_max * (1.0 - exp(-spin_ratio / ratio_scale))
@@ -63,7 +64,7 @@ def force_law(ball: Ball, exp=np.exp, sqrt=np.sqrt) -> ForceLaw:
         # C_d and C_L as the two functions above, written out: the inner loop of every path
         # in air, 30 % faster so (test_air_forces holds them equal, bit for bit).
         speed = sqrt(vx * vx + vy * vy + vz * vz)
-        drag = k * (high + (low - high) / (1.0 + exp((speed - crisis) / width))) * speed
+        drag = k * (high + drop / (1.0 + exp((speed - crisis) / width))) * speed
         lift = k * (lift_max * (1.0 - exp(-(radius * spin_rate / (speed + 1e-300))
                                           / ratio_scale))) * speed
         return (lift * (ey * vz - ez * vy) - drag * vx,

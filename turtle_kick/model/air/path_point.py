@@ -74,22 +74,23 @@ class _Arc:
         (accel, decay), (ex, ey, ez), rate, since = self._laws, self.axis, self.rate, t - self.t0
         half = 0.5 * h
         middle, end = rate * decay(since + half), rate * decay(since + h)
-        v2 = (vx + half * k1[0], vy + half * k1[1], vz + half * k1[2])
-        k2 = accel(*v2, ex, ey, ez, middle)
-        v3 = (vx + half * k2[0], vy + half * k2[1], vz + half * k2[2])
-        k3 = accel(*v3, ex, ey, ez, middle)
-        v4 = (vx + h * k3[0], vy + h * k3[1], vz + h * k3[2])
-        k4 = accel(*v4, ex, ey, ez, end)
+        ax, ay, az = k1                                      # the stages in components
+        v2x, v2y, v2z = vx + half * ax, vy + half * ay, vz + half * az
+        bx, by, bz = accel(v2x, v2y, v2z, ex, ey, ez, middle)
+        v3x, v3y, v3z = vx + half * bx, vy + half * by, vz + half * bz
+        cx, cy, cz = accel(v3x, v3y, v3z, ex, ey, ez, middle)
+        v4x, v4y, v4z = vx + h * cx, vy + h * cy, vz + h * cz
+        dx, dy, dz = accel(v4x, v4y, v4z, ex, ey, ez, end)
         sixth = h / 6.0
-        self.p = (px + sixth * (vx + 2.0 * (v2[0] + v3[0]) + v4[0]),
-                  py + sixth * (vy + 2.0 * (v2[1] + v3[1]) + v4[1]),
-                  pz + sixth * (vz + 2.0 * (v2[2] + v3[2]) + v4[2]))
-        self.v = (vx + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
-                  vy + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-                  vz + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]))
+        self.p = (px + sixth * (vx + 2.0 * (v2x + v3x) + v4x),
+                  py + sixth * (vy + 2.0 * (v2y + v3y) + v4y),
+                  pz + sixth * (vz + 2.0 * (v2z + v3z) + v4z))
+        self.v = v = (vx + sixth * (ax + 2.0 * (bx + cx) + dx),
+                      vy + sixth * (ay + 2.0 * (by + cy) + dy),
+                      vz + sixth * (az + 2.0 * (bz + cz) + dz))
         self.t = t + h
         self.a_before, self.h = k1, h
-        self.a = accel(*self.v, ex, ey, ez, end)
+        self.a = accel(v[0], v[1], v[2], ex, ey, ez, end)
 
     def run(self, duration, max_step):
         """Advance by ``duration`` in equal steps of at most ``max_step``."""
@@ -200,7 +201,7 @@ class ArcStart(NamedTuple):
 
 def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcStart:
     """Integrate one path (9 floats) through its first ``bounces`` bounces: eq. (12-14) each."""
-    x, y, z, vx, vy, vz, wx, wy, wz = (float(c) for c in q0)
+    x, y, z, vx, vy, vz, wx, wy, wz = map(float, q0)
     if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
         raise ValueError('ball centre below the floor (z < R_b)')
     arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
@@ -232,7 +233,7 @@ def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_
 def range_point_from(start: ArcStart, target, bounces: int, ball: Ball,
                      max_step: float = MAX_STEP) -> RangePoint:
     """Finish :func:`air_range_point` from its :func:`arc_start` (which targets may share)."""
-    tx, ty, tz = (float(c) for c in target)
+    tx, ty, tz = map(float, target)
     target_range = math.hypot(tx, ty)
     invalid = RangePoint(math.nan, math.nan, math.inf, False)
     x, y, z, vz = start.origin

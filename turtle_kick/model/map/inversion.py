@@ -386,13 +386,13 @@ class Inverter:
         paths the second condition is the apex rule itself, T v_z = 0 at the target (the
         airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or None.
         """
-        lower, upper = (tuple(float(v) for v in side) for side in box)
+        (low_duty, low_lever), (high_duty, high_lever) = (map(float, side) for side in box)
         span = self._span.tolist()
         free = None                                          # both inputs free
         in_air = self._air is not None
 
         def clip(u):
-            return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
+            return (min(max(u[0], low_duty), high_duty), min(max(u[1], low_lever), high_lever))
 
         def residual(found):
             if free is None:
@@ -406,7 +406,7 @@ class Inverter:
                 return (found.gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1]))
             return ((found.gradient[free],),)
 
-        u = clip(float(v) for v in u)
+        u = clip(tuple(map(float, u)))
         found = points(u, target, bounces, False)
         if found is None:
             return None
@@ -459,7 +459,7 @@ class Inverter:
         (which only picks the arc): the shortest step keeps it. Along input ``free`` only, if
         given. None if a step leaves arc k or three do not reach the zero.
         """
-        u = tuple(float(v) for v in u)
+        u = tuple(map(float, u))
         for _ in range(3):
             found = points(u, target, bounces)
             if found is None:
@@ -480,7 +480,7 @@ class Inverter:
         Over the whole box.
         """
         lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
-        target = tuple(float(v) for v in target)
+        target = tuple(map(float, target))
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
 
@@ -511,7 +511,7 @@ class Inverter:
         the miss, yaw and time are the air model's; ``exact``: u was solved on the air model's
         paths, and the closed-form path need not reach arc k.
         """
-        u, target = (float(u[0]), float(u[1])), tuple(float(v) for v in target)
+        u, target = (float(u[0]), float(u[1])), tuple(map(float, target))
         if exact:
             q = self.reduced.point(u[0], u[1])[0].tolist()
         else:

@@ -64,8 +64,8 @@ def path_point(q0, target, bounces: int, ball: Ball) -> PathPoint:
     The same numbers as :func:`~turtle_kick.model.map.inversion.path_at_range` for one state,
     and the gradient of the height error in q0; an invalid crossing has a zero gradient.
     """
-    x, y, z, vx, vy, vz, wx, wy, _ = (float(v) for v in q0)
-    tx, ty, tz = (float(v) for v in target)
+    x, y, z, vx, vy, vz, wx, wy, _ = map(float, q0)
+    tx, ty, tz = map(float, target)
     g, eps, radius = ball.gravity, ball.restitution, ball.radius
     range_sq = tx * tx + ty * ty
     if z - radius < -1e-12 * max(radius, 1.0):
