@@ -19,6 +19,7 @@ import functools
 from functools import cached_property
 import itertools
 import json
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -237,15 +238,14 @@ class ReducedMap:
         angle), for the planner's inner loop: the powers in plain floats and one (3, T) by
         (T, 9) product. Returns a (3, 9) array: q0, d q0 / d duty, d q0 / d lever.
         """
-        top, first, second, (slope_s, slope_t), (middle_s, middle_t) = self._point_tables
+        top, first, second, (slope_s, slope_t), (middle_s, middle_t), (rates_s, rates_t) = (
+            self._point_tables)
         s, t = (duty_cycle - middle_s) * slope_s, (lever_angle - middle_t) * slope_t
-        ps, pt = [1.0], [1.0]
-        for _ in range(top):
-            ps.append(ps[-1] * s)
-            pt.append(pt[-1] * t)
-        d_ps = [0.0] + [n * slope_s * v for n, v in enumerate(ps[:-1], 1)]
-        d_pt = [0.0] + [n * slope_t * v for n, v in enumerate(pt[:-1], 1)]
-        powers = np.array(ps + d_ps + pt + d_pt)
+        ps = list(itertools.accumulate(itertools.repeat(s, top), operator.mul, initial=1.0))
+        pt = list(itertools.accumulate(itertools.repeat(t, top), operator.mul, initial=1.0))
+        # d s^n / d duty = n slope_s s^(n-1), the factor n slope_s from the table
+        powers = np.array([*ps, 0.0, *map(operator.mul, rates_s, ps),
+                           *pt, 0.0, *map(operator.mul, rates_t, pt)])
         return (powers[first] * powers[second]) @ self.coefficients
 
 
@@ -261,7 +261,8 @@ def _point_tables(powers: bytes, dtype: str, shape, lower: tuple, upper: tuple):
     second = np.stack([2 * width + q, 2 * width + q, 3 * width + q])   # t^q, t^q, d t^q
     slopes = (2.0 / (upper - lower)).tolist()
     middles = ((upper + lower) / 2.0).tolist()
-    return top, first, second, slopes, middles
+    rates = tuple([n * slope for n in range(1, top + 1)] for slope in slopes[:2])
+    return top, first, second, slopes, middles, rates
 
 
 def fit(form, lower, upper, inputs, states, fingerprint: str) -> StaticMap:
