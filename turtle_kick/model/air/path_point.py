@@ -57,7 +57,9 @@ class _Arc:
     def __init__(self, t0, p, v, w, ball: Ball, law=None, a=None):
         self.ball, self.t0, self.law = ball, t0, law or force_law(ball, math.exp, math.sqrt)
         self.axis, self.rate = spin_axis_and_rate(*w, math.sqrt)
-        self._laws = self.law.acceleration, self.law.spin_decay      # looked up once per step
+        # What a step reads, looked up once: the laws, the spin axis and rate, the start.
+        self._step_terms = (self.law.acceleration, self.law.spin_decay, *self.axis, self.rate,
+                            t0)
         self.w = w
         self.t, self.p, self.v = t0, p, v
         self.a = self._accel(t0, v) if a is None else a     # a: known from an equal arc
@@ -71,8 +73,8 @@ class _Arc:
     def step(self, h):
         """Advance by h with the classic Runge-Kutta scheme."""
         t, (px, py, pz), (vx, vy, vz), k1 = self.t, self.p, self.v, self.a
-        (accel, decay), (ex, ey, ez), rate, since = self._laws, self.axis, self.rate, t - self.t0
-        half = 0.5 * h
+        accel, decay, ex, ey, ez, rate, t0 = self._step_terms
+        since, half = t - t0, 0.5 * h
         middle, end = rate * decay(since + half), rate * decay(since + h)
         ax, ay, az = k1                                      # the stages in components
         v2x, v2y, v2z = vx + half * ax, vy + half * ay, vz + half * az
@@ -85,12 +87,11 @@ class _Arc:
         self.p = (px + sixth * (vx + 2.0 * (v2x + v3x) + v4x),
                   py + sixth * (vy + 2.0 * (v2y + v3y) + v4y),
                   pz + sixth * (vz + 2.0 * (v2z + v3z) + v4z))
-        self.v = v = (vx + sixth * (ax + 2.0 * (bx + cx) + dx),
-                      vy + sixth * (ay + 2.0 * (by + cy) + dy),
-                      vz + sixth * (az + 2.0 * (bz + cz) + dz))
-        self.t = t + h
-        self.a_before, self.h = k1, h
-        self.a = accel(v[0], v[1], v[2], ex, ey, ez, end)
+        vx = vx + sixth * (ax + 2.0 * (bx + cx) + dx)
+        vy = vy + sixth * (ay + 2.0 * (by + cy) + dy)
+        vz = vz + sixth * (az + 2.0 * (bz + cz) + dz)
+        self.v, self.t, self.a_before, self.h = (vx, vy, vz), t + h, k1, h
+        self.a = accel(vx, vy, vz, ex, ey, ez, end)
 
     def run(self, duration, max_step):
         """Advance by ``duration`` in equal steps of at most ``max_step``."""
