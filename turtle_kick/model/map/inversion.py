@@ -254,6 +254,10 @@ class Inverter:
         self._first_step_box = (reduced.lower + [0.0, reserve[1]],
                                 reduced.upper - np.asarray(reserve))
         self._span = reduced.upper - reduced.lower
+        # The same in floats, for the loops in floats.
+        self._full_bounds, self._first_step_bounds = (
+            tuple(side.tolist() for side in box) for box in (self._full_box, self._first_step_box))
+        self._span_list = self._span.tolist()
         in_air = getattr(ball, 'in_air', False)
         if start_from is None:
             duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
@@ -293,7 +297,7 @@ class Inverter:
     @staticmethod
     def _on_bound(u, box) -> tuple[str, ...]:
         names = ('duty_cycle', 'lever_angle')
-        return tuple(name for name, v, lo, hi in zip(names, u, *(side.tolist() for side in box))
+        return tuple(name for name, v, lo, hi in zip(names, u, *box)
                      if abs(v - lo) < 1e-6 * (hi - lo) or abs(v - hi) < 1e-6 * (hi - lo))
 
     def desired_state(self, target, bounces: int, spin=(0.0, 0.0, 0.0)):
@@ -387,7 +391,7 @@ class Inverter:
         airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or None.
         """
         (low_duty, low_lever), (high_duty, high_lever) = (map(float, side) for side in box)
-        span = self._span.tolist()
+        span = self._span_list
         free = None                                          # both inputs free
         in_air = self._air is not None
 
@@ -479,7 +483,7 @@ class Inverter:
 
         Over the whole box.
         """
-        lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
+        lower, upper = self._full_bounds
         target = tuple(map(float, target))
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
@@ -525,7 +529,9 @@ class Inverter:
             if not valid:
                 return None
         return Solution(u[0], u[1], yaw, _rotated(q, yaw), t, abs(error),
-                        self._on_bound(u, self._full_box if box is None else box), route)
+                        self._on_bound(u, self._full_bounds if box is None else
+                                       self._first_step_bounds if box is self._first_step_box
+                                       else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
         """
@@ -561,8 +567,7 @@ class Inverter:
             if air is None:
                 u = direct(None)
             elif bounces == 0:
-                u = air.corrected(direct, None, target, bounces,
-                                  tuple(side.tolist() for side in box))
+                u = air.corrected(direct, None, target, bounces, self._first_step_bounds)
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
