@@ -288,6 +288,7 @@ class Inverter:
         self._air = air
         self._path_point = path_point
         self._last_point = (None, None)                      # (key, _point's answer)
+        self._map_points: dict = {}                          # u -> _map_point(u)
         self._ball_range = math.hypot(*reduced.point(*reduced.lower.tolist())[0, 0:2])
 
     @staticmethod
@@ -336,7 +337,7 @@ class Inverter:
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
-        q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
+        q, d_duty, d_lever = self._map_point(u)
         found = None
         path = self._path_point(q, target, bounces, self.ball)
         if path.valid:
@@ -346,6 +347,21 @@ class Inverter:
                                 sum(map(operator.mul, gradient, d_lever))),
                                q, (d_duty[5], d_lever[5]), path)
         self._last_point = (key, found)
+        return found
+
+    def _map_point(self, u) -> list:
+        """
+        Return the map at input u in floats: [q0, d q0 / d duty, d q0 / d lever], kept.
+
+        The grid starts recur over the targets (one in seven of the points of a plan in air).
+        Read only.
+        """
+        key = (u[0], u[1])
+        found = self._map_points.get(key)
+        if found is None:
+            if len(self._map_points) >= 4096:
+                self._map_points.clear()
+            found = self._map_points[key] = self.reduced.point(u[0], u[1]).tolist()
         return found
 
     def _start(self, desired, target, bounces, correction: _CorrectedPoints | None = None):
@@ -517,7 +533,7 @@ class Inverter:
         """
         u, target = (float(u[0]), float(u[1])), tuple(map(float, target))
         if exact:
-            q = self.reduced.point(u[0], u[1])[0].tolist()
+            q = self._map_point(u)[0]
         else:
             found = self._point(u, target, bounces)
             if found is None:
@@ -621,7 +637,7 @@ class AirLayer:
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
-        q, d_duty, d_lever = self.inverter.reduced.point(u[0], u[1]).tolist()
+        q, d_duty, d_lever = self.inverter._map_point(u)
         base = self.arrival(u, q, target, bounces)
         if not base.valid:
             found = None
