@@ -18,7 +18,7 @@ BALLS = [load_section(Ball, 'ball', name) for name in ('ball.yaml', 'ball_concre
 
 
 def _composed(law, ball, vx, vy, vz, ex, ey, ez, spin_rate, sqrt):
-    """a = -k C_d |v| v + k C_L(S) |v| (e x v) - g z, from the law's coefficient functions."""
+    """Return a = -k C_d |v| v + k C_L(S) |v| (e x v) - g z from the law's coefficients."""
     k, radius = ball.air_constant, ball.radius
     speed = sqrt(vx * vx + vy * vy + vz * vz)
     drag = k * law.drag_coefficient(speed) * speed

@@ -19,6 +19,9 @@ BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
 COLD_PLANS, COLD_PAUSE = 200, 0.02
 #: Learned corrections applied, each followed by a plan.
 CORRECTIONS = 50
+#: Goals [ms] (median, 99th percentile) of the plans with air that a robot's node meets: cold
+#: caches (a target every few hundred ms), and after one bounce.
+AIR_COLD_GOALS, AIR_BOUNCE_GOALS = (0.5, 1.0), (1.0, 3.0)
 
 
 def reference_workload() -> float:
@@ -151,7 +154,7 @@ def run(quick: bool) -> list[Measurement]:
         *_rows('plan with air (ball.yaml), fresh target, CPU time of this process',
                air_cpu_times, (0.3, 1.0)),
         *_rows('plan with air (ball.yaml), fresh target after 1 bounce, CPU time',
-               air_bounce),
+               air_bounce, AIR_BOUNCE_GOALS),
         *_rows('plan, fresh target and moving sensors (a new reduced map per plan), CPU time',
                moving),
         *_rows('plan with air (ball.yaml), fresh target and moving sensors, CPU time',
@@ -159,7 +162,7 @@ def run(quick: bool) -> list[Measurement]:
         *_rows(f'plan, fresh target, {COLD_PAUSE * 1e3:g} ms after the last (cold caches)',
                cold),
         *_rows(f'plan with air (ball.yaml), fresh target, {COLD_PAUSE * 1e3:g} ms after the '
-               'last (cold caches)', air_cold),
+               'last (cold caches)', air_cold, AIR_COLD_GOALS),
         *_rows('applying a new learned correction (after a fire), CPU time', applied),
         *_rows('plan, fresh target, first after a new learned correction, CPU time',
                after_correction),

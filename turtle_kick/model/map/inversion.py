@@ -366,8 +366,10 @@ class Inverter:
 
     def _start(self, desired, target, bounces, correction: _CorrectedPoints | None = None):
         """
-        Return the grid point in the first step's box nearest to solving the direct route's
-        equations, on arc k; None if no grid path meets the target's range on arc k.
+        Return the grid point of the first step's box nearest to the direct route's solution.
+
+        Nearest by the direct route's equations on arc k; None if no grid path meets the
+        target's range on arc k.
 
         In air before the first bounce the airless errors are corrected by the defect table
         (:meth:`AirLayer.start_correction`); its correction goes to ``correction``, if given.

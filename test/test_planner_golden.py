@@ -1,0 +1,62 @@
+"""
+The planner's answers pinned: a speed-up of the planner must not change them.
+
+Four plans and their refinements on the shipped map, the paper's ball and the ball in real
+air, before and after a bounce, as the planner gave them before the speed work on the inner
+loop (the grid start, the air path, the force law); a faster planner gives the same numbers
+to 1e-12. A regression pin of the model against its earlier self (consistency), not an
+accuracy test: test_planner and test_air_path_point check the answers against the world.
+"""
+import pytest
+from turtle_kick.app.planner import OK, Planner
+from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+
+#: (ball file, target, bounces): (duty cycle, lever angle, yaw, time, predicted miss) of the
+#: plan, then of its refinement for a lever settled 0.01 rad higher and a capacitor at 395 V.
+PINNED = {
+    ('ball_paper.yaml', (5.0, 0.2, 1.0), 0): (
+        (0.8122875176617104, 0.15900043013458165, 0.03997730985905701, 0.4842587116751269,
+         2.98356238954689e-05),
+        (0.8385658085403678, 0.16900043013458166, 0.03998543650820885, 0.47829512970644633,
+         3.609261870929359e-06)),
+    ('ball_paper.yaml', (6.0, -0.2, 0.3), 1): (
+        (0.7193704324136001, 0.5120002283488038, -0.03332065003079476, 0.707088206046637,
+         0.00010049763708536164),
+        (0.7456378463926087, 0.5220002283488038, -0.03331093871734492, 0.6939014580957612,
+         9.548355200672543e-06)),
+    ('ball.yaml', (5.5, 0.1, 1.2), 0): (
+        (0.9057689590627634, 0.09314900231850264, 0.018167164500197508, 0.5413282801201887,
+         3.0298589692723255e-06),
+        (0.9346145266994161, 0.10314900231850263, 0.01816679259184184, 0.5346146021831117,
+         3.37928289351197e-07)),
+    ('ball.yaml', (4.8, -0.3, 0.3), 1): (
+        (0.47265801269549024, -0.033788680268624166, -0.06241007495352502, 0.8624733362475445,
+         7.5060355604339435e-06),
+        (0.48179756237707533, -0.023788680268624164, -0.06241283235898809, 0.8565243132139849,
+         0.0018544400522415017)),
+}
+
+
+def _numbers(plan):
+    assert plan.status == OK, plan.reason
+    return (plan.duty_cycle, plan.lever_angle, plan.aim_yaw, plan.time_of_arrival,
+            plan.predicted_miss)
+
+
+@pytest.mark.parametrize('case', list(PINNED), ids=lambda case: f'{case[0]}-k{case[2]}')
+def test_plans_and_refinements_are_the_pinned_numbers(case):
+    ball_file, target, bounces = case
+    static_map, robot = load_checked_map(ball_file=ball_file)
+    planner = Planner(static_map, robot)
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, (0.01, 0.0))
+    planner.set_potentiometers(*volts, 0.0)
+    planner.set_capacitor_voltage(400.0, 0.0)
+    plan = planner.plan(target, bounces, 0.0)
+    for stamp in (0.01, 0.035, 0.055):                   # settled over the settle time
+        planner.set_lever_angle(plan.lever_angle + 0.01, stamp)
+    planner.set_potentiometers(*volts, 0.055)
+    planner.set_capacitor_voltage(395.0, 0.055)
+    refined = planner.refine(plan, 0.055)
+    for got, want in zip((_numbers(plan), _numbers(refined)), PINNED[case]):
+        assert got == pytest.approx(want, rel=0, abs=1e-12)
