@@ -571,7 +571,7 @@ class Inverter:
             u = self._paper_solve(desired.ball_state, box)
         else:
             real_apex = bounces > 0 and desired.strategy == APEX
-            want_z = desired.ball_state[5]
+            want_z = float(desired.ball_state[5])
 
             def direct(u, points=self._point, exact=False):
                 if u is None:                                # the grid start
