@@ -354,12 +354,12 @@ class Inverter:
         Return the map at input u in floats: [q0, d q0 / d duty, d q0 / d lever], kept.
 
         The grid starts recur over the targets (one in seven of the points of a plan in air).
-        Read only.
+        Read only; up to 1024 inputs are kept (~1 MB), then the store starts afresh.
         """
         key = (u[0], u[1])
         found = self._map_points.get(key)
         if found is None:
-            if len(self._map_points) >= 4096:
+            if len(self._map_points) >= 1024:
                 self._map_points.clear()
             found = self._map_points[key] = self.reduced.point(u[0], u[1]).tolist()
         return found
