@@ -42,7 +42,7 @@ from turtle_kick.model.air.path_point import (
     RangePoint,
 )
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim, AimLimits, APEX
+from turtle_kick.model.ball.aim import aim_one, AimLimits, APEX
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after, wrap_angle
@@ -254,6 +254,10 @@ class Inverter:
         self._first_step_box = (reduced.lower + [0.0, reserve[1]],
                                 reduced.upper - np.asarray(reserve))
         self._span = reduced.upper - reduced.lower
+        # The same in floats, for the loops in floats.
+        self._full_bounds, self._first_step_bounds = (
+            tuple(side.tolist() for side in box) for box in (self._full_box, self._first_step_box))
+        self._span_list = self._span.tolist()
         in_air = getattr(ball, 'in_air', False)
         if start_from is None:
             duty = np.linspace(reduced.lower[0], reduced.upper[0], grid[0])
@@ -264,9 +268,11 @@ class Inverter:
             self.grid_states = reduced.predict(self.grid_inputs)
             self._grid_speed_h = np.hypot(self.grid_states[:, 3], self.grid_states[:, 4])
             low, high = self._first_step_box
-            self._inside_first_step = np.all((self.grid_inputs >= low)
-                                             & (self.grid_inputs <= high), 1)
-            self._grid_paths = GridPaths(self.grid_states, ball)
+            inside = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
+            # The grid start's rows: the grid points in the first step's box.
+            self._start_list = [u for u, keep in zip(self._grid_list, inside.tolist()) if keep]
+            self._start_states = self.grid_states[inside]
+            self._grid_paths = GridPaths(self._start_states, ball)
             self._airless_ball = ball.airless()
             air = AirLayer(self, defects or AirDefects(reduced, ball)) if in_air else None
         else:
@@ -274,7 +280,7 @@ class Inverter:
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
             for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h',
-                         '_inside_first_step', '_grid_paths', '_airless_ball'):
+                         '_start_list', '_start_states', '_grid_paths', '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
             air = None if start_from._air is None else start_from._air.shared(self)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
@@ -282,6 +288,7 @@ class Inverter:
         self._air = air
         self._path_point = path_point
         self._last_point = (None, None)                      # (key, _point's answer)
+        self._map_points: dict = {}                          # u -> _map_point(u)
         self._ball_range = math.hypot(*reduced.point(*reduced.lower.tolist())[0, 0:2])
 
     @staticmethod
@@ -291,7 +298,7 @@ class Inverter:
     @staticmethod
     def _on_bound(u, box) -> tuple[str, ...]:
         names = ('duty_cycle', 'lever_angle')
-        return tuple(name for name, v, lo, hi in zip(names, u, *(side.tolist() for side in box))
+        return tuple(name for name, v, lo, hi in zip(names, u, *box)
                      if abs(v - lo) < 1e-6 * (hi - lo) or abs(v - hi) < 1e-6 * (hi - lo))
 
     def desired_state(self, target, bounces: int, spin=(0.0, 0.0, 0.0)):
@@ -299,8 +306,7 @@ class Inverter:
         heading = math.atan2(target[1], target[0])
         start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
         # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
-        return aim(np.asarray(target, dtype=float), self._airless_ball, self.limits, bounces,
-                   start, spin)
+        return aim_one(target, self._airless_ball, self.limits, bounces, start, spin)
 
     def _paper_cost(self, desired):
         """L of eq. (23) over the grid: the horizontal and vertical launch speed errors."""
@@ -331,7 +337,7 @@ class Inverter:
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
-        q, d_duty, d_lever = self.reduced.point(u[0], u[1]).tolist()
+        q, d_duty, d_lever = self._map_point(u)
         found = None
         path = self._path_point(q, target, bounces, self.ball)
         if path.valid:
@@ -343,27 +349,45 @@ class Inverter:
         self._last_point = (key, found)
         return found
 
-    def _start(self, desired, target, bounces, box, correction: _CorrectedPoints | None = None):
+    def _map_point(self, u) -> list:
         """
-        Return the grid point nearest to solving the direct route's equations, on arc k.
+        Return the map at input u in floats: [q0, d q0 / d duty, d q0 / d lever], kept.
+
+        The grid starts recur over the targets (one in seven of the points of a plan in air).
+        Read only; up to 1024 inputs are kept (~1 MB), then the store starts afresh.
+        """
+        key = (u[0], u[1])
+        found = self._map_points.get(key)
+        if found is None:
+            if len(self._map_points) >= 1024:
+                self._map_points.clear()
+            found = self._map_points[key] = self.reduced.point(u[0], u[1]).tolist()
+        return found
+
+    def _start(self, desired, target, bounces, correction: _CorrectedPoints | None = None):
+        """
+        Return the grid point of the first step's box nearest to the direct route's solution.
+
+        Nearest by the direct route's equations on arc k; None if no grid path meets the
+        target's range on arc k.
 
         In air before the first bounce the airless errors are corrected by the defect table
         (:meth:`AirLayer.start_correction`); its correction goes to ``correction``, if given.
         """
-        if self._grid_paths is not None:
-            error, valid = self._grid_paths.height_error(target, bounces)
+        paths = self._grid_paths
+        if paths is not None:
+            error, valid = paths.height_error(target, bounces)
         else:
-            error, _, _, valid = path_at_range(self.grid_states, target, bounces, self.ball)
-        inside = (self._inside_first_step if box is self._first_step_box else
-                  np.all((self.grid_inputs >= box[0]) & (self.grid_inputs <= box[1]), axis=1))
-        valid = valid & inside
+            error, _, _, valid = path_at_range(self._start_states, target, bounces, self.ball)
         if not valid.any():
             return None
         error = np.where(valid, error, np.inf)
-        vz_cost = (_VZ_WEIGHT * (self.grid_states[:, 5] - desired[5])) ** 2
+        vz = self._start_states[:, 5] if paths is None else paths.vz
+        vz_cost = (_VZ_WEIGHT * (vz - desired[5])) ** 2
+        rows = self._start_list
 
         def best(value):
-            return self._grid_list[int(np.argmin((error + value) ** 2 + vz_cost))]
+            return rows[((error + value) ** 2 + vz_cost).argmin()]
 
         value = 0.0 if correction is None else correction.value
         u = best(value)
@@ -384,13 +408,13 @@ class Inverter:
         paths the second condition is the apex rule itself, T v_z = 0 at the target (the
         airless v_z0* puts the apex of arc k >= 1 there only without air). Returns u or None.
         """
-        lower, upper = (tuple(float(v) for v in side) for side in box)
-        span = self._span.tolist()
+        (low_duty, low_lever), (high_duty, high_lever) = (map(float, side) for side in box)
+        span = self._span_list
         free = None                                          # both inputs free
         in_air = self._air is not None
 
         def clip(u):
-            return tuple(min(max(v, lo), hi) for v, lo, hi in zip(u, lower, upper))
+            return (min(max(u[0], low_duty), high_duty), min(max(u[1], low_lever), high_lever))
 
         def residual(found):
             if free is None:
@@ -404,7 +428,7 @@ class Inverter:
                 return (found.gradient, (_VZ_WEIGHT * d_arc[0], _VZ_WEIGHT * d_arc[1]))
             return ((found.gradient[free],),)
 
-        u = clip(float(v) for v in u)
+        u = clip(tuple(map(float, u)))
         found = points(u, target, bounces, False)
         if found is None:
             return None
@@ -457,7 +481,7 @@ class Inverter:
         (which only picks the arc): the shortest step keeps it. Along input ``free`` only, if
         given. None if a step leaves arc k or three do not reach the zero.
         """
-        u = tuple(float(v) for v in u)
+        u = tuple(map(float, u))
         for _ in range(3):
             found = points(u, target, bounces)
             if found is None:
@@ -477,8 +501,8 @@ class Inverter:
 
         Over the whole box.
         """
-        lower, upper = (self._full_box[0].tolist(), self._full_box[1].tolist())
-        target = tuple(float(v) for v in target)
+        lower, upper = self._full_bounds
+        target = tuple(map(float, target))
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
 
@@ -509,9 +533,9 @@ class Inverter:
         the miss, yaw and time are the air model's; ``exact``: u was solved on the air model's
         paths, and the closed-form path need not reach arc k.
         """
-        u, target = (float(u[0]), float(u[1])), tuple(float(v) for v in target)
+        u, target = (float(u[0]), float(u[1])), tuple(map(float, target))
         if exact:
-            q = self.reduced.point(u[0], u[1])[0].tolist()
+            q = self._map_point(u)[0]
         else:
             found = self._point(u, target, bounces)
             if found is None:
@@ -523,7 +547,9 @@ class Inverter:
             if not valid:
                 return None
         return Solution(u[0], u[1], yaw, _rotated(q, yaw), t, abs(error),
-                        self._on_bound(u, self._full_box if box is None else box), route)
+                        self._on_bound(u, self._full_bounds if box is None else
+                                       self._first_step_bounds if box is self._first_step_box
+                                       else box), route)
 
     def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
         """
@@ -535,9 +561,9 @@ class Inverter:
         if route not in ROUTES:
             raise ValueError(f'route must be one of {ROUTES}')
         box = self._first_step_box
-        target = np.asarray(target, dtype=float)
+        target = (tuple(map(float, target)) if type(target) is tuple else
+                  tuple(np.asarray(target, dtype=float).tolist()))
         desired = self.desired_state(target, bounces, spin)
-        target = tuple(target.tolist())
         if not desired.reachable:
             return None, desired.reason
         air = self._air
@@ -545,12 +571,12 @@ class Inverter:
             u = self._paper_solve(desired.ball_state, box)
         else:
             real_apex = bounces > 0 and desired.strategy == APEX
-            want_z = desired.ball_state[5]
+            want_z = float(desired.ball_state[5])
 
             def direct(u, points=self._point, exact=False):
                 if u is None:                                # the grid start
                     correction = points if isinstance(points, _CorrectedPoints) else None
-                    u = self._start(desired.ball_state, target, bounces, box, correction)
+                    u = self._start(desired.ball_state, target, bounces, correction)
                     if u is None:
                         return None
                 return self._direct_solve(points, u, target, bounces, want_z, box,
@@ -559,8 +585,7 @@ class Inverter:
             if air is None:
                 u = direct(None)
             elif bounces == 0:
-                u = air.corrected(direct, None, target, bounces,
-                                  tuple(side.tolist() for side in box))
+                u = air.corrected(direct, None, target, bounces, self._first_step_bounds)
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
@@ -614,7 +639,7 @@ class AirLayer:
         key = (u[0], u[1], bounces, *target)
         if self._last_point[0] == key:
             return self._last_point[1]
-        q, d_duty, d_lever = self.inverter.reduced.point(u[0], u[1]).tolist()
+        q, d_duty, d_lever = self.inverter._map_point(u)
         base = self.arrival(u, q, target, bounces)
         if not base.valid:
             found = None
