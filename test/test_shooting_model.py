@@ -23,6 +23,7 @@ from turtle_kick.model.shooting.opponents import (
     Keeper,
     keeper_clearance,
     reach_distance,
+    touches,
 )
 from turtle_kick.model.shooting.paths import sample_paths, sample_times
 
@@ -115,12 +116,32 @@ def test_cylinder_clearance_against_fine_sampling():
     paths_coarse = sample_paths(q0, BALL, coarse)[..., 0:3]
     paths_fine = sample_paths(q0, BALL, fine)[..., 0:3]
     centre, radius, height = (3.0, 0.1), 0.26, 0.8
-    gap = clearance(coarse, paths_coarse, np.full(60, coarse.size), centre, radius, height, R)
+    last = np.full(60, coarse.size)
+    gap = clearance(coarse, paths_coarse, last, centre, radius, height, R, within=np.inf)
     truth = np.min(cylinder_distance(paths_fine, centre, radius, height), axis=-1) - R
     assert np.any(truth < 0) and np.any(truth > 0)
     assert np.allclose(gap, truth, atol=5e-3)
     clear = np.abs(truth) > 5e-3
     assert np.array_equal((gap < 0)[clear], (truth < 0)[clear])
+    # Gaps beyond ``within`` may read inf; those within it are measured all the same.
+    culled = clearance(coarse, paths_coarse, last, centre, radius, height, R, within=0.1)
+    assert np.array_equal(culled[gap <= 0.1], gap[gap <= 0.1]) and np.all(culled[gap > 0.1] > 0.1)
+
+
+@pytest.mark.parametrize('grow', [None, lambda t: reach_distance(t, KEEPER)])
+def test_touches_is_a_negative_clearance(grow):
+    """touches (the chance's test, ends first) == clearance < 0, batched as the chooser does."""
+    rng = np.random.default_rng(8)
+    q0 = random_kicks(rng, 240)
+    times = sample_times(1.2, STEP)
+    paths = sample_paths(q0, BALL, times)[..., 0:3].reshape(3, 80, times.size, 3)
+    last = rng.integers(-1, times.size - 1, (3, 80))
+    for centre in ((3.0, 0.1), (5.0, -0.3), (1.0, 0.0)):
+        gap = clearance(times, paths, last, centre, 0.3, 0.8, R, grow)
+        hit = touches(times, paths, last, centre, 0.3, 0.8, R, grow)
+        assert np.any(hit) and np.any(~hit) and np.array_equal(hit, gap < 0)
+    assert np.array_equal(touches(times, paths[0, 0], last[0, 0], (3.0, 0.1), 0.3, 0.8, R),
+                          clearance(times, paths[0, 0], last[0, 0], (3.0, 0.1), 0.3, 0.8, R) < 0)
 
 
 def test_cylinder_distance_is_the_distance_to_the_solid():
@@ -149,7 +170,7 @@ def test_keeper_clearance_by_hand():
     beside = np.tile([0.5, 0.0, 0.3], (51, 1))            # 0.5 m from the keeper at the origin
     above = np.tile([0.0, 0.0, 1.2], (51, 1))              # over its head
     gaps = keeper_clearance(times, np.stack([beside, above]), np.array([49, 49]), (0.0, 0.0),
-                            KEEPER, 0.1)
+                            KEEPER, 0.1, within=1.0)
     # beside: 0.5 - (0.2 body + 0.1 frame + 0.18 reach at 0.5 s) - 0.1 = -0.08: it gets there
     # above: 1.2 - (0.8 + 0.1 raised frame) - 0.1 = 0.2, whatever it reaches sideways
     assert gaps == pytest.approx([-0.08, 0.2])

@@ -56,13 +56,20 @@ from turtle_kick.model.map.static_map import StaticMap
 from turtle_kick.model.robot import Robot
 from turtle_kick.model.shooting import goal as goal_model
 from turtle_kick.model.shooting.goal import Goal, GoalPose, OUTCOMES
-from turtle_kick.model.shooting.opponents import clearance, FieldPlayer, Keeper, keeper_clearance
+from turtle_kick.model.shooting.opponents import (
+    clearance,
+    FieldPlayer,
+    Keeper,
+    keeper_clearance,
+    keeper_touches,
+    touches,
+)
 from turtle_kick.model.shooting.paths import sample_paths, sample_times
 
 SHOOT, REJECTED, INVALID_INPUT, STALE_OPPONENTS, NO_SHOT = (
     'ok', 'rejected', 'invalid_input', 'stale_opponents', 'no_shot')
 FLAT, LOB = 'flat', 'lob'
-METHODS = ('linear', 'sampled')
+METHODS = ('linear', 'flown', 'sampled')
 #: Finite-difference steps of the path's derivatives in (duty cycle, lever angle [rad]) and of
 #: the launch velocity in the capacitor voltage [V].
 _STEPS = (1e-3, 1e-3)
@@ -160,6 +167,7 @@ class Candidate:
     ball_state: np.ndarray | None = None
     crossings: np.ndarray | None = None       # (N, 2): the draws' (s, z) on the goal plane
     draw_outcomes: np.ndarray | None = None   # (N,): the draws' outcome codes (OUTCOMES)
+    grid_cell: tuple[int, int, float] | None = None   # its grid paths (d, l), (d, l + 1), share
 
     def plan(self, offset, voltage) -> ShotPlan:
         """Return the planner's first-step plan of this shot, for :meth:`Planner.refine`."""
@@ -397,7 +405,8 @@ class ShotChooser:
             duty, lever, k, branch, t_c, yaw_c = found[c][:6]
             target = tuple(pose.to_base(s[c], z[c]).tolist()) if crossed[c] else (math.nan,) * 3
             out.append(Candidate(target, k, branch, float(duty), float(lever),
-                                 float(wrap_angle(yaw_c)), float(t_c), float(score[c])))
+                                 float(wrap_angle(yaw_c)), float(t_c), float(score[c]),
+                                 grid_cell=(int(d[c]), int(lv[c]), float(f[c, 0, 0]))))
         return sorted(out, key=lambda c: -c.score)
 
     def _margins(self, times, points, pose, opponents, s, z, last, crossed):
@@ -406,26 +415,37 @@ class ShotChooser:
         margin = np.minimum(self.goal.inner_width / 2 - r - np.abs(s),
                             self.goal.inner_height - r - z)
         margin = np.where(crossed, margin, -np.inf)
+        within = max(self.goal.inner_width / 2, self.goal.inner_height)   # above any mouth margin
         if opponents.keeper is not None:
             margin = np.minimum(margin, keeper_clearance(times, points, last, opponents.keeper,
-                                                         self.keeper, r))
+                                                         self.keeper, r, within))
         for obstacle in opponents.obstacles:
             margin = np.minimum(margin, clearance(times, points, last, obstacle,
                                                   self.field_player.body_radius,
-                                                  self.field_player.body_height, r))
+                                                  self.field_player.body_height, r,
+                                                  within=within))
         return np.nan_to_num(margin, nan=-np.inf)
 
-    def outcomes(self, times, points, pose, opponents) -> np.ndarray:
-        """Return the outcome code (...) of sampled paths (..., M, 3) (goal_model.OUTCOMES)."""
+    def outcomes(self, times, points, pose, opponents, end=None):
+        """
+        Return the outcome codes (...) and crossings s, z (...) of sampled paths (..., M, 3).
+
+        ``end`` (...): each path is followed for its first ``end`` samples (default: all); one
+        that has not crossed the line by then is short.
+        """
         r = self.robot.ball.radius
         _, s, z, last, crossed = goal_model.first_crossing(times, points, pose)
+        if end is not None:
+            crossed = crossed & (last + 1 < end)
+            last, s, z = (np.where(crossed, last, -1), np.where(crossed, s, np.nan),
+                          np.where(crossed, z, np.nan))
         code = goal_model.mouth_outcome(s, z, crossed, self.goal, r)
         if opponents.keeper is not None:
-            saved = keeper_clearance(times, points, last, opponents.keeper, self.keeper, r) < 0
+            saved = keeper_touches(times, points, last, opponents.keeper, self.keeper, r)
             code = np.where(saved, goal_model.SAVED, code)
         for obstacle in opponents.obstacles:
-            blocked = clearance(times, points, last, obstacle, self.field_player.body_radius,
-                                self.field_player.body_height, r) < 0
+            blocked = touches(times, points, last, obstacle, self.field_player.body_radius,
+                              self.field_player.body_height, r)
             code = np.where(blocked, goal_model.BLOCKED, code)
         return code, s, z
 
@@ -437,20 +457,28 @@ class ShotChooser:
         u = np.array([[c.duty_cycle, c.lever_angle] for c in candidates])        # (C, 2)
         yaw = np.array([c.aim_yaw for c in candidates])
         until = min(s.horizon, max(c.time_of_arrival for c in candidates) + _LATE)
-        times = sample_times(until, s.step)
         draws = np.random.default_rng(s.seed).standard_normal((s.samples, 4))
         base = rotate(reduced.predict(u), yaw[:, None])                                   # (C, 9)
-        if s.method == 'linear':
-            paths = self._linear(reduced, u, yaw, base, times, draws, offset, voltage, spread)
-        else:
+        if s.method == 'sampled':
+            times = sample_times(until, s.step)
             paths = self._sampled(u, yaw, times, draws, offset, voltage, spread)
+        else:
+            if s.method == 'linear':
+                times, nominal, slopes = self._grid_slopes(candidates, yaw, offset, voltage,
+                                                           until)
+            else:
+                times = sample_times(until, s.step)
+                nominal, slopes = self._flown_slopes(reduced, u, yaw, base, times)
+            cov = self._input_covariance(reduced, u, yaw, base, offset, voltage, spread)
+            delta = np.linalg.cholesky(cov + 1e-18 * np.eye(3)) @ draws[:, :3].T     # (C, 3, N)
+            paths = (nominal[:, None] + (np.swapaxes(delta, 1, 2) @ slopes.reshape(
+                len(u), 3, -1)).reshape(len(u), s.samples, times.size, 3))     # (C, N, M, 3)
+        # Each candidate's draws up to shortly after its own arrival.
+        end = np.minimum(np.searchsorted(times, [c.time_of_arrival + _LATE for c in candidates])
+                         + 1, times.size)
+        codes, cross_s, cross_z = self.outcomes(times, paths, pose, opponents, end[:, None])
         out = []
-        for c, (candidate, points) in enumerate(zip(candidates, paths)):
-            # Each candidate's draws up to shortly after its own arrival.
-            end = min(int(np.searchsorted(times, candidate.time_of_arrival + _LATE)) + 1,
-                      times.size)
-            code, cross_s, cross_z = self.outcomes(times[:end], points[:, :end], pose,
-                                                   opponents)
+        for c, (candidate, code) in enumerate(zip(candidates, codes)):
             p = float(np.mean(code == goal_model.GOAL))
             counts = {name: int(np.sum(code == k)) for k, name in enumerate(OUTCOMES)}
             out.append(replace(candidate, chance=p,
@@ -458,9 +486,71 @@ class ShotChooser:
                                                       / s.samples),
                                outcomes={k: v for k, v in counts.items() if v},
                                ball_state=base[c],
-                               crossings=np.stack([cross_s, cross_z], -1),
+                               crossings=np.stack([cross_s[c], cross_z[c]], -1),
                                draw_outcomes=code))
         return out
+
+    def _grid_slopes(self, candidates, yaw, offset, voltage, until):
+        """
+        Return the times (M,), paths (C, M, 3) and derivatives (C, 3, M, 3) from the grid paths.
+
+        Each candidate's path is its two grid paths' interpolation (as screened: it crosses the
+        line at the candidate's target); its derivative in the lever angle is their difference
+        quotient, in the duty cycle the central one between the neighbouring rows of duty
+        cycles at the same share, in the yaw the turn z x p. No path is flown.
+        """
+        grid = self.grid(offset, voltage)
+        if any(c.grid_cell is None for c in candidates):
+            raise ValueError("method 'linear' needs candidates from ShotChooser.candidates")
+        m = min(int(np.searchsorted(grid.times, until)) + 1, grid.times.size)
+        points = grid.points[:, :, :m]                                        # (D, L, M, 3)
+        d, lv = (np.array([c.grid_cell[i] for c in candidates]) for i in (0, 1))
+        f = np.array([c.grid_cell[2] for c in candidates])
+        duty, lever = grid.inputs[:, 0, 0], grid.inputs[0, :, 1]
+        # Quadratic in the lever and the duty through the three grid paths nearest, where all
+        # three are on the candidate's arc when it arrives; else linear between its two.
+        k = np.array([c.bounces for c in candidates])[:, None]
+        arrival = np.clip(np.searchsorted(grid.times, [c.time_of_arrival for c in candidates])
+                          - 1, 0, m - 1)
+        first = np.clip(np.where(f < 0.5, lv - 1, lv), 0, lever.size - 3)
+        row = np.clip(d - 1, 0, duty.size - 3)
+        three = np.arange(3)
+        bent = (np.all(grid.arcs[d[:, None], first[:, None] + three, arrival[:, None]] == k, -1)
+                & np.all(grid.arcs[row[:, None] + three, lv[:, None], arrival[:, None]] == k, -1))
+        first = np.where(bent, first, lv)
+        x = np.where(bent, lv + f - first, f)[:, None, None]
+        weights, by_lever = _quadratic(x)
+        weights = [np.where(bent[:, None, None], w, v) for w, v in zip(weights, (1 - x, x, 0.0))]
+        by_lever = [np.where(bent[:, None, None], w, v) for w, v in zip(by_lever, (-1, 1, 0.0))]
+        _, by_duty = _quadratic((d - row)[:, None, None])
+
+        def at(rows, w):
+            return sum(wk * points[rows, np.minimum(first + k, lever.size - 1)]
+                       for k, wk in enumerate(w))                           # (C, M, 3)
+
+        nominal = _turned(at(d, weights), yaw)
+        by_lever = at(d, by_lever) / (lever[1] - lever[0])
+        low, high = np.maximum(d - 1, 0), np.minimum(d + 1, duty.size - 1)
+        by_duty = np.where(bent[:, None, None],
+                           sum(wk * at(row + k, weights) for k, wk in enumerate(by_duty))
+                           / (duty[1] - duty[0]),
+                           (at(high, weights) - at(low, weights))
+                           / (duty[high] - duty[low])[:, None, None])
+        turn = np.stack([-nominal[..., 1], nominal[..., 0], np.zeros(nominal.shape[:2])], -1)
+        return (grid.times[:m], nominal,
+                np.stack([_turned(by_duty, yaw), _turned(by_lever, yaw), turn], 1))
+
+    def _flown_slopes(self, reduced, u, yaw, base, times):
+        """Return the paths (C, M, 3) and derivatives (C, 3, M, 3), flown (finite differences)."""
+        shifted = np.concatenate([base] + [rotate(reduced.predict(u + step), yaw[:, None])
+                                           for step in (np.array([_STEPS[0], 0.0]),
+                                                        np.array([0.0, _STEPS[1]]))])
+        paths = sample_paths(shifted, self.robot.ball, times)[..., 0:3]
+        paths = paths.reshape(3, len(u), times.size, 3)
+        nominal = paths[0]
+        turn = np.stack([-nominal[..., 1], nominal[..., 0], np.zeros(nominal.shape[:2])], -1)
+        return nominal, np.stack([(paths[1] - nominal) / _STEPS[0],
+                                  (paths[2] - nominal) / _STEPS[1], turn], 1)
 
     def _input_covariance(self, reduced, u, yaw, base, offset, voltage, spread):
         """
@@ -490,23 +580,6 @@ class ShotChooser:
         cov = inverse @ velocity_cov @ np.swapaxes(inverse, -1, -2)
         cov[:, 1, 1] += spread.lever_angle_sd ** 2
         return cov
-
-    def _linear(self, reduced, u, yaw, base, times, draws, offset, voltage, spread):
-        """Yield each candidate's draws' paths (N, M, 3) to first order in the spread."""
-        cov = self._input_covariance(reduced, u, yaw, base, offset, voltage, spread)
-        root = np.linalg.cholesky(cov + 1e-18 * np.eye(3))
-        delta = np.einsum('cij,nj->cni', root, draws[:, :3])                     # (C, N, 3)
-        shifted = np.concatenate([base] + [rotate(reduced.predict(u + step), yaw[:, None])
-                                           for step in (np.array([_STEPS[0], 0.0]),
-                                                        np.array([0.0, _STEPS[1]]))])
-        paths = sample_paths(shifted, self.robot.ball, times)[..., 0:3]
-        paths = paths.reshape(3, len(u), times.size, 3)
-        for c in range(len(u)):
-            nominal = paths[0, c]
-            turn = np.stack([-nominal[:, 1], nominal[:, 0], np.zeros(times.size)], -1)
-            slopes = np.stack([(paths[1, c] - nominal) / _STEPS[0],
-                               (paths[2, c] - nominal) / _STEPS[1], turn])       # (3, M, 3)
-            yield nominal + np.einsum('ni,imk->nmk', delta[c], slopes)
 
     def _sampled(self, u, yaw, times, draws, offset, voltage, spread):
         """Brute force: each draw's own lever angle, voltage and launch velocity, flown."""
@@ -553,6 +626,12 @@ def _lerp(values, index, share):
     b = np.take_along_axis(values, np.minimum(index + 1, values.shape[-1] - 1)[..., None],
                            -1)[..., 0]
     return a + share * (b - a)
+
+
+def _quadratic(x):
+    """Return the weights of three equally spaced values at 0, 1, 2 and of their slope, at x."""
+    return ([(x - 1) * (x - 2) / 2, -x * (x - 2), x * (x - 1) / 2],
+            [(2 * x - 3) / 2, 2 - 2 * x, (2 * x - 1) / 2])
 
 
 def _turned(points, yaw):

@@ -72,8 +72,9 @@ def first_crossing(times, points, pose: GoalPose):
     A path that starts behind the line never crosses.
     """
     times = np.asarray(times, dtype=float)
-    d, s = pose.to_goal(points)
-    z = np.asarray(points)[..., 2]
+    points = np.asarray(points, dtype=float)
+    normal = pose.normal
+    d = (points[..., 0] - pose.x) * normal[0] + (points[..., 1] - pose.y) * normal[1]
     behind = d <= 0.0
     crossed = behind.any(axis=-1) & ~behind[..., 0]
     after = np.argmax(behind, axis=-1)
@@ -84,14 +85,12 @@ def first_crossing(times, points, pose: GoalPose):
 
     d0, d1 = take(d, before), take(d, after)
     share = np.where(crossed, d0 / np.where(d0 - d1 > 0, d0 - d1, 1.0), 0.0)
-    t0, t1 = times[before], times[after]
-
-    def at(a):
-        return take(a, before) + share * (take(a, after) - take(a, before))
-
-    t = np.where(crossed, t0 + share * (t1 - t0), np.inf)
-    return (t, np.where(crossed, at(s), np.nan), np.where(crossed, at(z), np.nan),
-            np.where(crossed, before, -1), crossed)
+    p0 = np.take_along_axis(points, before[..., None, None], axis=-2)[..., 0, :]   # (..., 3)
+    p1 = np.take_along_axis(points, after[..., None, None], axis=-2)[..., 0, :]
+    at = p0 + share[..., None] * (p1 - p0)
+    t = np.where(crossed, times[before] + share * (times[after] - times[before]), np.inf)
+    return (t, np.where(crossed, pose.to_goal(at)[1], np.nan),
+            np.where(crossed, at[..., 2], np.nan), np.where(crossed, before, -1), crossed)
 
 
 def mouth_outcome(s, z, crossed, goal: Goal, ball_radius: float) -> np.ndarray:

@@ -83,42 +83,128 @@ def _segment_shares(start, step, centre, radius):
     return np.clip(np.stack(shares), 0.0, 1.0)
 
 
-def clearance(times, points, last, centre, radius, height, ball_radius, grow=None):
+def _near_segments(times, points, last, centre, radius, height, ball_radius, grow, within):
+    """
+    Return the segments that may come within ``within`` of a cylinder (:func:`clearance`).
+
+    Returns (batch, segment) (K,) of the samples where the bounding box of the paths along axis
+    -3 comes that close, their starts and steps (K, N, 3) and ``near`` (K, N): the paths whose
+    segment there may (a lower bound of the gap: the chord's least horizontal distance less the
+    cylinder's radius at its end, its lowest end's height above the top). ``points`` is taken
+    as (B, N, M, 3), ``last`` as (B, N).
+    """
+    m = times.size
+    grown = radius if grow is None else radius + grow(times[1:])            # () or (S,)
+    low, high = points.min(axis=1)[..., 0:2], points.max(axis=1)[..., 0:2]   # (B, M, 2)
+    low, high = np.minimum(low[:, :-1], low[:, 1:]), np.maximum(high[:, :-1], high[:, 1:])
+    outside = np.maximum(np.maximum(low - centre[0:2], np.asarray(centre[0:2]) - high), 0.0)
+    box = ((np.hypot(outside[..., 0], outside[..., 1]) <= grown + ball_radius + within)
+           & (np.arange(m - 1) <= last.max(axis=1)[:, None]))                # (B, S)
+    batch, segment = np.nonzero(box)                                         # (K,)
+    start = points[batch, :, segment]                                        # (K, N, 3)
+    step = points[batch, :, segment + 1] - start
+    rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
+    length = np.sum(step[..., 0:2] ** 2, axis=-1)
+    closest = np.clip(-np.sum(rel * step[..., 0:2], axis=-1) / np.where(length > 0, length, 1.0),
+                      0.0, 1.0)                                              # nearest the axis
+    across = np.hypot(rel[..., 0] + closest * step[..., 0], rel[..., 1] + closest * step[..., 1])
+    below = np.minimum(start[..., 2], start[..., 2] + step[..., 2]) - height
+    grown = grown if grow is None else grown[segment, None]
+    near = ((segment[:, None] <= last[batch])
+            & (np.hypot(np.maximum(across - grown, 0.0), np.maximum(below, 0.0))
+               <= ball_radius + within))                                     # (K, N)
+    return batch, segment, start, step, near
+
+
+def _segment_gaps(times, segment, start, step, centre, radius, height, ball_radius, grow):
+    """Return the least gaps (P,) of segments (P,) from ``start`` (P, 3) by ``step`` (P, 3)."""
+    t0, dt = times[segment], np.diff(times)[segment]
+    start_radius = radius if grow is None else radius + grow(t0)
+    shares = _segment_shares(start, step, centre, start_radius)              # (5, P)
+    widened = radius if grow is None else radius + grow(t0 + shares * dt)
+    return (np.min(cylinder_distance(start + shares[..., None] * step, centre, widened, height),
+                   axis=0) - ball_radius)
+
+
+def _batched(times, points, last):
+    """Return times, points (B, N, M, 3), last (B, N) and the shape (...) of the answer."""
+    times, points = np.asarray(times, dtype=float), np.asarray(points, dtype=float)
+    shape = np.shape(last)
+    points = points.reshape((-1,) + points.shape[-3:] if points.ndim > 2
+                            else (1, 1) + points.shape)
+    return times, points, np.asarray(last).reshape(points.shape[:2]), shape
+
+
+def clearance(times, points, last, centre, radius, height, ball_radius, grow=None, within=0.0):
     """
     Return the smallest gap (...) between the ball and a cylinder, up to sample ``last`` + 1.
 
     ``times`` (M,), ``points`` (..., M, 3), ``last`` (...) the index of the last segment to test
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
     is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
-    or None. Negative where the ball touches it; inf where no segment of any path comes within
-    reach (only those that do are tested).
+    or None. Negative where the ball touches it. Only the segments that may come within
+    ``within`` [m] of it are measured (first by the bounding box of the paths along axis -3,
+    then path by path): a path none of whose segments does gets inf, so a gap above
+    ``within`` may read inf.
     """
-    times = np.asarray(times, dtype=float)
-    points = np.asarray(points, dtype=float)
-    last = np.asarray(last)
-    across = np.hypot(points[..., 0] - centre[0], points[..., 1] - centre[1])
-    step = np.diff(points, axis=-2)
-    length = np.hypot(step[..., 0], step[..., 1])
-    end_radius = radius if grow is None else radius + grow(times[1:])
-    used = np.arange(times.size - 1) <= last[..., None]
-    near = used & (np.minimum(across[..., :-1], across[..., 1:]) - length
-                   <= end_radius + ball_radius)
-    keep = np.flatnonzero(near.reshape(-1, times.size - 1).any(axis=0))
-    if keep.size == 0:
-        return np.full(last.shape, np.inf)
-    start, step = points[..., keep, :], step[..., keep, :]
-    t0, dt = times[keep], np.diff(times)[keep]
-    start_radius = radius if grow is None else radius + grow(t0)
-    shares = _segment_shares(start, step, centre, start_radius)              # (5, ..., S)
-    seg_t = t0 + shares * dt
-    seg_p = start + shares[..., None] * step
-    widened = radius if grow is None else radius + grow(seg_t)
-    gap = np.min(cylinder_distance(seg_p, centre, widened, height), axis=0) - ball_radius
-    return np.min(np.where(used[..., keep], gap, np.inf), axis=-1)
+    times, points, last, shape = _batched(times, points, last)
+    batch, segment, start, step, near = _near_segments(times, points, last, centre, radius,
+                                                       height, ball_radius, grow, within)
+    gap = np.full(last.shape + (times.size - 1,), np.inf)                     # (B, N, S)
+    pair = np.full(near.shape, np.inf)
+    pair[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[near],
+                               start[near], step[near], centre, radius, height, ball_radius,
+                               grow)
+    gap[batch, :, segment] = pair
+    return np.min(gap, axis=-1, initial=np.inf).reshape(shape)
 
 
-def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float):
-    """Return the smallest gap (...) between the ball and the keeper's reach volume."""
-    return clearance(times, points, last, position, keeper.body_radius + keeper.frame_extension,
-                     keeper.body_height + keeper.frame_extension, ball_radius,
-                     grow=lambda t: reach_distance(t, keeper))
+def touches(times, points, last, centre, radius, height, ball_radius, grow=None):
+    """
+    Return whether the ball touches a cylinder (...): ``clearance(...) < 0``, found sooner.
+
+    The ends of each segment that may touch are tested first (points of the path); only the
+    paths that touch at none of them are searched along their segments (:func:`clearance`).
+    """
+    times, points, last, shape = _batched(times, points, last)
+    batch, segment, start, step, near = _near_segments(times, points, last, centre, radius,
+                                                       height, ball_radius, grow, 0.0)
+    touched = np.zeros(last.shape, dtype=bool)
+    if not near.any():
+        return touched.reshape(shape)
+    rows, first = np.unique(batch, return_index=True)
+
+    def mark(hit):                                        # (K, N) -> touched (B, N)
+        touched[rows] |= np.logical_or.reduceat(hit, first, axis=0)
+
+    for share, t in ((0.0, times[segment]), (1.0, times[segment + 1])):
+        grown = radius if grow is None else radius + grow(t)[:, None]
+        mark(near & (cylinder_distance(start + share * step, centre, grown, height)
+                     < ball_radius))
+    left = near & ~touched[batch]
+    if left.any():
+        hit = np.zeros(near.shape, dtype=bool)
+        hit[left] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[left],
+                                  start[left], step[left], centre, radius, height, ball_radius,
+                                  grow) < 0
+        mark(hit)
+    return touched.reshape(shape)
+
+
+def _keeper_cylinder(keeper: Keeper):
+    """Return the keeper's reach volume as (radius, height, grow) of :func:`clearance`."""
+    return (keeper.body_radius + keeper.frame_extension,
+            keeper.body_height + keeper.frame_extension, lambda t: reach_distance(t, keeper))
+
+
+def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float,
+                     within=0.0):
+    """Return the smallest gap (...) between the ball and the keeper's reach (:func:`clearance`)."""
+    radius, height, grow = _keeper_cylinder(keeper)
+    return clearance(times, points, last, position, radius, height, ball_radius, grow, within)
+
+
+def keeper_touches(times, points, last, position, keeper: Keeper, ball_radius: float):
+    """Return whether the ball touches the keeper's reach (...) (:func:`touches`)."""
+    radius, height, grow = _keeper_cylinder(keeper)
+    return touches(times, points, last, position, radius, height, ball_radius, grow)
