@@ -210,12 +210,23 @@ class Opponents:
 
 @dataclass
 class _Grid:
-    """The grid's paths: inputs (D, L, 2), sampled points (D, L, M, 3) and arc indices."""
+    """
+    The grid's paths: inputs (D, L, 2), sampled points (D, L, M, 3) and, per sample (D, L, M),
+    the arc it is on, its range from the robot centre and the highest point of its arc so far.
+    """
 
     inputs: np.ndarray
     times: np.ndarray
     points: np.ndarray
     arcs: np.ndarray
+
+    def __post_init__(self):
+        self.ranges = np.hypot(self.points[..., 0], self.points[..., 1])
+        z, self.highs = self.points[..., 2], np.full(self.arcs.shape, -np.inf)
+        for k in range(int(self.arcs.max()) + 1):
+            on = self.arcs == k
+            self.highs = np.where(on, np.maximum.accumulate(np.where(on, z, -np.inf), -1),
+                                  self.highs)
 
 
 class ShotChooser:
@@ -332,11 +343,10 @@ class ShotChooser:
         grid = self.grid(offset, voltage)
         targets = self._targets(pose)                                  # (I, J, 3)
         points, arcs, times = grid.points, grid.arcs, grid.times       # (D, L, M, 3), (D, L, M)
-        ranges = np.hypot(points[..., 0], points[..., 1])
         found = []
         for j in range(targets.shape[1]):
             reach = float(np.hypot(*targets[0, j, 0:2]))
-            at = _at_range(ranges, reach)                               # (D, L) index, share
+            at = _at_range(grid.ranges, reach)                               # (D, L) index, share
             if at is None:
                 continue
             index, share, valid = at
@@ -345,8 +355,7 @@ class ShotChooser:
             t = times[index] + share * (times[1] - times[0])
             bearing = np.arctan2(_lerp(points[..., 1], index, share),
                                  _lerp(points[..., 0], index, share))
-            on_arc = ((np.arange(times.size) <= index[..., None]) & (arcs == arc[..., None]))
-            apex = np.max(np.where(on_arc, points[..., 2], -np.inf), axis=-1)
+            apex = np.take_along_axis(grid.highs, index[..., None], -1)[..., 0]
             for i in range(targets.shape[0]):
                 found += self._roots(grid, targets[i, j], z, arc, t, bearing, apex, valid)
         if not found:
@@ -385,7 +394,11 @@ class ShotChooser:
         points = (1 - f) * grid.points[d, lv] + f * grid.points[d, lv + 1]   # (C, M, 3)
         points = _turned(points, yaw)
         _, s, z, last, crossed = goal_model.first_crossing(grid.times, points, pose)
-        margin = self._margins(grid.times, points, pose, opponents, s, z, last, crossed)
+        r = self.robot.ball.radius
+        margin = np.where(crossed, np.minimum(self.goal.inner_width / 2 - r - np.abs(s),
+                                              self.goal.inner_height - r - z), -np.inf)
+        margin = np.minimum(np.nan_to_num(margin, nan=-np.inf),
+                            self._opponent_margins(grid.times, points, opponents, last))
         t = np.array([r[4] for r in found])
         score = margin / np.maximum(t, 1e-3)
         order = np.argsort(-score, kind='stable')
@@ -409,13 +422,12 @@ class ShotChooser:
                                  grid_cell=(int(d[c]), int(lv[c]), float(f[c, 0, 0]))))
         return sorted(out, key=lambda c: -c.score)
 
-    def _margins(self, times, points, pose, opponents, s, z, last, crossed):
-        """Return the smallest margin [m] of each path (..., M, 3): mouth, keeper, obstacles."""
+    def _opponent_margins(self, times, points, opponents, last):
+        """Return the smallest gap [m] of paths (C, M, 3) to the keeper's reach and obstacles."""
         r = self.robot.ball.radius
-        margin = np.minimum(self.goal.inner_width / 2 - r - np.abs(s),
-                            self.goal.inner_height - r - z)
-        margin = np.where(crossed, margin, -np.inf)
         within = max(self.goal.inner_width / 2, self.goal.inner_height)   # above any mouth margin
+        points, last = points[:, None], last[:, None]                     # each path its own box
+        margin = np.full(last.shape, np.inf)
         if opponents.keeper is not None:
             margin = np.minimum(margin, keeper_clearance(times, points, last, opponents.keeper,
                                                          self.keeper, r, within))
@@ -424,7 +436,7 @@ class ShotChooser:
                                                   self.field_player.body_radius,
                                                   self.field_player.body_height, r,
                                                   within=within))
-        return np.nan_to_num(margin, nan=-np.inf)
+        return np.nan_to_num(margin[:, 0], nan=-np.inf)
 
     def outcomes(self, times, points, pose, opponents, end=None):
         """

@@ -83,17 +83,17 @@ def _segment_shares(start, step, centre, radius):
     return np.clip(np.stack(shares), 0.0, 1.0)
 
 
-def _near_segments(times, points, last, centre, radius, height, ball_radius, grow, within):
+def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, within):
     """
-    Return the segments that may come within ``within`` of a cylinder (:func:`clearance`).
+    Return the segments of the samples where a batch of paths may come within ``within``.
 
-    Returns (batch, segment) (K,) of the samples where the bounding box of the paths along axis
-    -3 comes that close, their starts and steps (K, N, 3) and ``near`` (K, N): the paths whose
-    segment there may (a lower bound of the gap: the chord's least horizontal distance less the
-    cylinder's radius at its end, its lowest end's height above the top). ``points`` is taken
-    as (B, N, M, 3), ``last`` as (B, N).
+    ``points`` (B, N, M, 3), ``last`` (B, N). Returns (batch, segment) (K,) where the bounding
+    box of the N paths (axis -3) comes that close to the cylinder (horizontally, grown to its
+    radius at the segment's end), the starts and steps (K, N, 3) there, the radius at the end
+    (() or (K, 1)) and ``used`` (K, N): segment <= last.
     """
-    m = times.size
+    m = int(min(max(last.max(initial=-1) + 2, 1), times.size))      # the samples in use
+    times, points = times[:m], points[:, :, :m]
     grown = radius if grow is None else radius + grow(times[1:])            # () or (S,)
     low, high = points.min(axis=1)[..., 0:2], points.max(axis=1)[..., 0:2]   # (B, M, 2)
     low, high = np.minimum(low[:, :-1], low[:, 1:]), np.maximum(high[:, :-1], high[:, 1:])
@@ -103,17 +103,25 @@ def _near_segments(times, points, last, centre, radius, height, ball_radius, gro
     batch, segment = np.nonzero(box)                                         # (K,)
     start = points[batch, :, segment]                                        # (K, N, 3)
     step = points[batch, :, segment + 1] - start
+    grown = grown if grow is None else grown[segment, None]
+    return batch, segment, start, step, grown, segment[:, None] <= last[batch]
+
+
+def _may_come_within(start, step, centre, grown, height, ball_radius, within):
+    """
+    Return whether segments (...) may come within ``within`` of the cylinder.
+
+    A lower bound of the gap: the chord's least horizontal distance less the cylinder's radius
+    ``grown`` at its end, and its lower end's height above the top.
+    """
     rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
     length = np.sum(step[..., 0:2] ** 2, axis=-1)
     closest = np.clip(-np.sum(rel * step[..., 0:2], axis=-1) / np.where(length > 0, length, 1.0),
                       0.0, 1.0)                                              # nearest the axis
     across = np.hypot(rel[..., 0] + closest * step[..., 0], rel[..., 1] + closest * step[..., 1])
     below = np.minimum(start[..., 2], start[..., 2] + step[..., 2]) - height
-    grown = grown if grow is None else grown[segment, None]
-    near = ((segment[:, None] <= last[batch])
-            & (np.hypot(np.maximum(across - grown, 0.0), np.maximum(below, 0.0))
-               <= ball_radius + within))                                     # (K, N)
-    return batch, segment, start, step, near
+    return (np.hypot(np.maximum(across - grown, 0.0), np.maximum(below, 0.0))
+            <= ball_radius + within)
 
 
 def _segment_gaps(times, segment, start, step, centre, radius, height, ball_radius, grow):
@@ -148,8 +156,9 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
     ``within`` may read inf.
     """
     times, points, last, shape = _batched(times, points, last)
-    batch, segment, start, step, near = _near_segments(times, points, last, centre, radius,
-                                                       height, ball_radius, grow, within)
+    batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
+                                                               radius, ball_radius, grow, within)
+    near = used & _may_come_within(start, step, centre, grown, height, ball_radius, within)
     gap = np.full(last.shape + (times.size - 1,), np.inf)                     # (B, N, S)
     pair = np.full(near.shape, np.inf)
     pair[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[near],
@@ -163,31 +172,35 @@ def touches(times, points, last, centre, radius, height, ball_radius, grow=None)
     """
     Return whether the ball touches a cylinder (...): ``clearance(...) < 0``, found sooner.
 
-    The ends of each segment that may touch are tested first (points of the path); only the
-    paths that touch at none of them are searched along their segments (:func:`clearance`).
+    The ends of the segments near it are tested first (points of the path: they touch where
+    their distance is below the ball's radius); only the paths that touch at none of them are
+    searched along their segments, as :func:`clearance` does.
     """
     times, points, last, shape = _batched(times, points, last)
-    batch, segment, start, step, near = _near_segments(times, points, last, centre, radius,
-                                                       height, ball_radius, grow, 0.0)
+    batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
+                                                               radius, ball_radius, grow, 0.0)
     touched = np.zeros(last.shape, dtype=bool)
-    if not near.any():
+    if not used.any():
         return touched.reshape(shape)
     rows, first = np.unique(batch, return_index=True)
 
     def mark(hit):                                        # (K, N) -> touched (B, N)
         touched[rows] |= np.logical_or.reduceat(hit, first, axis=0)
 
-    for share, t in ((0.0, times[segment]), (1.0, times[segment + 1])):
-        grown = radius if grow is None else radius + grow(t)[:, None]
-        mark(near & (cylinder_distance(start + share * step, centre, grown, height)
-                     < ball_radius))
-    left = near & ~touched[batch]
+    mark(used & (cylinder_distance(start + step, centre, grown, height) < ball_radius))
+    left = used & ~touched[batch]
     if left.any():
-        hit = np.zeros(near.shape, dtype=bool)
-        hit[left] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[left],
-                                  start[left], step[left], centre, radius, height, ball_radius,
-                                  grow) < 0
-        mark(hit)
+        near = np.zeros(used.shape, dtype=bool)
+        near[left] = _may_come_within(start[left], step[left], centre,
+                                      grown if grow is None
+                                      else np.broadcast_to(grown, used.shape)[left],
+                                      height, ball_radius, 0.0)
+        if near.any():
+            hit = np.zeros(used.shape, dtype=bool)
+            hit[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], used.shape)[near],
+                                      start[near], step[near], centre, radius, height,
+                                      ball_radius, grow) < 0
+            mark(hit)
     return touched.reshape(shape)
 
 
