@@ -397,8 +397,9 @@ class ShotChooser:
         r = self.robot.ball.radius
         margin = np.where(crossed, np.minimum(self.goal.inner_width / 2 - r - np.abs(s),
                                               self.goal.inner_height - r - z), -np.inf)
-        margin = np.minimum(np.nan_to_num(margin, nan=-np.inf),
-                            self._opponent_margins(grid.times, points, opponents, last))
+        margin = np.nan_to_num(margin, nan=-np.inf)
+        margin = np.minimum(margin, self._opponent_margins(grid.times, points, opponents, last,
+                                                           margin))
         t = np.array([r[4] for r in found])
         score = margin / np.maximum(t, 1e-3)
         order = np.argsort(-score, kind='stable')
@@ -422,11 +423,14 @@ class ShotChooser:
                                  grid_cell=(int(d[c]), int(lv[c]), float(f[c, 0, 0]))))
         return sorted(out, key=lambda c: -c.score)
 
-    def _opponent_margins(self, times, points, opponents, last):
-        """Return the smallest gap [m] of paths (C, M, 3) to the keeper's reach and obstacles."""
+    def _opponent_margins(self, times, points, opponents, last, within):
+        """
+        Return the smallest gap [m] of paths (C, M, 3) to the keeper's reach and obstacles.
+
+        Gaps above ``within`` (C,) [m] may read inf (the screen's margins are below them).
+        """
         r = self.robot.ball.radius
-        within = max(self.goal.inner_width / 2, self.goal.inner_height)   # above any mouth margin
-        points, last = points[:, None], last[:, None]                     # each path its own box
+        points, last, within = points[:, None], last[:, None], within[:, None]   # own boxes
         margin = np.full(last.shape, np.inf)
         if opponents.keeper is not None:
             margin = np.minimum(margin, keeper_clearance(times, points, last, opponents.keeper,

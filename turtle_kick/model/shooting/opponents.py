@@ -73,10 +73,11 @@ def _segment_shares(start, step, centre, radius):
     (the roots of |p_h(share) - c|^2 = rho^2); past the rim it is the hypotenuse of both, whose
     least value these points bound to within millimetres (the test against fine sampling).
     """
-    rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
-    a = np.sum(step[..., 0:2] ** 2, axis=-1)
-    b = np.sum(rel * step[..., 0:2], axis=-1)
-    c = np.sum(rel ** 2, axis=-1) - np.asarray(radius) ** 2
+    rx, ry = start[..., 0] - centre[0], start[..., 1] - centre[1]
+    sx, sy = step[..., 0], step[..., 1]
+    a = sx * sx + sy * sy
+    b = rx * sx + ry * sy
+    c = rx * rx + ry * ry - np.asarray(radius) ** 2
     safe = np.where(a > 0, a, 1.0)
     root = np.sqrt(np.maximum(b * b - a * c, 0.0))
     shares = [np.zeros_like(a), np.ones_like(a), -b / safe, (-b - root) / safe, (-b + root) / safe]
@@ -87,7 +88,7 @@ def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, with
     """
     Return the segments of the samples where a batch of paths may come within ``within``.
 
-    ``points`` (B, N, M, 3), ``last`` (B, N). Returns (batch, segment) (K,) where the bounding
+    ``points`` (B, N, M, 3), ``last`` and ``within`` (B, N). Returns (batch, segment) (K,) where the bounding
     box of the N paths (axis -3) comes that close to the cylinder (horizontally, grown to its
     radius at the segment's end), the starts and steps (K, N, 3) there, the radius at the end
     (() or (K, 1)) and ``used`` (K, N): segment <= last.
@@ -95,10 +96,12 @@ def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, with
     m = int(min(max(last.max(initial=-1) + 2, 1), times.size))      # the samples in use
     times, points = times[:m], points[:, :, :m]
     grown = radius if grow is None else radius + grow(times[1:])            # () or (S,)
-    low, high = points.min(axis=1)[..., 0:2], points.max(axis=1)[..., 0:2]   # (B, M, 2)
-    low, high = np.minimum(low[:, :-1], low[:, 1:]), np.maximum(high[:, :-1], high[:, 1:])
-    outside = np.maximum(np.maximum(low - centre[0:2], np.asarray(centre[0:2]) - high), 0.0)
-    box = ((np.hypot(outside[..., 0], outside[..., 1]) <= grown + ball_radius + within)
+    centre = np.asarray(centre, dtype=float)[0:2, None, None]
+    low = np.moveaxis(points.min(axis=1), -1, 0)[0:2]                       # (2, B, M)
+    high = np.moveaxis(points.max(axis=1), -1, 0)[0:2]
+    low, high = np.minimum(low[..., :-1], low[..., 1:]), np.maximum(high[..., :-1], high[..., 1:])
+    outside = np.maximum(np.maximum(low - centre, centre - high), 0.0)      # (2, B, S)
+    box = ((np.hypot(outside[0], outside[1]) <= grown + ball_radius + within.max(axis=1)[:, None])
            & (np.arange(m - 1) <= last.max(axis=1)[:, None]))                # (B, S)
     batch, segment = np.nonzero(box)                                         # (K,)
     start = points[batch, :, segment]                                        # (K, N, 3)
@@ -114,11 +117,11 @@ def _may_come_within(start, step, centre, grown, height, ball_radius, within):
     A lower bound of the gap: the chord's least horizontal distance less the cylinder's radius
     ``grown`` at its end, and its lower end's height above the top.
     """
-    rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
-    length = np.sum(step[..., 0:2] ** 2, axis=-1)
-    closest = np.clip(-np.sum(rel * step[..., 0:2], axis=-1) / np.where(length > 0, length, 1.0),
-                      0.0, 1.0)                                              # nearest the axis
-    across = np.hypot(rel[..., 0] + closest * step[..., 0], rel[..., 1] + closest * step[..., 1])
+    rx, ry = start[..., 0] - centre[0], start[..., 1] - centre[1]
+    sx, sy = step[..., 0], step[..., 1]
+    length = sx * sx + sy * sy
+    closest = np.clip(-(rx * sx + ry * sy) / np.where(length > 0, length, 1.0), 0.0, 1.0)
+    across = np.hypot(rx + closest * sx, ry + closest * sy)                 # nearest the axis
     below = np.minimum(start[..., 2], start[..., 2] + step[..., 2]) - height
     return (np.hypot(np.maximum(across - grown, 0.0), np.maximum(below, 0.0))
             <= ball_radius + within)
@@ -134,13 +137,15 @@ def _segment_gaps(times, segment, start, step, centre, radius, height, ball_radi
                    axis=0) - ball_radius)
 
 
-def _batched(times, points, last):
-    """Return times, points (B, N, M, 3), last (B, N) and the shape (...) of the answer."""
+def _batched(times, points, last, within=0.0):
+    """Return times, points (B, N, M, 3), last and within (B, N) and the answer's shape (...)."""
     times, points = np.asarray(times, dtype=float), np.asarray(points, dtype=float)
     shape = np.shape(last)
     points = points.reshape((-1,) + points.shape[-3:] if points.ndim > 2
                             else (1, 1) + points.shape)
-    return times, points, np.asarray(last).reshape(points.shape[:2]), shape
+    return (times, points, np.asarray(last).reshape(points.shape[:2]),
+            np.broadcast_to(np.asarray(within, dtype=float), shape).reshape(points.shape[:2]),
+            shape)
 
 
 def clearance(times, points, last, centre, radius, height, ball_radius, grow=None, within=0.0):
@@ -151,14 +156,15 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
     is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
     or None. Negative where the ball touches it. Only the segments that may come within
-    ``within`` [m] of it are measured (first by the bounding box of the paths along axis -3,
+    ``within`` [m] (a number or one per path, (...)) of it are measured (first by the bounding box of the paths along axis -3,
     then path by path): a path none of whose segments does gets inf, so a gap above
     ``within`` may read inf.
     """
-    times, points, last, shape = _batched(times, points, last)
+    times, points, last, within, shape = _batched(times, points, last, within)
     batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
                                                                radius, ball_radius, grow, within)
-    near = used & _may_come_within(start, step, centre, grown, height, ball_radius, within)
+    near = used & _may_come_within(start, step, centre, grown, height, ball_radius,
+                                   within[batch])
     gap = np.full(last.shape + (times.size - 1,), np.inf)                     # (B, N, S)
     pair = np.full(near.shape, np.inf)
     pair[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[near],
@@ -176,9 +182,9 @@ def touches(times, points, last, centre, radius, height, ball_radius, grow=None)
     their distance is below the ball's radius); only the paths that touch at none of them are
     searched along their segments, as :func:`clearance` does.
     """
-    times, points, last, shape = _batched(times, points, last)
+    times, points, last, within, shape = _batched(times, points, last)
     batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
-                                                               radius, ball_radius, grow, 0.0)
+                                                               radius, ball_radius, grow, within)
     touched = np.zeros(last.shape, dtype=bool)
     if not used.any():
         return touched.reshape(shape)
