@@ -10,6 +10,7 @@ def test_shoot_json_carries_the_choice_its_inputs_and_the_alternatives(run_cli):
     data = json.loads(out.stdout)
     assert data['status'] == 'ok' and data['shoot'] is True
     assert data['branch'] == 'lob' and data['bounces'] in range(4) and data['chance'] > 0.9
+    assert 'above the bar' in data['branches']['lob'] and 'below' in data['branches']['flat']
     assert len(data['target']) == 3 and data['target'][0] == pytest.approx(6.0)
     assert len(data['ball_state']) == 9
     assert set(data['inputs']) == {'duty_cycle', 'lever_angle', 'aim_yaw', 'ball_offset',

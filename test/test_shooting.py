@@ -90,6 +90,32 @@ def test_the_linearised_chance_against_brute_force_sampling(setup):
         assert np.allclose(sa.std(0), sb.std(0), rtol=0.25, atol=0.005)
 
 
+@pytest.mark.parametrize('pose, opponents, tripled', [
+    (GoalPose(5.0, 0.0, math.pi), Opponents(keeper=(4.9, 0.0)), False),
+    (GoalPose(5.5, 0.0, math.pi), Opponents(keeper=(5.4, 0.0)), True),
+    (GoalPose(6.0, 1.0, math.pi), Opponents(keeper=(5.5, 0.8), obstacles=((3.0, 0.5),)), True),
+])
+def test_the_grid_s_first_order_chance_equals_the_flown_one(setup, pose, opponents, tripled):
+    """
+    'linear' (derivatives from the grid's paths, none flown) vs 'flown' (the candidate's path
+    and two finite-difference paths flown per decision, the method before it), same draws.
+
+    With common draws the difference is the methods' alone: within 0.03 for each candidate
+    (one Monte-Carlo standard error of 256 draws at p = 0.5; measured at most 0.012 here and
+    0.027 over 264 candidates of the benchmark's scenarios) and 0.01 on average.
+    """
+    spread = KickSpread(0.015, 6.0, np.eye(3) * 0.15 ** 2, 'test') if tripled else setup[-1]
+    fast = chooser(setup, spread)
+    found = fast.candidates(pose, OFFSET, VOLTAGE, opponents)
+    first = fast.evaluate(found, pose, OFFSET, VOLTAGE, opponents, spread)
+    flown = chooser(setup, spread, method='flown').evaluate(found, pose, OFFSET, VOLTAGE,
+                                                           opponents, spread)
+    chances = np.array([(a.chance, b.chance) for a, b in zip(first, flown)])
+    assert np.any((chances > 0.1) & (chances < 0.9)), chances
+    difference = np.abs(chances[:, 0] - chances[:, 1])
+    assert difference.max() <= 0.03 and difference.mean() <= 0.01, chances
+
+
 def test_below_the_minimum_chance_it_does_not_shoot_and_says_the_best(setup):
     decision = chooser(setup, min_chance=0.999).choose(
         GoalPose(5.5, 0.0, math.pi), OFFSET, VOLTAGE, Opponents(keeper=(5.4, 0.0)))

@@ -69,6 +69,12 @@ from turtle_kick.model.shooting.paths import sample_paths, sample_times
 SHOOT, REJECTED, INVALID_INPUT, STALE_OPPONENTS, NO_SHOT = (
     'ok', 'rejected', 'invalid_input', 'stale_opponents', 'no_shot')
 FLAT, LOB = 'flat', 'lob'
+#: What a shot's branch means (the command line's JSON carries it): told by the path, not by
+#: the inverse's two launch angles (module docstring, step 1).
+BRANCHES = {FLAT: 'the highest point of the ball centre on the arc that crosses the goal line, '
+                  'before the line, is below the bar less a ball radius',
+            LOB: 'the highest point of the ball centre on the arc that crosses the goal line, '
+                 'before the line, is above the bar less a ball radius: it drops in'}
 METHODS = ('linear', 'flown', 'sampled')
 #: Finite-difference steps of the path's derivatives in (duty cycle, lever angle [rad]) and of
 #: the launch velocity in the capacitor voltage [V].

@@ -4,8 +4,10 @@ from __future__ import annotations
 import math
 
 from turtle_kick.app.shooting import (
+    BRANCHES,
     INVALID_INPUT,
     KickSpread,
+    LOB,
     METHODS,
     Opponents,
     ShootSettings,
@@ -49,8 +51,9 @@ def add_shot_flags(parser) -> None:
     parser.add_argument('--samples', type=int, default=ShootSettings.samples, metavar='N',
                         help=f'Monte-Carlo draws per candidate (default {ShootSettings.samples})')
     parser.add_argument('--method', choices=METHODS, default=ShootSettings.method,
-                        help="'linear' (paths to first order in the spread) or 'sampled' "
-                             '(every draw flown)')
+                        help="'linear' (paths to first order in the spread, from the grid's "
+                             "paths), 'flown' (the same around three paths flown per "
+                             "candidate) or 'sampled' (every draw flown)")
     parser.add_argument('--map', default=None, metavar='FILE', help='static map file')
     parser.add_argument('--field-config', default='field.yaml', metavar='FILE',
                         help='goal parameter file (default: field.yaml)')
@@ -121,6 +124,7 @@ def run(args) -> None:
     result = {'status': decision.status, 'reason': decision.reason, 'shoot': decision.shoot,
               'chance': decision.best_chance, 'spread': decision.spread_source,
               'method': chooser.settings.method, 'samples': chooser.settings.samples,
+              'branches': BRANCHES,
               'goal': {'x': pose.x, 'y': pose.y, 'yaw': pose.yaw},
               'keeper': list(opponents.keeper) if opponents.keeper else None,
               'obstacles': [list(o) for o in opponents.obstacles],
@@ -135,7 +139,8 @@ def run(args) -> None:
     lines = []
     if chosen is not None:
         lines += [f'shoot at {fmt(chosen.target, 3)} after {chosen.bounces} bounce(s), '
-                  f'{chosen.branch}: chance {chosen.chance:.2f} +- {chosen.chance_error:.2f}, '
+                  f'{chosen.branch} (apex {"above" if chosen.branch == LOB else "below"} '
+                  f'the bar): chance {chosen.chance:.2f} +- {chosen.chance_error:.2f}, '
                   f'arrives after {chosen.time_of_arrival:.2f} s',
                   f'inputs: duty cycle {chosen.duty_cycle:.4f}, lever angle '
                   f'{chosen.lever_angle:.4f} rad, aim yaw {chosen.aim_yaw:.4f} rad',
