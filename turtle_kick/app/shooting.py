@@ -380,17 +380,19 @@ class ShotChooser:
         both = (valid[:, :-1] & valid[:, 1:] & (arc[:, :-1] == arc[:, 1:])
                 & (arc[:, :-1] <= self.settings.max_bounces))
         crossing = both & (np.sign(h[:, :-1]) != np.sign(h[:, 1:]))
-        out = []
-        for d, lv in zip(*np.nonzero(crossing)):
-            f = h[d, lv] / (h[d, lv] - h[d, lv + 1])
-            lever = (1 - f) * grid.inputs[d, lv, 1] + f * grid.inputs[d, lv + 1, 1]
-            yaw = math.atan2(target[1], target[0]) - ((1 - f) * bearing[d, lv]
-                                                      + f * bearing[d, lv + 1])
-            top = (1 - f) * apex[d, lv] + f * apex[d, lv + 1]
-            branch = LOB if top > self.goal.inner_height - self.robot.ball.radius else FLAT
-            out.append((grid.inputs[d, lv, 0], lever, int(arc[d, lv]), branch,
-                        (1 - f) * t[d, lv] + f * t[d, lv + 1], yaw, (d, lv), f))
-        return out
+        d, lv = np.nonzero(crossing)
+        f = h[d, lv] / (h[d, lv] - h[d, lv + 1])
+
+        def across(a):                                    # (R,): between (d, l) and (d, l + 1)
+            return (1 - f) * a[d, lv] + f * a[d, lv + 1]
+
+        lever = across(grid.inputs[..., 1])
+        yaw = math.atan2(target[1], target[0]) - across(bearing)
+        lob = across(apex) > self.goal.inner_height - self.robot.ball.radius
+        return [(duty, lever_r, int(k), LOB if high else FLAT, time, yaw_r, (int(dr), int(lr)),
+                 share)
+                for duty, lever_r, k, high, time, yaw_r, dr, lr, share in zip(
+                    grid.inputs[d, lv, 0], lever, arc[d, lv], lob, across(t), yaw, d, lv, f)]
 
     def _screen(self, found, grid, pose, opponents):
         """Score each root's interpolated path; keep the best per (k, branch) and overall."""
