@@ -356,12 +356,12 @@ class ShotChooser:
             if at is None:
                 continue
             index, share, valid = at
-            z = _lerp(points[..., 2], index, share)
-            arc = np.take_along_axis(arcs, index[..., None], -1)[..., 0]
+            ahead = _sample(points, np.minimum(index + 1, times.size - 1))
+            here = _sample(points, index)
+            here = here + share[..., None] * (ahead - here)                 # (D, L, 3)
+            z, arc, apex = here[..., 2], _sample(arcs, index), _sample(grid.highs, index)
             t = times[index] + share * (times[1] - times[0])
-            bearing = np.arctan2(_lerp(points[..., 1], index, share),
-                                 _lerp(points[..., 0], index, share))
-            apex = np.take_along_axis(grid.highs, index[..., None], -1)[..., 0]
+            bearing = np.arctan2(here[..., 1], here[..., 0])
             for i in range(targets.shape[0]):
                 found += self._roots(grid, targets[i, j], z, arc, t, bearing, apex, valid)
         if not found:
@@ -504,7 +504,7 @@ class ShotChooser:
         out = []
         for c, (candidate, code) in enumerate(zip(candidates, codes)):
             p = float(np.mean(code == goal_model.GOAL))
-            counts = {name: int(np.sum(code == k)) for k, name in enumerate(OUTCOMES)}
+            counts = dict(zip(OUTCOMES, np.bincount(code, minlength=len(OUTCOMES)).tolist()))
             out.append(replace(candidate, chance=p,
                                chance_error=math.sqrt(max(p * (1 - p), 0.25 / s.samples)
                                                       / s.samples),
@@ -639,17 +639,14 @@ def _at_range(ranges, reach):
         return None
     after = np.argmax(beyond, axis=-1)
     index = np.maximum(after - 1, 0)
-    r0 = np.take_along_axis(ranges, index[..., None], -1)[..., 0]
-    r1 = np.take_along_axis(ranges, after[..., None], -1)[..., 0]
+    r0, r1 = _sample(ranges, index), _sample(ranges, after)
     share = np.where(valid, (reach - r0) / np.where(r1 > r0, r1 - r0, 1.0), 0.0)
     return index, share, valid
 
 
-def _lerp(values, index, share):
-    a = np.take_along_axis(values, index[..., None], -1)[..., 0]
-    b = np.take_along_axis(values, np.minimum(index + 1, values.shape[-1] - 1)[..., None],
-                           -1)[..., 0]
-    return a + share * (b - a)
+def _sample(values, index):
+    """Return values (D, L, M, ...) at the sample index (D, L) of each grid path."""
+    return values[np.arange(index.shape[0])[:, None], np.arange(index.shape[1]), index]
 
 
 def _quadratic(x):
