@@ -97,8 +97,10 @@ def test_the_linearised_chance_against_brute_force_sampling(setup):
 ])
 def test_the_grid_s_first_order_chance_equals_the_flown_one(setup, pose, opponents, tripled):
     """
-    'linear' (derivatives from the grid's paths, none flown) vs 'flown' (the candidate's path
-    and two finite-difference paths flown per decision, the method before it), same draws.
+    The grid's 'linear' vs 'flown' (the method before it), with the same draws.
+
+    'linear' takes the derivatives from the grid's paths (none flown); 'flown' flies the
+    candidate's path and two finite-difference paths per decision.
 
     With common draws the difference is the methods' alone: within 0.03 for each candidate
     (one Monte-Carlo standard error of 256 draws at p = 0.5; measured at most 0.012 here and
@@ -108,8 +110,8 @@ def test_the_grid_s_first_order_chance_equals_the_flown_one(setup, pose, opponen
     fast = chooser(setup, spread)
     found = fast.candidates(pose, OFFSET, VOLTAGE, opponents)
     first = fast.evaluate(found, pose, OFFSET, VOLTAGE, opponents, spread)
-    flown = chooser(setup, spread, method='flown').evaluate(found, pose, OFFSET, VOLTAGE,
-                                                           opponents, spread)
+    flown = chooser(setup, spread, method='flown').evaluate(
+        found, pose, OFFSET, VOLTAGE, opponents, spread)
     chances = np.array([(a.chance, b.chance) for a, b in zip(first, flown)])
     assert np.any((chances > 0.1) & (chances < 0.9)), chances
     difference = np.abs(chances[:, 0] - chances[:, 1])

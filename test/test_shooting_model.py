@@ -130,7 +130,7 @@ def test_cylinder_clearance_against_fine_sampling():
 
 @pytest.mark.parametrize('grow', [None, lambda t: reach_distance(t, KEEPER)])
 def test_touches_is_a_negative_clearance(grow):
-    """touches (the chance's test, ends first) == clearance < 0, batched as the chooser does."""
+    """The chance's test (touches, ends first) == clearance < 0, batched as the chooser does."""
     rng = np.random.default_rng(8)
     q0 = random_kicks(rng, 240)
     times = sample_times(1.2, STEP)

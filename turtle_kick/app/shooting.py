@@ -29,9 +29,13 @@ plans with (ball offset, capacitor voltage):
    and the launch velocity is carried through the ball model (air, bounces) to the goal plane.
    ``linear`` (default): the spread is moved to the inputs (duty, lever, yaw) that give the same
    launch velocity to first order, the candidate's path and its derivatives in duty and lever
-   (two more paths, finite differences; the yaw's is a rotation) give each sample's path to first
-   order, and ``samples`` draws of it are tested. ``sampled``: each draw's own initial state is
-   flown (brute force; the test of the linearisation). A shot scores if the ball centre crosses
+   give each draw's path to first order, and ``samples`` draws of it are tested. The path and
+   its derivatives come from the grid's paths (:meth:`ShotChooser._grid_slopes`: quadratic
+   through the three nearest, linear between two where a bounce intervenes; the yaw's is a
+   rotation), so no path is flown per decision. ``flown``: the same around the candidate's
+   own flown path and two more (finite differences), the slower method it replaced (the test
+   of the fast one). ``sampled``: each draw's own initial state is flown (brute force; the
+   test of the linearisation). A shot scores if the ball centre crosses
    the plane inside the mouth, clear of the posts and bar by a ball radius, clear of every
    obstacle cylinder and of the keeper's reach volume on the way
    (:mod:`turtle_kick.model.shooting`). Common random numbers: every candidate sees the same
@@ -217,8 +221,10 @@ class Opponents:
 @dataclass
 class _Grid:
     """
-    The grid's paths: inputs (D, L, 2), sampled points (D, L, M, 3) and, per sample (D, L, M),
-    the arc it is on, its range from the robot centre and the highest point of its arc so far.
+    The grid's paths: inputs (D, L, 2), sampled points (D, L, M, 3) and per-sample data.
+
+    Per sample (D, L, M): the arc it is on, its range from the robot centre and the highest
+    point of its arc so far.
     """
 
     inputs: np.ndarray
@@ -518,10 +524,12 @@ class ShotChooser:
         """
         Return the times (M,), paths (C, M, 3) and derivatives (C, 3, M, 3) from the grid paths.
 
-        Each candidate's path is its two grid paths' interpolation (as screened: it crosses the
-        line at the candidate's target); its derivative in the lever angle is their difference
-        quotient, in the duty cycle the central one between the neighbouring rows of duty
-        cycles at the same share, in the yaw the turn z x p. No path is flown.
+        Each candidate's path is the quadratic through the three grid paths nearest it in the
+        lever angle (on its row of duty cycles), its derivatives those of the quadratics in the
+        lever and over three rows in the duty cycle; where one of those paths is on another arc
+        when the candidate arrives (a bounce between them), linear between its two grid paths
+        (as screened) and the central difference over the duty rows. The yaw's is the turn
+        z x p. No path is flown.
         """
         grid = self.grid(offset, voltage)
         if any(c.grid_cell is None for c in candidates):

@@ -88,10 +88,10 @@ def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, with
     """
     Return the segments of the samples where a batch of paths may come within ``within``.
 
-    ``points`` (B, N, M, 3), ``last`` and ``within`` (B, N). Returns (batch, segment) (K,) where the bounding
-    box of the N paths (axis -3) comes that close to the cylinder (horizontally, grown to its
-    radius at the segment's end), the starts and steps (K, N, 3) there, the radius at the end
-    (() or (K, 1)) and ``used`` (K, N): segment <= last.
+    ``points`` (B, N, M, 3), ``last`` and ``within`` (B, N). Returns (batch, segment) (K,)
+    where the bounding box of the N paths (axis -3) comes that close to the cylinder
+    (horizontally, grown to its radius at the segment's end), the starts and steps (K, N, 3)
+    there, the radius at the end (() or (K, 1)) and ``used`` (K, N): segment <= last.
     """
     m = int(min(max(last.max(initial=-1) + 2, 1), times.size))      # the samples in use
     times, points = times[:m], points[:, :, :m]
@@ -156,9 +156,9 @@ def clearance(times, points, last, centre, radius, height, ball_radius, grow=Non
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
     is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
     or None. Negative where the ball touches it. Only the segments that may come within
-    ``within`` [m] (a number or one per path, (...)) of it are measured (first by the bounding box of the paths along axis -3,
-    then path by path): a path none of whose segments does gets inf, so a gap above
-    ``within`` may read inf.
+    ``within`` [m] (a number or one per path, (...)) of it are measured (first by the bounding
+    box of the paths along axis -3, then path by path): a path none of whose segments does gets
+    inf, so a gap above ``within`` may read inf.
     """
     times, points, last, within, shape = _batched(times, points, last, within)
     batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
@@ -218,7 +218,7 @@ def _keeper_cylinder(keeper: Keeper):
 
 def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float,
                      within=0.0):
-    """Return the smallest gap (...) between the ball and the keeper's reach (:func:`clearance`)."""
+    """Return the smallest gap (...) between the ball and the keeper's reach (clearance)."""
     radius, height, grow = _keeper_cylinder(keeper)
     return clearance(times, points, last, position, radius, height, ball_radius, grow, within)
 
