@@ -73,52 +73,157 @@ def _segment_shares(start, step, centre, radius):
     (the roots of |p_h(share) - c|^2 = rho^2); past the rim it is the hypotenuse of both, whose
     least value these points bound to within millimetres (the test against fine sampling).
     """
-    rel = start[..., 0:2] - np.asarray(centre, dtype=float)[0:2]
-    a = np.sum(step[..., 0:2] ** 2, axis=-1)
-    b = np.sum(rel * step[..., 0:2], axis=-1)
-    c = np.sum(rel ** 2, axis=-1) - np.asarray(radius) ** 2
+    rx, ry = start[..., 0] - centre[0], start[..., 1] - centre[1]
+    sx, sy = step[..., 0], step[..., 1]
+    a = sx * sx + sy * sy
+    b = rx * sx + ry * sy
+    c = rx * rx + ry * ry - np.asarray(radius) ** 2
     safe = np.where(a > 0, a, 1.0)
     root = np.sqrt(np.maximum(b * b - a * c, 0.0))
     shares = [np.zeros_like(a), np.ones_like(a), -b / safe, (-b - root) / safe, (-b + root) / safe]
     return np.clip(np.stack(shares), 0.0, 1.0)
 
 
-def clearance(times, points, last, centre, radius, height, ball_radius, grow=None):
+def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, within):
+    """
+    Return the segments of the samples where a batch of paths may come within ``within``.
+
+    ``points`` (B, N, M, 3), ``last`` and ``within`` (B, N). Returns (batch, segment) (K,)
+    where the bounding box of the N paths (axis -3) comes that close to the cylinder
+    (horizontally, grown to its radius at the segment's end), the starts and steps (K, N, 3)
+    there, the radius at the end (() or (K, 1)) and ``used`` (K, N): segment <= last.
+    """
+    m = int(min(max(last.max(initial=-1) + 2, 1), times.size))      # the samples in use
+    times, points = times[:m], points[:, :, :m]
+    grown = radius if grow is None else radius + grow(times[1:])            # () or (S,)
+    centre = np.asarray(centre, dtype=float)[0:2, None, None]
+    low = np.moveaxis(points.min(axis=1), -1, 0)[0:2]                       # (2, B, M)
+    high = np.moveaxis(points.max(axis=1), -1, 0)[0:2]
+    low, high = np.minimum(low[..., :-1], low[..., 1:]), np.maximum(high[..., :-1], high[..., 1:])
+    outside = np.maximum(np.maximum(low - centre, centre - high), 0.0)      # (2, B, S)
+    box = ((np.hypot(outside[0], outside[1]) <= grown + ball_radius + within.max(axis=1)[:, None])
+           & (np.arange(m - 1) <= last.max(axis=1)[:, None]))                # (B, S)
+    batch, segment = np.nonzero(box)                                         # (K,)
+    start = points[batch, :, segment]                                        # (K, N, 3)
+    step = points[batch, :, segment + 1] - start
+    grown = grown if grow is None else grown[segment, None]
+    return batch, segment, start, step, grown, segment[:, None] <= last[batch]
+
+
+def _may_come_within(start, step, centre, grown, height, ball_radius, within):
+    """
+    Return whether segments (...) may come within ``within`` of the cylinder.
+
+    A lower bound of the gap: the chord's least horizontal distance less the cylinder's radius
+    ``grown`` at its end, and its lower end's height above the top.
+    """
+    rx, ry = start[..., 0] - centre[0], start[..., 1] - centre[1]
+    sx, sy = step[..., 0], step[..., 1]
+    length = sx * sx + sy * sy
+    closest = np.clip(-(rx * sx + ry * sy) / np.where(length > 0, length, 1.0), 0.0, 1.0)
+    across = np.hypot(rx + closest * sx, ry + closest * sy)                 # nearest the axis
+    below = np.minimum(start[..., 2], start[..., 2] + step[..., 2]) - height
+    return (np.hypot(np.maximum(across - grown, 0.0), np.maximum(below, 0.0))
+            <= ball_radius + within)
+
+
+def _segment_gaps(times, segment, start, step, centre, radius, height, ball_radius, grow):
+    """Return the least gaps (P,) of segments (P,) from ``start`` (P, 3) by ``step`` (P, 3)."""
+    t0, dt = times[segment], np.diff(times)[segment]
+    start_radius = radius if grow is None else radius + grow(t0)
+    shares = _segment_shares(start, step, centre, start_radius)              # (5, P)
+    widened = radius if grow is None else radius + grow(t0 + shares * dt)
+    return (np.min(cylinder_distance(start + shares[..., None] * step, centre, widened, height),
+                   axis=0) - ball_radius)
+
+
+def _batched(times, points, last, within=0.0):
+    """Return times, points (B, N, M, 3), last and within (B, N) and the answer's shape (...)."""
+    times, points = np.asarray(times, dtype=float), np.asarray(points, dtype=float)
+    shape = np.shape(last)
+    points = points.reshape((-1,) + points.shape[-3:] if points.ndim > 2
+                            else (1, 1) + points.shape)
+    return (times, points, np.asarray(last).reshape(points.shape[:2]),
+            np.broadcast_to(np.asarray(within, dtype=float), shape).reshape(points.shape[:2]),
+            shape)
+
+
+def clearance(times, points, last, centre, radius, height, ball_radius, grow=None, within=0.0):
     """
     Return the smallest gap (...) between the ball and a cylinder, up to sample ``last`` + 1.
 
     ``times`` (M,), ``points`` (..., M, 3), ``last`` (...) the index of the last segment to test
     (-1: none, the gap is inf). ``grow``: a function of time giving how much wider the cylinder
     is then (the keeper's reach; its footprint's crossings are taken at each segment's start),
-    or None. Negative where the ball touches it; inf where no segment of any path comes within
-    reach (only those that do are tested).
+    or None. Negative where the ball touches it. Only the segments that may come within
+    ``within`` [m] (a number or one per path, (...)) of it are measured (first by the bounding
+    box of the paths along axis -3, then path by path): a path none of whose segments does gets
+    inf, so a gap above ``within`` may read inf.
     """
-    times = np.asarray(times, dtype=float)
-    points = np.asarray(points, dtype=float)
-    last = np.asarray(last)
-    across = np.hypot(points[..., 0] - centre[0], points[..., 1] - centre[1])
-    step = np.diff(points, axis=-2)
-    length = np.hypot(step[..., 0], step[..., 1])
-    end_radius = radius if grow is None else radius + grow(times[1:])
-    used = np.arange(times.size - 1) <= last[..., None]
-    near = used & (np.minimum(across[..., :-1], across[..., 1:]) - length
-                   <= end_radius + ball_radius)
-    keep = np.flatnonzero(near.reshape(-1, times.size - 1).any(axis=0))
-    if keep.size == 0:
-        return np.full(last.shape, np.inf)
-    start, step = points[..., keep, :], step[..., keep, :]
-    t0, dt = times[keep], np.diff(times)[keep]
-    start_radius = radius if grow is None else radius + grow(t0)
-    shares = _segment_shares(start, step, centre, start_radius)              # (5, ..., S)
-    seg_t = t0 + shares * dt
-    seg_p = start + shares[..., None] * step
-    widened = radius if grow is None else radius + grow(seg_t)
-    gap = np.min(cylinder_distance(seg_p, centre, widened, height), axis=0) - ball_radius
-    return np.min(np.where(used[..., keep], gap, np.inf), axis=-1)
+    times, points, last, within, shape = _batched(times, points, last, within)
+    batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
+                                                               radius, ball_radius, grow, within)
+    near = used & _may_come_within(start, step, centre, grown, height, ball_radius,
+                                   within[batch])
+    gap = np.full(last.shape + (times.size - 1,), np.inf)                     # (B, N, S)
+    pair = np.full(near.shape, np.inf)
+    pair[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], near.shape)[near],
+                               start[near], step[near], centre, radius, height, ball_radius,
+                               grow)
+    gap[batch, :, segment] = pair
+    return np.min(gap, axis=-1, initial=np.inf).reshape(shape)
 
 
-def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float):
-    """Return the smallest gap (...) between the ball and the keeper's reach volume."""
-    return clearance(times, points, last, position, keeper.body_radius + keeper.frame_extension,
-                     keeper.body_height + keeper.frame_extension, ball_radius,
-                     grow=lambda t: reach_distance(t, keeper))
+def touches(times, points, last, centre, radius, height, ball_radius, grow=None):
+    """
+    Return whether the ball touches a cylinder (...): ``clearance(...) < 0``, found sooner.
+
+    The ends of the segments near it are tested first (points of the path: they touch where
+    their distance is below the ball's radius); only the paths that touch at none of them are
+    searched along their segments, as :func:`clearance` does.
+    """
+    times, points, last, within, shape = _batched(times, points, last)
+    batch, segment, start, step, grown, used = _boxed_segments(times, points, last, centre,
+                                                               radius, ball_radius, grow, within)
+    touched = np.zeros(last.shape, dtype=bool)
+    if not used.any():
+        return touched.reshape(shape)
+    rows, first = np.unique(batch, return_index=True)
+
+    def mark(hit):                                        # (K, N) -> touched (B, N)
+        touched[rows] |= np.logical_or.reduceat(hit, first, axis=0)
+
+    mark(used & (cylinder_distance(start + step, centre, grown, height) < ball_radius))
+    left = used & ~touched[batch]
+    if left.any():
+        near = np.zeros(used.shape, dtype=bool)
+        near[left] = _may_come_within(start[left], step[left], centre,
+                                      grown if grow is None
+                                      else np.broadcast_to(grown, used.shape)[left],
+                                      height, ball_radius, 0.0)
+        if near.any():
+            hit = np.zeros(used.shape, dtype=bool)
+            hit[near] = _segment_gaps(times, np.broadcast_to(segment[:, None], used.shape)[near],
+                                      start[near], step[near], centre, radius, height,
+                                      ball_radius, grow) < 0
+            mark(hit)
+    return touched.reshape(shape)
+
+
+def _keeper_cylinder(keeper: Keeper):
+    """Return the keeper's reach volume as (radius, height, grow) of :func:`clearance`."""
+    return (keeper.body_radius + keeper.frame_extension,
+            keeper.body_height + keeper.frame_extension, lambda t: reach_distance(t, keeper))
+
+
+def keeper_clearance(times, points, last, position, keeper: Keeper, ball_radius: float,
+                     within=0.0):
+    """Return the smallest gap (...) between the ball and the keeper's reach (clearance)."""
+    radius, height, grow = _keeper_cylinder(keeper)
+    return clearance(times, points, last, position, radius, height, ball_radius, grow, within)
+
+
+def keeper_touches(times, points, last, position, keeper: Keeper, ball_radius: float):
+    """Return whether the ball touches the keeper's reach (...) (:func:`touches`)."""
+    radius, height, grow = _keeper_cylinder(keeper)
+    return touches(times, points, last, position, radius, height, ball_radius, grow)
