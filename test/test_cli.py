@@ -1,5 +1,7 @@
 """The ``turtle-kick`` command line: JSON contracts and one-line errors (doc/design.md)."""
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -105,3 +107,13 @@ def test_bench_quick_runs_and_reports_json(run_cli):
     names = [r['name'] for r in data['results']]
     assert any('predict' in n for n in names) and any('aim k=0' in n for n in names)
     assert all(r['value'] > 0 for r in data['results'])
+
+
+def test_a_reader_that_goes_away_gets_no_traceback():
+    """``turtle-kick ... | head -c 1``: the pipe closes before the output is written."""
+    arguments = ['predict', '--state', 0.25, 0, 0.12, 8, 0, 3, 0, 0, 0, '--times', 0.1, 0.2]
+    process = subprocess.Popen([sys.executable, '-m', 'turtle_kick', *map(str, arguments)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()
+    stderr = process.communicate(timeout=120)[1].decode()
+    assert process.returncode == 141 and 'Traceback' not in stderr and not stderr.strip(), stderr
