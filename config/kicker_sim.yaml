@@ -24,6 +24,16 @@
     coil_step_shot: 0               # the first shot (from 1) that sees coil_step; 0: none
     lever_drift: 0.0                # rad per shot added to lever_error
     lever_wander: 0.0               # rad: standard deviation per shot of a random walk
+    # The robot's motion (issue 21, doc/moving.md): with drive, odom, cmd_vel, the ball launched
+    # from the moving robot and the world (plate, impact, camera) in odom_frame_id.
+    drive: false                    # false: the robot stands, as in the paper
+    odom_frame_id: odom             # REP 105
+    odom_rate: 50.0                 # Hz, [1, 1000]: assumed, a wheel odometry's usual rate
+    twist_x: 0.0                    # m/s, [-5, 5]: forward, until a cmd_vel comes
+    twist_y: 0.0                    # m/s, [-5, 5]: leftward
+    twist_yaw: 0.0                  # rad/s, [-6, 6]
+    max_linear_acceleration: 3.0    # m/s^2, [0.01, 100]: assumed, an MSL robot's ~3 m/s^2
+    max_angular_acceleration: 6.0   # rad/s^2, [0.01, 200]: assumed, as the linear one
     # The camera: kick/ball_observations after each kick (turtle_kick/nodes/observation_publisher.py).
     observation_rate: 50.0          # Hz (0: no camera)
     observation_noise: 0.015        # m, RMS per coordinate (1.06 cm across the ray, 2.12 along)

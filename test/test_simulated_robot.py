@@ -1,12 +1,13 @@
-"""kicker_sim's simulated robot: lever lag, recharge, seeded spread, coil step, kick (no ROS)."""
+"""kicker_sim's simulated robot: lever lag, recharge, spread, coil step, kick, motion (no ROS)."""
 import math
 
 import numpy as np
 import pytest
-from turtle_kick.app.simulated_robot import RobotErrors, SimulatedRobot
+from turtle_kick.app.simulated_robot import RobotErrors, RobotMotion, SimulatedRobot
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.robot.motion import launch_state, predict_pose, world_velocity
 
 DUTY = 0.6
 
@@ -98,3 +99,43 @@ def test_the_kick_is_the_model_s_turned_by_the_aim_yaw_once(robot):
 def test_a_ball_offset_the_handler_cannot_hold_is_refused(robot):
     with pytest.raises(ValueError):
         SimulatedRobot(robot, RobotErrors(ball_offset_x=1.0), 0.0)
+
+
+# -- the robot's motion (issue 21) ----------------------------------------------------------------
+def test_a_constant_twist_moves_the_robot_as_the_planner_predicts_it():
+    """Consistency: the simulated robot's pose is the planner's predict_pose, exactly."""
+    twist = (2.0, -0.5, 1.5)
+    motion = RobotMotion(twist, 3.0, 6.0, 0.0)
+    for now in (0.013, 0.2, 0.75):                  # in any steps: the same arc
+        motion.advance(now)
+    assert np.allclose(motion.pose, predict_pose(np.zeros(3), twist, 0.75), atol=1e-12)
+    assert np.allclose(motion.pose_at(1.0), predict_pose(np.zeros(3), twist, 1.0), atol=1e-12)
+
+
+def test_the_twist_follows_its_command_within_the_acceleration_limits():
+    motion = RobotMotion((0.0, 0.0, 0.0), 3.0, 6.0, 0.0)
+    motion.command_twist((3.0, 4.0, -12.0), 0.0)
+    pose, twist = motion.state(0.5)                 # |dv| = 1.5 m/s, 3 rad/s after 0.5 s
+    assert twist == pytest.approx([0.9, 1.2, -3.0], abs=1e-9)
+    _, twist = motion.state(2.5)
+    assert twist == pytest.approx([3.0, 4.0, -12.0], abs=1e-12)
+
+
+def test_a_robot_braking_in_a_straight_line_stops_after_v_squared_over_2a():
+    """The closed form of a constant deceleration (the ramp's mean twist is exact for it)."""
+    motion = RobotMotion((2.0, 0.0, 0.0), 4.0, 6.0, 0.0)
+    motion.command_twist((0.0, 0.0, 0.0), 0.0)
+    pose, twist = motion.state(3.0)
+    assert twist.tolist() == [0.0, 0.0, 0.0]
+    assert pose == pytest.approx([2.0 ** 2 / (2 * 4.0), 0.0, 0.0], abs=1e-12)
+
+
+def test_the_ball_is_launched_from_the_moving_robot():
+    motion = RobotMotion((1.0, 0.0, 2.0), 3.0, 6.0, 0.0)
+    q = np.array([0.2, 0.0, 0.1, 8.0, 0.0, 2.0, 0.0, -30.0, 0.0])
+    pose, twist = motion.state(0.4)
+    launched = motion.launch(q, 0.4)
+    expected = launch_state(q, pose, world_velocity(pose, twist), 2.0)
+    assert launched.tolist() == expected.tolist()
+    assert motion.to_world([[1.0, 0.0, 0.5]], 0.4)[0] == pytest.approx(
+        [*(pose[:2] + [np.cos(pose[2]), np.sin(pose[2])]), 0.5])

@@ -15,6 +15,10 @@ which the node turns into messages and logs. Each tick while aiming first asks `
 to hand over the readings that have arrived but not been delivered yet (an executor that fell
 behind or missed them), so a decision sees every reading that came, each as old as it is: a
 reading is too old only when its sensor fell silent, not when the node did.
+
+With a ``moving`` planner (:class:`~turtle_kick.app.moving_shot.MovingPlanner`, issue 21) the
+plan and the refine at the fire go through it (the target in its frame and stamp, the robot's
+odometry); the pending shot is then its standing plan from the fire frame.
 """
 from __future__ import annotations
 
@@ -88,32 +92,34 @@ class ShotSequence:
     ``blocked()`` is asked right before a fire: a (code, reason) that forbids it, or None.
     ``refresh()`` hands the planner the readings that have arrived but not been delivered (True
     if any): at each tick while aiming, and before a stale reading rejects a target.
+    ``moving``: plan and refine from the moving robot (its ``planner`` is ``planner``).
     """
 
     def __init__(self, planner: Planner, settings: SequenceSettings = SequenceSettings(),
                  blocked: Callable[[], tuple[str, str] | None] = lambda: None,
-                 refresh: Callable[[], bool] = lambda: False):
+                 refresh: Callable[[], bool] = lambda: False, moving=None):
         self.planner, self.settings = planner, settings
-        self.blocked, self.refresh = blocked, refresh
-        self.state, self.pending = IDLE, None
+        self.blocked, self.refresh, self.moving = blocked, refresh, moving
+        self.state, self.pending, self.moving_plan = IDLE, None, None
         self.commanded_at = self.ready_at = 0.0
 
-    def accept(self, target, now: float, refusal: tuple[str, str] | None = None
-               ) -> Command | Rejected:
+    def accept(self, target, now: float, refusal: tuple[str, str] | None = None,
+               frame: str = 'base_link', stamp: float | None = None) -> Command | Rejected:
         """
         Plan a shot at ``target`` or reject it.
 
         ``refusal`` is the caller's (code, reason) against the target message (its frame, its
         stamp, a second publisher): it rejects the target unless the cooldown already does.
+        ``frame`` and ``stamp`` (None: now) are the target's, for the moving planner.
         """
         if self.state == COOLDOWN:
             return self._reject(target, COOLDOWN, f'cooling down for {self.ready_at - now:.2f} '
                                 's more (capacitor recharging)')
         if refusal is not None:
             return self._reject(target, *refusal)
-        plan = self.planner.plan(target, self.settings.bounces, now)
+        plan = self._plan(target, now, frame, stamp)
         if plan.status == STALE_SENSORS and self.refresh():
-            plan = self.planner.plan(target, self.settings.bounces, now)
+            plan = self._plan(target, now, frame, stamp)
         if not plan.reachable:
             return self._reject(target, plan.status, plan.reason)
         replaces = self.state == AIMING
@@ -135,7 +141,7 @@ class ShotSequence:
         if problem is not None:         # a sensor died or the ball went: say which, at once
             return self._abort(plan.target, problem.status, problem.reason)
         if self._lever_arrived(plan, now, lever_angle):
-            return self._fire(self.planner.refine(plan, now), now, lever_angle)
+            return self._fire(self._refine(plan, now), now, lever_angle)
         if now - self.commanded_at > self.settings.settle_timeout:
             return self._abort(plan.target, LEVER_NOT_SETTLED,
                                f'the measured lever angle did not settle at '
@@ -153,6 +159,17 @@ class ShotSequence:
     def cancel(self) -> None:
         """Drop whatever is in progress (after an internal error): idle."""
         self._finish(IDLE)
+
+    def _plan(self, target, now: float, frame: str, stamp: float | None) -> ShotPlan:
+        if self.moving is None:
+            return self.planner.plan(target, self.settings.bounces, now)
+        self.moving_plan = self.moving.plan(target, self.settings.bounces, now, frame, stamp)
+        return self.moving_plan.shot
+
+    def _refine(self, plan: ShotPlan, now: float) -> ShotPlan:
+        if self.moving is None:
+            return self.planner.refine(plan, now)
+        return self.moving.refine(self.moving_plan, now).shot
 
     def _lever_arrived(self, plan: ShotPlan, now: float, lever_angle: float | None) -> bool:
         return (now - self.commanded_at >= self.settings.settle_time

@@ -13,7 +13,10 @@ The simulated robot of kicker_sim: lever, capacitor, coil, ball handler and the 
   the two potentiometer voltages (noise ``potentiometer_noise``);
 * the robot's heading controller, as a stand-in: the latest aim yaw turns the next kick (once);
 * the kick: :func:`turtle_kick.model.robot.kicker.kick` with the true lever angle and coil
-  voltage of that instant.
+  voltage of that instant;
+* the robot's planar motion (:class:`RobotMotion`, issue 21): a twist in ``base_link`` that
+  follows its command within acceleration limits, the pose in ``odom``, and the ball launched
+  from the moving robot (:func:`~turtle_kick.model.robot.motion.launch_state`).
 
 Each noise source draws from its own stream seeded from ``seed``: the n-th lever sample and
 the n-th charge level do not depend on how often, or when, the others are drawn.
@@ -28,6 +31,8 @@ from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot import Robot
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.kicker import kick
+from turtle_kick.model.robot.motion import launch_state, predict_pose, to_world_frame, \
+    world_velocity
 
 #: The noise sources, in the order their streams are spawned from the seed.
 NOISE = ('lever_noise', 'potentiometer_noise', 'capacitor_spread', 'lever_wander')
@@ -156,3 +161,70 @@ class SimulatedRobot:
         self.kicked_at, self.charged = now, self._charge_level()
         self.lever_walk += self._noise('lever_wander')
         return done
+
+
+class RobotMotion:
+    """
+    The robot's pose (x, y, yaw) in odom and twist (v_x, v_y, omega) in base_link over time.
+
+    The twist moves towards its command with the linear acceleration (the norm of the change
+    of (v_x, v_y)) at most ``linear_acceleration`` [m/s^2] and the yaw acceleration at most
+    ``angular_acceleration`` [rad/s^2]. A constant twist moves the pose exactly
+    (:func:`~turtle_kick.model.robot.motion.predict_pose`, the planner's own prediction); while
+    it ramps, in steps of at most ``step`` [s] with the mean twist of each step (exact for a
+    straight ramp: the velocity is linear in time).
+    """
+
+    def __init__(self, twist, linear_acceleration: float, angular_acceleration: float,
+                 now: float, step: float = 1e-3):
+        self.pose = np.zeros(3)
+        self.twist = np.array(twist, dtype=float).reshape(3)
+        self.command = self.twist.copy()
+        self.limits = (float(linear_acceleration), float(angular_acceleration))
+        self.step, self.updated = step, now
+
+    def command_twist(self, twist, now: float) -> None:
+        """Drive towards ``twist`` (v_x, v_y, omega) in base_link from ``now`` on."""
+        self.advance(now)
+        self.command = np.array(twist, dtype=float).reshape(3)
+
+    def advance(self, now: float) -> None:
+        """Move the robot from the last update to ``now``."""
+        dt, self.updated = max(now - self.updated, 0.0), max(now, self.updated)
+        while dt > 0.0:
+            if np.array_equal(self.twist, self.command):
+                self.pose = predict_pose(self.pose, self.twist, dt)
+                return
+            h = min(dt, self.step)
+            ramped = self._ramped(h)
+            self.pose = predict_pose(self.pose, 0.5 * (self.twist + ramped), h)
+            self.twist, dt = ramped, dt - h
+
+    def _ramped(self, h: float) -> np.ndarray:
+        """Return the twist after ``h`` s of ramping towards the command within the limits."""
+        change = self.command - self.twist
+        linear, angular = self.limits[0] * h, self.limits[1] * h
+        size = math.hypot(change[0], change[1])
+        if size > linear:
+            change[:2] *= linear / size
+        change[2] = float(np.clip(change[2], -angular, angular))
+        ramped = self.twist + change
+        return np.where(np.abs(self.command - ramped) < 1e-12, self.command, ramped)
+
+    def state(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the pose and twist at ``now`` (copies)."""
+        self.advance(now)
+        return self.pose.copy(), self.twist.copy()
+
+    def pose_at(self, time: float) -> np.ndarray:
+        """Return the pose at ``time``, before the last update under the twist of that update."""
+        return predict_pose(self.pose, self.twist, time - self.updated)
+
+    def to_world(self, points, time: float) -> np.ndarray:
+        """Return points (..., 3) given in base_link at ``time`` in odom."""
+        return to_world_frame(points, self.pose_at(time))
+
+    def launch(self, ball_state, now: float) -> np.ndarray:
+        """Return the kick's ``ball_state`` (9,) (base_link, aim turn included) in odom."""
+        pose, twist = self.state(now)
+        return launch_state(ball_state, pose, world_velocity(pose, twist), twist[2])

@@ -31,6 +31,13 @@ with their receipt time on the node clock; a non-finite sensor value counts as n
 status carries the keys ``phase`` (aiming, fired, rejected, aborted, ready, blocked) and
 ``status`` (the planner's code, ``cooldown`` or ``internal_error``): level WARN when the robot
 is not ready (try again), ERROR when the target cannot be shot or the shot failed.
+
+With ``use_odometry`` (issue 21, doc/moving.md) it subscribes to ``odom`` (nav_msgs/Odometry:
+the pose of ``frame_id`` in ``odom_frame_id``, the twist in ``frame_id``), takes targets in
+either frame and plans and fires them through
+:class:`~turtle_kick.app.moving_shot.MovingPlanner`: odometry older than
+``max_odometry_age`` (its header stamp; a zero stamp means its receipt), never received or not
+finite rejects a target and refuses the fire, naming it (``stale_sensors``).
 """
 from __future__ import annotations
 
@@ -43,6 +50,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Header
 from turtle_kick.app import planner as shot_planner
+from turtle_kick.app.moving_shot import BASE_LINK, MotionSettings, MovingPlanner, ODOM
 from turtle_kick.app.planner import Planner, PlannerSettings, predicted_path, ShotPlan
 from turtle_kick.app.shot_sequence import (
     Abort, AIMING, Command, Fire, IDLE, Ready, Rejected, SequenceSettings, ShotSequence)
@@ -88,6 +96,12 @@ PARAMETERS = (
     Param('max_target_age', 1.0, 'oldest target stamp accepted (a zero stamp means now): a '
           'moving robot must not shoot at a target computed from where it was', 's', 0.001,
           60.0),
+    Param('use_odometry', False, 'plan and fire from the moving robot with its odometry (odom) '
+          'and take targets in odom_frame_id too (false: a standing robot, as the paper)'),
+    Param('odom_frame_id', 'odom', 'world-fixed frame of the odometry and of targets given in '
+          'the world (with use_odometry)'),
+    Param('max_odometry_age', 0.1, 'oldest odometry a plan or a fire may use (with '
+          'use_odometry)', 's', 0.001, 10.0),
     Param('shot_log_dir', '', 'directory to write one rosbag2 (MCAP) bag per fired shot into; '
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
@@ -114,8 +128,10 @@ class KickPlanner(Node):
         static_map, self.robot = load_checked_map(self.p['map_file'] or None, self.p['robot_file'],
                                                   self.p['ball_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
+        self.moving = (MovingPlanner(self.planner, MotionSettings(
+            max_odometry_age=self.p['max_odometry_age'])) if self.p['use_odometry'] else None)
         self.sequence = ShotSequence(self.planner, self._sequence_settings(), self._blocked,
-                                     self._refresh_sensors)
+                                     self._refresh_sensors, self.moving)
         RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner, self._apply_settings)
         self.sensors = SensorMonitor(('left potentiometer', 'right potentiometer',
                                       'lever angle', 'capacitor voltage'))
@@ -133,6 +149,7 @@ class KickPlanner(Node):
             (topics.LEVER_ANGLE, self.on_lever_angle),
             (topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage))]
         sensors = [subscription for subscription, _ in self._sensor_subscriptions]
+        self._subscribe_odometry()
         topics.subscription(self, topics.TARGET, self.on_target)
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
         # The predicted path and markers of a new plan go out a moment after its lever command,
@@ -212,6 +229,33 @@ class KickPlanner(Node):
             self.planner.set_capacitor_voltage(message.data, stamp)
             self.sensors.seen('capacitor voltage', stamp)
 
+    def _subscribe_odometry(self) -> None:
+        """With use_odometry: odom, also taken by :meth:`_refresh_sensors` (not a sensor)."""
+        if self.moving is not None:
+            self._sensor_subscriptions.append(
+                (topics.subscription(self, topics.ODOM, self.on_odometry), self.on_odometry))
+
+    def on_odometry(self, message, stamp: float | None = None) -> None:
+        """Hand the odometry to the moving planner, stamped with its header (zero: receipt)."""
+        header = message.header
+        if (header.frame_id != self.p['odom_frame_id']
+                or message.child_frame_id not in ('', self.p['frame_id'])):
+            self.get_logger().warn(
+                f"ignoring odometry of '{messages.shorten(message.child_frame_id)}' in "
+                f"'{messages.shorten(header.frame_id)}' (expected '{self.p['frame_id']}' in "
+                f"'{self.p['odom_frame_id']}')", throttle_duration_sec=1.0)
+            return
+        stamped = header.stamp.sec + 1e-9 * header.stamp.nanosec
+        pose, twist = messages.odometry_values(message)
+        self.moving.set_odometry(pose, twist, stamped or (self.now() if stamp is None
+                                                          else stamp))
+
+    def _target_frame(self, header) -> tuple[str, float | None]:
+        """Return the moving planner's frame of a target and its stamp (None: now)."""
+        stamped = header.stamp.sec + 1e-9 * header.stamp.nanosec
+        world = self.moving is not None and header.frame_id == self.p['odom_frame_id']
+        return ODOM if world else BASE_LINK, stamped or None
+
     def _refresh_sensors(self) -> bool:
         """
         Hand over the sensor readings the middleware holds but the executor has not delivered.
@@ -238,7 +282,8 @@ class KickPlanner(Node):
         try:
             now = self.now()
             self._decided(self.sequence.accept(target, now, self._refusal(
-                message.header.frame_id, message.header.stamp, now)))
+                message.header.frame_id, message.header.stamp, now),
+                *self._target_frame(message.header)))
         except Exception:  # noqa: BLE001 - a bad message must never stop the kicker
             self._internal_error(target)
 
@@ -246,9 +291,11 @@ class KickPlanner(Node):
         """Return what is wrong with a target message besides its point (code, reason), or None."""
         stamped = stamp.sec + 1e-9 * stamp.nanosec
         age = now - stamped if stamped else 0.0     # a zero stamp means now
-        if frame_id not in ('', self.p['frame_id']):
+        frames = ('', self.p['frame_id']) + ((self.p['odom_frame_id'],) if self.moving else ())
+        if frame_id not in frames:
+            expected = "' or '".join(frames[1:])
             return (shot_planner.INVALID_TARGET, f"target frame '{messages.shorten(frame_id)}' "
-                    f"is not '{self.p['frame_id']}'")
+                    f"is not '{expected}'")
         if abs(age) > self.p['max_target_age']:
             return STALE_TARGET, (
                 f'target stamped {age:.2f} s ago' if age > 0 else

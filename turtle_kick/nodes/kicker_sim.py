@@ -30,6 +30,16 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
 * the camera: ``kick/ball_observations`` of the true flight, stamped with the capture times
   (:mod:`turtle_kick.nodes.observation_publisher`: rate, noise, latency, dropouts, outliers).
 
+* the robot's motion (with ``drive``, issue 21; :class:`~turtle_kick.app.simulated_robot.\
+RobotMotion`): a twist (``twist_x``, ``twist_y``, ``twist_yaw``) in ``frame_id`` until a
+  ``cmd_vel`` replaces it, followed within ``max_linear_acceleration`` and
+  ``max_angular_acceleration``; ``odom`` (the pose of ``frame_id`` in ``odom_frame_id``, the
+  twist in ``frame_id``) at ``odom_rate``; the ball launched from the moving robot
+  (:func:`~turtle_kick.model.robot.motion.launch_state`). The world is then ``odom_frame_id``:
+  the plate (a target in ``frame_id`` is placed where that frame was at the target's stamp),
+  ``kick/ball_velocity``, ``kick/ball_path``, ``kick/impact`` and the camera are in it; the
+  plate faces where the robot was at the target.
+
 Noise and errors are off by default, except the camera's (1.5 cm, as a robot's vision sees);
 ``seed`` makes a noisy run repeatable (each noise source draws from its own stream: the n-th
 lever sample and the n-th charge level do not depend on timing).
@@ -42,7 +52,7 @@ import math
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
-from turtle_kick.app.simulated_robot import RobotErrors, SimulatedRobot
+from turtle_kick.app.simulated_robot import RobotErrors, RobotMotion, SimulatedRobot
 from turtle_kick.files.config import fingerprint
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.model.ball.geometry import plane_crossing
@@ -93,6 +103,19 @@ PARAMETERS = (
     Param('lever_drift', 0.0, 'change of the lever error per shot', 'rad', -0.01, 0.01),
     Param('lever_wander', 0.0, 'standard deviation per shot of a random walk added to the lever '
           'error (seeded)', 'rad', 0.0, 0.01),
+    Param('drive', False, 'simulate the robot driving: publish odom, follow cmd_vel, launch the '
+          'ball from the moving robot, the world in odom_frame_id (false: the robot stands)'),
+    Param('odom_frame_id', 'odom', 'world-fixed frame of odom and, with drive, of the output'),
+    Param('odom_rate', 50.0, 'rate of odom (with drive)', 'Hz', 1.0, 1000.0),
+    Param('twist_x', 0.0, 'forward velocity until a cmd_vel comes (with drive)', 'm/s', -5.0,
+          5.0),
+    Param('twist_y', 0.0, 'leftward velocity until a cmd_vel comes (with drive)', 'm/s', -5.0,
+          5.0),
+    Param('twist_yaw', 0.0, 'yaw rate until a cmd_vel comes (with drive)', 'rad/s', -6.0, 6.0),
+    Param('max_linear_acceleration', 3.0, 'largest change of the velocity towards cmd_vel',
+          'm/s^2', 0.01, 100.0),
+    Param('max_angular_acceleration', 6.0, 'largest change of the yaw rate towards cmd_vel',
+          'rad/s^2', 0.01, 200.0),
 ) + observation_publisher.PARAMETERS + (EXECUTOR,)
 SENSOR_NAMES = {topics.LEVER_ANGLE: 'lever angle', topics.LEFT_POTENTIOMETER: 'left potentiometer',
                 topics.RIGHT_POTENTIOMETER: 'right potentiometer',
@@ -114,8 +137,10 @@ class KickerSim(Node):
                 field.name: self.p[field.name] for field in fields(RobotErrors)}), self.now())
         except (ValueError, HandlerError) as error:
             raise NodeConfigError(f'ball offset: {error}') from None
-        self.plate = None
-        self.camera = observation_publisher.ObservationPublisher(self, self.p, self.p['frame_id'],
+        self.plate = self.plate_normal = None
+        self.motion = self._start_motion()
+        self.world_frame = self.p['odom_frame_id'] if self.motion else self.p['frame_id']
+        self.camera = observation_publisher.ObservationPublisher(self, self.p, self.world_frame,
                                                                  self.p['seed'])
         self.pub = {topic: topics.publisher(self, topic) for topic in (
             topics.LEVER_ANGLE, topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER,
@@ -136,6 +161,45 @@ class KickerSim(Node):
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    # -- the robot's motion --------------------------------------------------------------------
+    def _start_motion(self) -> RobotMotion | None:
+        """With drive: the motion, odom at odom_rate and the cmd_vel subscription."""
+        if not self.p['drive']:
+            return None
+        p = self.p
+        motion = RobotMotion((p['twist_x'], p['twist_y'], p['twist_yaw']),
+                             p['max_linear_acceleration'], p['max_angular_acceleration'],
+                             self.now())
+        self.odom = topics.publisher(self, topics.ODOM)
+        topics.subscription(self, topics.CMD_VEL, self.on_cmd_vel)
+        self.create_timer(1.0 / p['odom_rate'], self.publish_odometry)
+        return motion
+
+    def publish_odometry(self) -> None:
+        stamp = self.get_clock().now()
+        pose, twist = self.motion.state(stamp.nanoseconds * 1e-9)
+        header = Header(stamp=stamp.to_msg(), frame_id=self.p['odom_frame_id'])
+        self.odom.publish(messages.odometry(pose, twist, header, self.p['frame_id']))
+
+    def on_cmd_vel(self, message) -> None:
+        values = (message.linear.x, message.linear.y, message.angular.z)
+        if not all(map(math.isfinite, values)):
+            self.get_logger().warn('ignoring a non-finite cmd_vel')
+            return
+        self.motion.command_twist(values, self.now())
+
+    def _in_world(self, target, header) -> np.ndarray | None:
+        """Return the target in the world frame, or None if its frame is neither."""
+        if header.frame_id == self.world_frame and self.motion is not None:
+            return target
+        if header.frame_id not in ('', self.p['frame_id']):
+            return None
+        if self.motion is None:
+            return target
+        stamped = header.stamp.sec + 1e-9 * header.stamp.nanosec
+        self.motion.advance(self.now())
+        return self.motion.to_world(target, stamped or self.now())
 
     # -- sensors -------------------------------------------------------------------------------
     def publish_lever(self) -> None:
@@ -164,13 +228,15 @@ class KickerSim(Node):
 
     def on_target(self, message) -> None:
         xyz = messages.point_xyz(message.point)
-        target = np.array(xyz)
-        if message.header.frame_id not in ('', self.p['frame_id']) or not (
-                np.all(np.isfinite(target)) and np.hypot(*target[:2]) > 0):
+        target = self._in_world(np.array(xyz), message.header)
+        robot = self.motion.pose[:2] if self.motion is not None else np.zeros(2)
+        if target is None or not (np.all(np.isfinite(target))
+                                  and np.hypot(*(target[:2] - robot)) > 0):
             self.get_logger().warn(f'no plate for target {xyz} in frame '
                                    f"'{message.header.frame_id}'")
             return
         self.plate = target
+        self.plate_normal = np.array([target[0] - robot[0], target[1] - robot[1], 0.0])
 
     def on_duty_cycle(self, message) -> None:
         duty = message.data
@@ -192,14 +258,15 @@ class KickerSim(Node):
 
     def _publish_shot(self, q0) -> None:
         kicked = self.get_clock().now()
-        header = Header(stamp=kicked.to_msg(), frame_id=self.p['frame_id'])
+        if self.motion is not None:
+            q0 = self.motion.launch(q0, kicked.nanoseconds * 1e-9)
+        header = Header(stamp=kicked.to_msg(), frame_id=self.world_frame)
         self.pub[topics.BALL_VELOCITY].publish(messages.twist_stamped(q0, header))
         trajectory = ball_path(q0, self.robot.ball)
         self.camera.on_shot(trajectory, kicked.nanoseconds)
         crossing = math.inf
         if self.plate is not None:
-            normal = np.array([self.plate[0], self.plate[1], 0.0])
-            crossing, state = plane_crossing(trajectory, self.plate, normal)
+            crossing, state = plane_crossing(trajectory, self.plate, self.plate_normal)
             crossing = float(crossing)
         end = crossing + PATH_AFTER_IMPACT if math.isfinite(crossing) else PATH_WITHOUT_IMPACT
         times = np.linspace(0.0, end, PATH_SAMPLES)

@@ -5,8 +5,8 @@ import math
 
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
-from nav_msgs.msg import Path
+from geometry_msgs.msg import Point, PointStamped, PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry, Path
 import numpy as np
 from std_msgs.msg import ColorRGBA, Float64, Header
 from visualization_msgs.msg import Marker, MarkerArray
@@ -43,6 +43,32 @@ def twist_stamped(state, header: Header) -> TwistStamped:
     message = TwistStamped(header=header)
     linear, angular = message.twist.linear, message.twist.angular
     linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = (float(v) for v in state[3:9])
+    return message
+
+
+def odometry(pose, twist, header: Header, child_frame_id: str) -> Odometry:
+    """Return an Odometry: ``pose`` (x, y, yaw) in header's frame, ``twist`` (v_x, v_y, omega)."""
+    message = Odometry(header=header, child_frame_id=child_frame_id)
+    position, orientation = message.pose.pose.position, message.pose.pose.orientation
+    position.x, position.y = float(pose[0]), float(pose[1])
+    orientation.z, orientation.w = math.sin(0.5 * pose[2]), math.cos(0.5 * pose[2])
+    message.twist.twist.linear.x, message.twist.twist.linear.y = float(twist[0]), float(twist[1])
+    message.twist.twist.angular.z = float(twist[2])
+    return message
+
+
+def odometry_values(message: Odometry) -> tuple[tuple, tuple]:
+    """Return the planar pose (x, y, yaw) and twist (v_x, v_y, omega) of an Odometry."""
+    position, q = message.pose.pose.position, message.pose.pose.orientation
+    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    linear, angular = message.twist.twist.linear, message.twist.twist.angular
+    return (position.x, position.y, yaw), (linear.x, linear.y, angular.z)
+
+
+def twist(values) -> Twist:
+    """Return a Twist of the planar (v_x, v_y, omega)."""
+    message = Twist()
+    message.linear.x, message.linear.y, message.angular.z = (float(v) for v in values)
     return message
 
 
