@@ -18,7 +18,8 @@ reading is too old only when its sensor fell silent, not when the node did.
 
 With a ``moving`` planner (:class:`~turtle_kick.app.moving_shot.MovingPlanner`, issue 21) the
 plan and the refine at the fire go through it (the target in its frame and stamp, the robot's
-odometry); the pending shot is then its standing plan from the fire frame.
+odometry); the pending shot is then its standing plan from the fire frame, and the fire is
+refined for the pose ``fire_latency`` after the decision (when the kicker will kick).
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ class SequenceSettings:
     settle_time: float = 0.05          # s after the command before a fire
     settle_timeout: float = 1.0        # s after the command before the shot is aborted
     cooldown: float = 2.0              # s after a fire in which targets are rejected
+    fire_latency: float = 0.0          # s from the fire to the kick (the moving planner's)
 
 
 @dataclass(frozen=True)
@@ -169,7 +171,7 @@ class ShotSequence:
     def _refine(self, plan: ShotPlan, now: float) -> ShotPlan:
         if self.moving is None:
             return self.planner.refine(plan, now)
-        return self.moving.refine(self.moving_plan, now).shot
+        return self.moving.refine(self.moving_plan, now + self.settings.fire_latency).shot
 
     def _lever_arrived(self, plan: ShotPlan, now: float, lever_angle: float | None) -> bool:
         return (now - self.commanded_at >= self.settings.settle_time

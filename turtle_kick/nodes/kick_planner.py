@@ -102,6 +102,9 @@ PARAMETERS = (
           'the world (with use_odometry)'),
     Param('max_odometry_age', 0.1, 'oldest odometry a plan or a fire may use (with '
           'use_odometry)', 's', 0.001, 10.0),
+    Param('fire_latency', 0.0, 'time from the duty-cycle command to the kick: with '
+          'use_odometry the fire is solved for the pose predicted that far ahead', 's', 0.0,
+          0.1),
     Param('shot_log_dir', '', 'directory to write one rosbag2 (MCAP) bag per fired shot into; '
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
@@ -179,7 +182,8 @@ class KickPlanner(Node):
 
     def _sequence_settings(self) -> SequenceSettings:
         return SequenceSettings(**{name: self.p[name] for name in (
-            'bounces', 'lever_tolerance', 'settle_time', 'settle_timeout', 'cooldown')})
+            'bounces', 'lever_tolerance', 'settle_time', 'settle_timeout', 'cooldown',
+            'fire_latency')})
 
     def _apply_settings(self, names) -> None:
         self.planner.settings = self._settings()

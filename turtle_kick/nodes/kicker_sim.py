@@ -244,8 +244,9 @@ class KickerSim(Node):
             self.get_logger().warn(f'ignoring duty cycle {duty!r} (must be in [0, 1])')
             self.shots.count('rejected', 'invalid_duty_cycle')
             return
+        kicked = self.get_clock().now()     # the kick's instant, before its computation
         try:
-            shot = self.sim.kick(duty, self.now())
+            shot = self.sim.kick(duty, kicked.nanoseconds * 1e-9)
         except ValueError as error:
             self.get_logger().error(f'no kick: {error}')
             self.shots.count('rejected', 'no_kick')
@@ -254,10 +255,9 @@ class KickerSim(Node):
         self.get_logger().info(f'kick: duty {duty:.4f}, lever {shot.lever_angle:.4f} rad, '
                                f'{shot.voltage:.1f} V, yaw {shot.aim_yaw:.4f} rad, '
                                f'speed {shot.speed:.2f} m/s')
-        self._publish_shot(shot.ball_state)
+        self._publish_shot(shot.ball_state, kicked)
 
-    def _publish_shot(self, q0) -> None:
-        kicked = self.get_clock().now()
+    def _publish_shot(self, q0, kicked) -> None:
         if self.motion is not None:
             q0 = self.motion.launch(q0, kicked.nanoseconds * 1e-9)
         header = Header(stamp=kicked.to_msg(), frame_id=self.world_frame)

@@ -1,0 +1,119 @@
+"""
+Test shooting on the move over DDS (issue 21): kick_planner with odometry, a driving kicker_sim.
+
+World = model (consistency): kicker_sim's world is the planner's model (the paper's ball, no
+air, no errors), and its robot drives with the constant twist the planner predicts (after a
+cmd_vel ramp of 10-40 ms); what is tested is the wiring (odom, frames, the second step at the
+fire) and the DDS latency between the fire's decision and the kick. One node pair.
+"""
+import math
+import os
+import signal
+
+import numpy as np
+import pytest
+from ros_harness import FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, \
+    stop_all
+from std_msgs.msg import Header
+from turtle_kick.model.robot.motion import to_world_frame
+from turtle_kick.nodes import messages, topics
+
+NS = '/moving'
+RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.ODOM)
+PLANNER = {**FAST_PLANNER, 'use_odometry': True}
+SIM = {**FAST_SIM, 'drive': True, 'max_linear_acceleration': 100.0,
+       'max_angular_acceleration': 200.0}
+#: The target relative to the robot when it is published: the paper's middle plate.
+AHEAD = (4.5, 0.0, 1.008)
+
+
+@pytest.fixture(scope='module')
+def robot():
+    """Start a kick_planner with use_odometry and a kicker_sim that drives, in /moving."""
+    processes = {'planner': start('kick_planner', NS, **PLANNER),
+                 'sim': start('kicker_sim', NS, **SIM)}
+    ros = RosTestNode('moving_test')
+    try:
+        for process in processes.values():
+            process.wait_ready()
+        ros.record(NS, *RECORDED)
+        ros.handshake(NS, sensors=True)
+        ros.wait_for_subscribers(NS, topics.CMD_VEL)
+        ros.wait_for_publishers(NS, topics.IMPACT)
+        yield ros, processes
+    finally:
+        ros.close()
+        codes = stop_all(processes.values())
+    assert set(codes.values()) == {0}, codes
+
+
+def drive(ros, twist):
+    """Command ``twist`` and return the first odometry that has reached it."""
+    start = ros.count(NS, topics.ODOM)
+    ros.publish(NS, topics.CMD_VEL, messages.twist(twist))
+    return ros.wait_for(NS, topics.ODOM, lambda m: np.allclose(
+        messages.odometry_values(m)[1], twist, atol=1e-9), start)[0]
+
+
+def world_target(odometry, ahead=AHEAD):
+    """Return the point ``ahead`` of the robot at ``odometry`` in odom."""
+    pose, _ = messages.odometry_values(odometry)
+    return tuple(to_world_frame(ahead, pose).tolist())
+
+
+def shoot_world(ros, xyz, then=None):
+    """Shoot at ``xyz`` in odom (``then()`` once aiming); return the miss [m] or the reason."""
+    impacts, statuses = ros.count(NS, topics.IMPACT), ros.count(NS, topics.STATUS)
+    ros.publish(NS, topics.TARGET, messages.point_stamped(xyz, Header(frame_id='odom')))
+    aiming = ros.wait_for(NS, topics.STATUS, phase_is('aiming', 'rejected'), statuses)[0]
+    assert status_of(aiming)['phase'] == 'aiming', aiming.message
+    if then is not None:
+        then()
+    fired = ros.wait_for(NS, topics.STATUS, phase_is('fired', 'aborted'), statuses)[0]
+    assert status_of(fired)['phase'] == 'fired', fired.message
+    impact = ros.wait_for(NS, topics.IMPACT, start=impacts)[0]
+    ros.wait_for(NS, topics.STATUS, phase_is('ready'), statuses)
+    assert impact.header.frame_id == 'odom'
+    return float(np.linalg.norm(np.array(messages.point_xyz(impact.point)) - xyz))
+
+
+@pytest.mark.parametrize('twist', [(2.0, 0.0, 0.0), (1.0, -1.0, 0.0), (1.0, 0.0, 0.5)],
+                         ids=['forward', 'diagonal', 'turning'])
+def test_a_world_target_is_hit_from_a_moving_robot_within_3_cm(robot, twist):
+    ros, _ = robot
+    target = world_target(drive(ros, twist))
+    miss = shoot_world(ros, target)
+    drive(ros, (0.0, 0.0, 0.0))
+    print(f'twist {twist}: miss {1000 * miss:.1f} mm')
+    assert miss < 0.03
+
+
+def test_a_robot_that_stops_while_aiming_hits_as_a_standing_one(robot):
+    ros, _ = robot
+    target = world_target(drive(ros, (2.0, 0.0, 0.0)))
+    miss = shoot_world(ros, target, then=lambda: ros.publish(
+        NS, topics.CMD_VEL, messages.twist((0.0, 0.0, 0.0))))
+    last = ros.received(NS, topics.ODOM)[-1]
+    assert messages.odometry_values(last)[1] == (0.0, 0.0, 0.0)
+    assert miss < 0.03, miss
+    assert shoot_world(ros, world_target(last)) < 0.02     # standing: the 2 cm of closed loop
+
+
+def test_stale_odometry_is_refused_naming_it(robot):
+    ros, processes = robot
+    drive(ros, (0.0, 0.0, 0.0))
+    sim = processes['sim'].pid
+    os.kill(sim, signal.SIGSTOP)                 # no odometry (nor sensors) from now on
+    try:
+        def rejected_for_odometry():
+            start = ros.count(NS, topics.STATUS)
+            ros.publish(NS, topics.TARGET, messages.point_stamped(
+                AHEAD, Header(frame_id='base_link')))
+            answer = ros.wait_for(NS, topics.STATUS, phase_is('rejected', 'aiming'), start)[0]
+            return status_of(answer)['phase'] == 'rejected' and 'odometry' in answer.message
+        ros.wait_until(rejected_for_odometry, 'a rejection naming the odometry')
+    finally:
+        os.kill(sim, signal.SIGCONT)
+    answer = ros.received(NS, topics.STATUS)[-1]
+    assert status_of(answer)['status'] == 'stale_sensors'
+    assert math.isfinite(float(answer.message.split('odometry reading ')[1].split(' s')[0]))
