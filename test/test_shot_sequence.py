@@ -1,10 +1,12 @@
 """kick_planner's shot sequence, driven by a fake clock on the shipped map (no ROS)."""
 import pytest
+from turtle_kick.app.moving_shot import MotionSettings, MovingPlanner
 from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, PlannerSettings, STALE_SENSORS
 from turtle_kick.app.shot_sequence import (
     Abort, AIMING, Command, COOLDOWN, Fire, IDLE, Ready, Rejected, SequenceSettings, ShotSequence)
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.robot.motion import predict_pose
 
 TARGET, OTHER = (4.5, 0.0, 1.008), (5.5, 0.0, 0.551)
 START, STEP = 100.0, 0.004         # s: the fake clock's start and the check period (250 Hz)
@@ -209,3 +211,43 @@ def test_a_held_reading_counts_as_old_as_it_is(shipped):
     at, abort = aborted[0]
     assert abort.code == STALE_SENSORS and 'potentiometer' in abort.reason
     assert at - held_at > 0.2 >= at - held_at - STEP
+
+
+# -- the moving planner's hook (issue 21) ---------------------------------------------------------
+def moving_bench(shipped, twist, max_odometry_age=0.1):
+    """A bench whose sequence plans and fires through a MovingPlanner fed a constant twist."""
+    bench = Bench(shipped)
+    moving = MovingPlanner(bench.planner, MotionSettings(max_odometry_age=max_odometry_age))
+    bench.sequence = ShotSequence(bench.planner, SETTINGS, refresh=bench.refresh, moving=moving)
+    feed = bench.feed
+
+    def feed_with_odometry():
+        feed()
+        if bench.odometry_alive:
+            moving.set_odometry(predict_pose((1.0, 2.0, 0.5), twist, bench.now - START), twist,
+                                bench.now)
+    bench.odometry_alive, bench.feed = True, feed_with_odometry
+    bench.feed()
+    return bench, moving
+
+
+def test_a_standing_robot_fires_through_the_moving_hook_as_without_it(shipped):
+    """A twist of zero: the moving plan is the standing plan (D = 0), fire for fire."""
+    standing = Bench(shipped)
+    moving, _ = moving_bench(shipped, (0.0, 0.0, 0.0))
+    fires = []
+    for bench in (standing, moving):
+        assert isinstance(bench.accept(TARGET), Command)
+        fires.append(next(d for _, d in bench.run(0.5) if isinstance(d, Fire)))
+    assert fires[0].duty == fires[1].duty and fires[0].plan.aim_yaw == fires[1].plan.aim_yaw
+
+
+def test_odometry_that_falls_silent_while_aiming_refuses_the_fire_naming_it(shipped):
+    bench, _ = moving_bench(shipped, (2.0, 0.0, 1.0), max_odometry_age=0.02)
+    decision = bench.sequence.accept((3.0, 5.0, 1.0), bench.now, frame='odom')
+    assert isinstance(decision, Command), decision
+    bench.lever = decision.plan.lever_angle
+    bench.odometry_alive = False
+    decisions = [d for _, d in bench.run(0.5) if d is not None]
+    assert isinstance(decisions[0], Abort) and decisions[0].code == STALE_SENSORS
+    assert 'odometry reading' in decisions[0].reason and 'old' in decisions[0].reason
