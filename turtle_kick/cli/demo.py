@@ -21,9 +21,10 @@ def add_parser(subparsers) -> None:
                              'learning settings: shots in all, at the targets in turn')
     parser.add_argument('--bounces', type=int, choices=sorted(demo.TARGETS), default=0,
                         help="bounces before the targets (default 0: the paper's 12 targets)")
-    parser.add_argument('--settings', nargs='+', choices=list(demo.SETTINGS),
+    parser.add_argument('--settings', nargs='+', choices=list(demo.SETTINGS) + list(demo.GROUPS),
                         default=list(demo.DEFAULT_SETTINGS), metavar='SETTING',
-                        help=f'noise settings, from {", ".join(demo.SETTINGS)} '
+                        help=f'noise settings, from {", ".join(demo.SETTINGS)}, or '
+                             f'{", ".join(demo.GROUPS)} for all of its kind '
                              f'(default: {" ".join(demo.DEFAULT_SETTINGS)})')
     parser.add_argument('--seed', type=int, default=0,
                         help="seed of kicker_sim's errors: the same seed repeats a run "
@@ -40,6 +41,8 @@ def run(args) -> None:
         raise UserError(f'--shots must be in [1, {MAX_SHOTS}]')
     if not 0 <= args.seed < 2 ** 31:
         raise UserError('--seed must be in [0, 2^31 - 1]')
+    args.settings = [setting for name in args.settings
+                     for setting in demo.GROUPS.get(name, (name,))]
     if len(set(args.settings)) != len(args.settings):
         raise UserError('--settings names a setting twice')
     if args.output_dir.exists() and not args.output_dir.is_dir():

@@ -15,6 +15,11 @@ again. After a fire, kicker_sim answers with ``kick/ball_path`` and, if the ball
 plate, ``kick/impact``; the planner then reports ``ready`` after its cooldown. The planner
 publishes ``kick/predicted_path`` when it aims and again when it fires; the fired one is the
 last of them.
+
+With ``odometry`` (a robot that drives, issue 21) a target goes out in ``base_link`` stamped
+with its time; the client places it in ``odom`` by the latest odometry at that stamp, as
+kicker_sim places its plate, and the impact (in ``odom``) comes back in that ``base_link``, so
+that misses compare with a standing robot's.
 """
 from __future__ import annotations
 
@@ -30,6 +35,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
+from turtle_kick.model.robot.motion import predict_pose, to_robot_frame
 from turtle_kick.nodes import messages, topics
 
 TIMEOUT = 30.0          # s: longest wait for any one answer (discovery can take seconds)
@@ -72,8 +78,8 @@ def _positions(path_message) -> np.ndarray:
 class DemoClient:
     """Publishes targets to, and records the answers of, the nodes in ``namespace``."""
 
-    def __init__(self, namespace: str, name: str = 'turtle_kick_demo'):
-        self.namespace = namespace
+    def __init__(self, namespace: str, name: str = 'turtle_kick_demo', odometry: bool = False):
+        self.namespace, self.odometry, self.reference = namespace, None, None
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, namespace=namespace, context=self.context)
@@ -87,6 +93,9 @@ class DemoClient:
             else:
                 topics.subscription(self.node, topic, lambda m, t=topic: self._store(t, m))
         self.target_publisher = topics.publisher(self.node, topics.TARGET)
+        self._wants_odometry = odometry
+        if odometry:
+            topics.subscription(self.node, topics.ODOM, self._on_odometry)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self._spin, daemon=True)
@@ -108,6 +117,12 @@ class DemoClient:
     def _store(self, topic: str, message) -> None:
         with self.condition:
             self.records[topic].append(message)
+            self.condition.notify_all()
+
+    def _on_odometry(self, message) -> None:
+        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        with self.condition:
+            self.odometry = (*messages.odometry_values(message), stamp)
             self.condition.notify_all()
 
     def _marks(self) -> dict:
@@ -141,10 +156,18 @@ class DemoClient:
 
     # -- the protocol --------------------------------------------------------------------------
     def publish_target(self, xyz, frame_id: str = 'base_link') -> None:
-        self.target_publisher.publish(messages.point_stamped(xyz, Header(frame_id=frame_id)))
+        header = Header(frame_id=frame_id)
+        if self.odometry is not None and frame_id == 'base_link':
+            now = self.node.get_clock().now()
+            header.stamp = now.to_msg()
+            pose, twist, stamp = self.odometry
+            self.reference = predict_pose(pose, twist, now.nanoseconds * 1e-9 - stamp)
+        self.target_publisher.publish(messages.point_stamped(xyz, header))
 
     def connect(self) -> None:
         """Wait until both nodes are on the graph and the planner answers a target."""
+        if self._wants_odometry:
+            self._wait_until(lambda: self.odometry is not None, 'odometry from kicker_sim')
         def subscribed(topic, node_name):
             infos = self.node.get_subscriptions_info_by_topic(f'{self.namespace}/{topic}')
             return node_name in {info.node_name for info in infos}
@@ -197,5 +220,9 @@ class DemoClient:
                                 'fired plan', count=2, timeout=GRACE, required=False)
                      or self._wait(topics.PREDICTED_PATH, marks[topics.PREDICTED_PATH], 'plan'))
         point = None if impact is None else np.array(messages.point_xyz(impact.point))
+        flown = _positions(path)
+        if self.reference is not None:       # odom -> base_link at the target's stamp
+            flown = to_robot_frame(flown, self.reference)
+            point = None if point is None else to_robot_frame(point, self.reference)
         return ShotRecord(target, True, '' if point is not None else 'the ball missed the plate',
-                          float(duty.data), point, _positions(path), _positions(predicted))
+                          float(duty.data), point, flown, _positions(predicted))

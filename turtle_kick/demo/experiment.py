@@ -123,6 +123,25 @@ SETTINGS['learning-step'] = Setting(
 SETTINGS['no-learning-step'] = Setting(
     'the same truth robot, drift and step; the planner keeps the shipped map', STEP_SIM,
     {**LEARNING_PLANNER, 'learn': False}, in_turn=True)
+#: Shooting on the move (issue 21): kicker_sim's robot drives with a constant twist (v_x, v_y
+#: [m/s] in base_link, omega [rad/s]) the whole time; each target is given in base_link at its
+#: stamp. ``on-the-move-<motion>`` plans and fires with the odometry (use_odometry), and
+#: ``on-the-move-<motion>-standing`` as a standing robot would (the contrast).
+MOTIONS = {'forward-1': (1.0, 0.0, 0.0), 'forward-3': (3.0, 0.0, 0.0),
+           'sideways-3': (0.0, 3.0, 0.0), 'diagonal-3': (2.12, -2.12, 0.0),
+           'turning-2': (0.0, 0.0, 2.0), 'arc-2': (2.0, 0.0, -2.0)}
+for _motion, (_vx, _vy, _omega) in MOTIONS.items():
+    _drive = {'drive': True, 'twist_x': _vx, 'twist_y': _vy, 'twist_yaw': _omega}
+    SETTINGS[f'on-the-move-{_motion}'] = Setting(
+        f'the robot drives at {_vx:g}, {_vy:g} m/s, {_omega:g} rad/s; the planner plans and fires '
+        'for its odometry', _drive, {'use_odometry': True})
+    SETTINGS[f'on-the-move-{_motion}-standing'] = Setting(
+        'the same motion; the planner fires as for a standing robot', _drive,
+        {'use_odometry': False})
+#: ``--settings on-the-move``: all of them.
+ON_THE_MOVE = tuple(name for name in SETTINGS if name.startswith('on-the-move-'))
+#: Names that stand for several settings.
+GROUPS = {'on-the-move': ON_THE_MOVE}
 #: Table I of an in-turn setting is over its last shots.
 TABLE_LAST = 50
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
@@ -212,7 +231,7 @@ def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
     try:
         for process in processes:
             process.wait_ready()
-        client = DemoClient(namespace)
+        client = DemoClient(namespace, odometry=bool(SETTINGS[name].sim.get('drive')))
         client.connect()
         targets = TARGETS[options.bounces]
         records, order = [[] for _ in targets], []
