@@ -251,3 +251,18 @@ def test_odometry_that_falls_silent_while_aiming_refuses_the_fire_naming_it(ship
     decisions = [d for _, d in bench.run(0.5) if d is not None]
     assert isinstance(decisions[0], Abort) and decisions[0].code == STALE_SENSORS
     assert 'odometry reading' in decisions[0].reason and 'old' in decisions[0].reason
+
+
+def test_the_fire_is_solved_for_the_pose_fire_latency_ahead_with_the_readings_of_now(shipped):
+    """A turning robot: the heading at the kick is the decision's plus omega * fire_latency."""
+    fires = {}
+    for latency in (0.0, 0.01):
+        bench, _ = moving_bench(shipped, (0.0, 0.0, 2.0))
+        bench.sequence.settings = SequenceSettings(**{**SETTINGS.__dict__,
+                                                      'fire_latency': latency})
+        decision = bench.sequence.accept((4.0, 1.0, 1.0), bench.now, frame='odom')
+        bench.lever = decision.plan.lever_angle
+        fires[latency] = next(d for _, d in bench.run(0.5) if d is not None)
+    assert isinstance(fires[0.01], Fire), fires[0.01]
+    turned = fires[0.0].plan.aim_yaw - fires[0.01].plan.aim_yaw
+    assert turned == pytest.approx(2.0 * 0.01, abs=2e-3)

@@ -180,8 +180,13 @@ class MovingPlanner:
         return self._solve(first_step, values, bounces, reference, fire_time, None,
                            hold_lever=held_lever)
 
-    def refine(self, plan: MovingPlan, now: float) -> MovingPlan:
-        """Step 2, at the fire: the duty cycle and heading for the measured pose and twist."""
+    def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
+        """
+        Step 2, at the fire: the duty cycle and heading for the measured pose and twist.
+
+        The kick comes ``latency`` [s] after ``now`` (the command's way to the kicker): the pose
+        is predicted for then; the readings are checked at ``now``.
+        """
         if not plan.reachable:
             return plan
         if not self.settings.compensate_motion or not self.planner.settings.compensate:
@@ -200,8 +205,8 @@ class MovingPlanner:
 
         # Start from step 1's kick (relative to the robot: the same numbers in any frame F),
         # which the second step reaches at once; the steps then walk it to the new fixed point.
-        return self._solve(second_step, plan.target, plan.shot.bounces, plan.reference, now,
-                           plan.shot, np.array(plan.shot.target))
+        return self._solve(second_step, plan.target, plan.shot.bounces, plan.reference,
+                           now + latency, plan.shot, np.array(plan.shot.target))
 
     # -- the fixed point -----------------------------------------------------------------------
     def _solve(self, step, target, bounces, reference, fire_time, shot, guess=None,

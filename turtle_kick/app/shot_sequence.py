@@ -171,7 +171,7 @@ class ShotSequence:
     def _refine(self, plan: ShotPlan, now: float) -> ShotPlan:
         if self.moving is None:
             return self.planner.refine(plan, now)
-        return self.moving.refine(self.moving_plan, now + self.settings.fire_latency).shot
+        return self.moving.refine(self.moving_plan, now, self.settings.fire_latency).shot
 
     def _lever_arrived(self, plan: ShotPlan, now: float, lever_angle: float | None) -> bool:
         return (now - self.commanded_at >= self.settings.settle_time
