@@ -215,7 +215,7 @@ def test_a_held_reading_counts_as_old_as_it_is(shipped):
 
 # -- the moving planner's hook (issue 21) ---------------------------------------------------------
 def moving_bench(shipped, twist, max_odometry_age=0.1):
-    """A bench whose sequence plans and fires through a MovingPlanner fed a constant twist."""
+    """Return a bench whose sequence plans and fires through a MovingPlanner (constant twist)."""
     bench = Bench(shipped)
     moving = MovingPlanner(bench.planner, MotionSettings(max_odometry_age=max_odometry_age))
     bench.sequence = ShotSequence(bench.planner, SETTINGS, refresh=bench.refresh, moving=moving)

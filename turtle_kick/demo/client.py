@@ -168,6 +168,7 @@ class DemoClient:
         """Wait until both nodes are on the graph and the planner answers a target."""
         if self._wants_odometry:
             self._wait_until(lambda: self.odometry is not None, 'odometry from kicker_sim')
+
         def subscribed(topic, node_name):
             infos = self.node.get_subscriptions_info_by_topic(f'{self.namespace}/{topic}')
             return node_name in {info.node_name for info in infos}
