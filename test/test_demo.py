@@ -5,6 +5,7 @@ The ideal run hits every target within 2 cm, compensation beats the paper's unco
 planner, the PNGs are real images of the documented size, and the same seed repeats a run.
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -88,6 +89,7 @@ def test_summary_table_and_text(runs):
     (('--shots', '0'), '--shots'),
     (('--settings', 'noisy'), 'invalid choice'),
     (('--settings', 'ideal', 'ideal'), 'twice'),
+    (('--settings', 'on-the-move', 'on-the-move-arc-2'), 'twice'),
     (('--bounces', '3'), 'invalid choice'),
     (('--output-dir', __file__), 'not a directory'),
 ])
@@ -95,6 +97,21 @@ def test_bad_options_are_one_line_exit_2(run_cli, args, message):
     out = run_cli('demo', *args)
     assert out.returncode == 2 and message in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1 and 'Traceback' not in out.stderr
+
+
+def test_on_the_move_is_each_motion_with_and_without_the_odometry():
+    names = demo.GROUPS['on-the-move']
+    assert len(names) == 2 * len(demo.MOTIONS) == 12
+    for motion, (vx, vy, omega) in demo.MOTIONS.items():
+        for name, odometry in ((f'on-the-move-{motion}', True),
+                               (f'on-the-move-{motion}-standing', False)):
+            setting = demo.SETTINGS[name]
+            assert setting.planner['use_odometry'] is odometry and setting.sim['drive']
+            assert (setting.sim['twist_x'], setting.sim['twist_y'], setting.sim['twist_yaw']) == (
+                vx, vy, omega)
+    assert max(abs(omega) for *_, omega in demo.MOTIONS.values()) == 2.0
+    assert max(math.hypot(vx, vy) for vx, vy, _ in demo.MOTIONS.values()) == pytest.approx(3.0,
+                                                                                        abs=0.01)
 
 
 def test_dds_stays_on_this_machine_and_on_a_domain_of_its_own(monkeypatch):
