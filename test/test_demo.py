@@ -110,8 +110,8 @@ def test_on_the_move_is_each_motion_with_and_without_the_odometry():
             assert (setting.sim['twist_x'], setting.sim['twist_y'], setting.sim['twist_yaw']) == (
                 vx, vy, omega)
     assert max(abs(omega) for *_, omega in demo.MOTIONS.values()) == 2.0
-    assert max(math.hypot(vx, vy) for vx, vy, _ in demo.MOTIONS.values()) == pytest.approx(3.0,
-                                                                                        abs=0.01)
+    fastest = max(math.hypot(vx, vy) for vx, vy, _ in demo.MOTIONS.values())
+    assert fastest == pytest.approx(3.0, abs=0.01)
 
 
 def test_dds_stays_on_this_machine_and_on_a_domain_of_its_own(monkeypatch):
