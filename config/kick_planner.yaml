@@ -34,4 +34,9 @@
     observation_ray_ratio: 2.0  # their noise along the camera's viewing ray / across it
     camera_height: 0.75       # m: the camera above the robot centre (kicker_sim's camera)
     correction_file: ""       # empty: $ROS_HOME/turtle_kick/correction_<map>.json (~/.ros)
+    field_file: field.yaml    # the goal of shots at a goal (kick/goal)
+    keeper_file: keeper.yaml  # the keeper's and field players' cylinders and reach
+    shooting_file: shooting.yaml  # the kick's spread the shot chooser assumes
+    min_chance: 0.3           # [0, 1]: below this chance of a goal, a goal request is rejected
+    max_opponent_age: 0.2     # s: older keeper / obstacle readings refuse a goal shot
     executor: events          # events (rclpy EventsExecutor, fastest) or single (SingleThreadedExecutor)

@@ -98,22 +98,27 @@ class ShotSequence:
         self.state, self.pending = IDLE, None
         self.commanded_at = self.ready_at = 0.0
 
-    def accept(self, target, now: float, refusal: tuple[str, str] | None = None
-               ) -> Command | Rejected:
+    def accept(self, target, now: float, refusal: tuple[str, str] | None = None,
+               plan_with: Callable[[float], ShotPlan] | None = None) -> Command | Rejected:
         """
         Plan a shot at ``target`` or reject it.
 
         ``refusal`` is the caller's (code, reason) against the target message (its frame, its
         stamp, a second publisher): it rejects the target unless the cooldown already does.
+        ``plan_with(now)`` plans the shot instead of :meth:`Planner.plan` at the configured
+        bounces (a shot at a goal: :mod:`turtle_kick.app.goal_shot`).
         """
         if self.state == COOLDOWN:
             return self._reject(target, COOLDOWN, f'cooling down for {self.ready_at - now:.2f} '
                                 's more (capacitor recharging)')
         if refusal is not None:
             return self._reject(target, *refusal)
-        plan = self.planner.plan(target, self.settings.bounces, now)
+        if plan_with is None:
+            def plan_with(now):
+                return self.planner.plan(target, self.settings.bounces, now)
+        plan = plan_with(now)
         if plan.status == STALE_SENSORS and self.refresh():
-            plan = self.planner.plan(target, self.settings.bounces, now)
+            plan = plan_with(now)
         if not plan.reachable:
             return self._reject(target, plan.status, plan.reason)
         replaces = self.state == AIMING

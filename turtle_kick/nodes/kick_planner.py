@@ -52,6 +52,7 @@ from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.diagnostics import Diagnostics, planner_parts, SensorMonitor, ShotCounter
 from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
+from turtle_kick.nodes.goal_requests import GoalRequests, PARAMETERS as GOAL_PARAMETERS
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
@@ -92,7 +93,7 @@ PARAMETERS = (
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
           'the impact go into its shot log', 's', 0.1, 30.0),
-) + LEARNING_PARAMETERS + (EXECUTOR,)
+) + LEARNING_PARAMETERS + GOAL_PARAMETERS + (EXECUTOR,)
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 #: Time [s] from a lever command to its plan's predicted path and markers.
 PREDICTION_DELAY = 0.005
@@ -134,6 +135,7 @@ class KickPlanner(Node):
             (topics.CAPACITOR_VOLTAGE, self.on_capacitor_voltage))]
         sensors = [subscription for subscription, _ in self._sensor_subscriptions]
         topics.subscription(self, topics.TARGET, self.on_target)
+        self.goals = GoalRequests(self, static_map)   # kick/goal, kick/keeper, kick/obstacles
         self.timer = self.create_timer(1.0 / self.p['check_rate'], self.on_tick, autostart=False)
         # The predicted path and markers of a new plan go out a moment after its lever command,
         # so that their ~2 ms of work (in air) never competes with that command's delivery.
@@ -261,7 +263,7 @@ class KickPlanner(Node):
     def _blocked(self) -> tuple[str, str] | None:
         """Return why a second publisher forbids the fire now (code, reason), or None."""
         if not self.duplicates.check():
-            return None
+            return self.goals.blocked(self.sequence.pending.target)
         return self._duplicate_code(), self._duplicate_reason()
 
     def on_tick(self) -> None:
@@ -389,6 +391,8 @@ class KickPlanner(Node):
 
     def _publish_status(self, level, message, phase, code, target=None, plan=None) -> None:
         values = {'phase': phase, 'status': code, 'target': target}
+        if hasattr(self, 'goals'):
+            values.update(self.goals.values(target))
         self.shots.count(phase, code)
         if hasattr(self, 'learning'):
             values['correction'] = self.learning.summary()

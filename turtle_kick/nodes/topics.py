@@ -8,15 +8,17 @@ graph too). Names are relative: ``--ros-args -r __ns:=/robot2`` moves a whole ro
 QoS, by the role of the topic:
 
 ``SENSOR`` (best effort, keep last 5, volatile; ``qos_profile_sensor_data``)
-    Potentiometers, lever angle, capacitor voltage: periodic streams where only the newest
-    value matters. A lost sample is replaced by the next one within 5-10 ms; retransmitting an
-    old one would only delay the new. A best-effort subscriber also matches a reliable driver.
+    Potentiometers, lever angle, capacitor voltage, the keeper and the other robots seen:
+    periodic streams where only the newest value matters. A lost sample is replaced by the
+    next one within 5-10 ms; retransmitting an old one would only delay the new. A
+    best-effort subscriber also matches a reliable driver.
 ``COMMAND`` (reliable, keep last 10, volatile)
-    Targets and the commands to the hardware (lever angle, aim yaw, duty cycle). Each is an
-    order that must arrive once. *Volatile on purpose*: a late-joining kicker must never
-    receive, and fire, a duty-cycle command published before it started.
+    Targets, goal requests and the commands to the hardware (lever angle, aim yaw, duty
+    cycle). Each is an order that must arrive once. *Volatile on purpose*: a late-joining
+    kicker must never receive, and fire, a duty-cycle command published before it started.
 ``EVENT`` (reliable, keep last 50, volatile)
-    One message per decision or shot (status, planned and true ball velocity, impact). The
+    One message per decision or shot (status, planned and true ball velocity, impact, the
+    outcome of a shot at a goal). The
     deeper queue keeps a burst of rejections (a fuzzing client, a behaviour engine spamming
     targets) from overwriting decisions before a monitor takes them.
 ``LATCHED`` (reliable, keep last 1, transient local)
@@ -36,11 +38,11 @@ planner's idle CPU.
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PointStamped, TwistStamped
+from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, TwistStamped
 from nav_msgs.msg import Path
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
 
 SENSOR = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
@@ -70,6 +72,11 @@ BALL_VELOCITY = 'kick/ball_velocity'
 BALL_PATH = 'kick/ball_path'
 IMPACT = 'kick/impact'
 BALL_OBSERVATIONS = 'kick/ball_observations'
+GOAL = 'kick/goal'
+KEEPER = 'kick/keeper'
+OBSTACLES = 'kick/obstacles'
+GOAL_MARKERS = 'kick/goal_markers'
+OUTCOME = 'kick/outcome'
 
 #: topic -> (message type, QoS profile)
 TOPICS = {
@@ -89,6 +96,11 @@ TOPICS = {
     BALL_PATH: (Path, LATCHED),
     IMPACT: (PointStamped, EVENT),
     BALL_OBSERVATIONS: (PointStamped, OBSERVATION),
+    GOAL: (PoseStamped, COMMAND),
+    KEEPER: (PointStamped, SENSOR),
+    OBSTACLES: (PoseArray, SENSOR),
+    GOAL_MARKERS: (MarkerArray, LATCHED),
+    OUTCOME: (String, EVENT),
 }
 
 
