@@ -37,6 +37,7 @@ setup(
             'turtle-kick = turtle_kick.cli:main',
             'kick_planner = turtle_kick.nodes.entry:kick_planner',
             'kicker_sim = turtle_kick.nodes.entry:kicker_sim',
+            'opponents_sim = turtle_kick.nodes.entry:opponents_sim',
         ],
     },
 )

@@ -17,8 +17,8 @@ from turtle_kick.nodes.processes import NodeProcess
 
 SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'pyproject.toml', 'resource', 'turtle_kick',
            'config', 'launch', 'README.md')
-EXECUTABLES = ('turtle-kick', 'kick_planner', 'kicker_sim')
-NODES = ('kick_planner', 'kicker_sim')
+EXECUTABLES = ('turtle-kick', 'kick_planner', 'kicker_sim', 'opponents_sim')
+NODES = ('kick_planner', 'kicker_sim', 'opponents_sim')
 
 
 def copy_sources(destination: Path) -> Path:

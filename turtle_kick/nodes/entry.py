@@ -43,3 +43,8 @@ def kick_planner() -> int:
 def kicker_sim() -> int:
     """Run the kicker_sim node."""
     return _run('kicker_sim')
+
+
+def opponents_sim() -> int:
+    """Run the opponents_sim node."""
+    return _run('opponents_sim')
