@@ -9,7 +9,7 @@ import re
 import sys
 
 import pytest
-from turtle_kick.nodes import kick_planner, kicker_sim
+from turtle_kick.nodes import kick_planner, kicker_sim, opponents_sim
 from turtle_kick.nodes.runtime_parameters import PLANNER_TUNABLE
 import yaml
 
@@ -19,7 +19,8 @@ DOCS = [REPO / 'README.md', REPO / 'CHANGELOG.md', *sorted((REPO / 'doc').glob('
 USER_DOCS = [doc for doc in DOCS if doc.name != 'CHANGELOG.md']
 #: node name -> (declared parameters, the names changeable at runtime)
 NODES = {'kick_planner': (kick_planner.PARAMETERS, PLANNER_TUNABLE),
-         'kicker_sim': (kicker_sim.PARAMETERS, frozenset())}
+         'kicker_sim': (kicker_sim.PARAMETERS, frozenset()),
+         'opponents_sim': (opponents_sim.PARAMETERS, frozenset())}
 TABLE = re.compile(r'(<!-- parameters: (\w+) -->\n)(.*?)(<!-- /parameters -->)', re.S)
 LINK = re.compile(r'\[[^\]]*\]\(([^)\s]+)\)')
 REGENERATE = 'regenerate the tables with: .venv/bin/python test/test_docs.py'

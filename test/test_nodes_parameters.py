@@ -13,11 +13,12 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from ros_harness import params_file, RosTestNode, start, TIMEOUT
-from turtle_kick.nodes import kick_planner, kicker_sim
+from turtle_kick.nodes import kick_planner, kicker_sim, opponents_sim
 from turtle_kick.nodes.processes import node_executable, ros_arguments
 import yaml
 
-NODES = {'kick_planner': kick_planner.PARAMETERS, 'kicker_sim': kicker_sim.PARAMETERS}
+NODES = {'kick_planner': kick_planner.PARAMETERS, 'kicker_sim': kicker_sim.PARAMETERS,
+         'opponents_sim': opponents_sim.PARAMETERS}
 
 
 @pytest.mark.parametrize('node', NODES)

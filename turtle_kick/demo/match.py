@@ -51,6 +51,7 @@ class Scenario:
     defenders: tuple[tuple[float, float], ...]
     distance: float
     bearing: float
+    advance: float = 0.0          # m: how far an advancing keeper comes out
 
 
 def draw_scenario(seed: int, index: int, spread: KeeperSpread) -> tuple[Scenario, int]:
@@ -78,7 +79,7 @@ def draw_scenario(seed: int, index: int, spread: KeeperSpread) -> tuple[Scenario
         normal = np.array([-centre[1], centre[0]]) / r
         defenders.append(tuple(float(v) for v in along + across * normal))
     return (Scenario(pose, behaviour, (float(keeper[0]), float(keeper[1])), tuple(defenders),
-                     r, math.degrees(phi)), int(rng.integers(2 ** 31 - 1)))
+                     r, math.degrees(phi), advance), int(rng.integers(2 ** 31 - 1)))
 
 
 def free_interval_target(scenario: Scenario, goal, keeper, player, ball_radius) -> tuple:
@@ -108,7 +109,8 @@ def free_interval_target(scenario: Scenario, goal, keeper, player, ball_radius) 
 class Match:
     """The robot's model (planner, chooser) and the world (truth robot, opponents)."""
 
-    def __init__(self, spread: KeeperSpread = KeeperSpread()):
+    def __init__(self, spread: KeeperSpread = KeeperSpread(),
+                 lateral_targets: int | None = None):
         static_map, self.robot = load_checked_map(None, 'robot.yaml', 'ball.yaml')
         self.world_robot = load_robot(WORLD_ROBOT, WORLD_BALL)
         self.goal = load_goal()
@@ -117,7 +119,8 @@ class Match:
         self.planner = Planner(static_map, self.robot, settings=PlannerSettings())
         self.chooser = ShotChooser(static_map, self.robot, self.goal, self.keeper, self.player,
                                    KickSpread.configured(load_spread()),
-                                   ShootSettings(min_chance=0.0))
+                                   ShootSettings(min_chance=0.0, lateral_targets=(
+                                       lateral_targets or ShootSettings.lateral_targets)))
         self.times = sample_times(FLIGHT_TIME, FLIGHT_STEP)
         self.clock = 0.0         # s: the planner's time, on across the plays
 
@@ -210,9 +213,9 @@ def summarise(results: dict) -> dict:
     }
 
 
-def run(scenarios: int, seed: int, progress=None) -> dict:
+def run(scenarios: int, seed: int, progress=None, lateral_targets: int | None = None) -> dict:
     """Play ``scenarios`` scenarios x the three strategies; return the results and summary."""
-    match = Match()
+    match = Match(lateral_targets=lateral_targets)
     results = {name: [] for name in STRATEGIES}
     drawn = []
     for index in range(scenarios):
@@ -250,12 +253,15 @@ def main(argv=None) -> int:
     parser.add_argument('--scenarios', type=int, default=200)
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--json', default=None, metavar='FILE')
+    parser.add_argument('--lateral-targets', type=int, default=None, metavar='N',
+                        help='the chooser\'s targets across the mouth (default: its own)')
     args = parser.parse_args(argv)
-    if args.scenarios < 1:
-        sys.stderr.write('--scenarios must be at least 1\n')
+    if args.scenarios < 1 or (args.lateral_targets is not None and args.lateral_targets < 1):
+        sys.stderr.write('--scenarios and --lateral-targets must be at least 1\n')
         return 2
     out = run(args.scenarios, args.seed,
-              lambda i: sys.stderr.write(f'\r{i + 1}/{args.scenarios}') if i % 10 == 9 else None)
+              lambda i: sys.stderr.write(f'\r{i + 1}/{args.scenarios}') if i % 10 == 9 else None,
+              args.lateral_targets)
     sys.stderr.write('\n')
     print(report(out['summary']))
     if args.json:
