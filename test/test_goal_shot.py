@@ -62,7 +62,7 @@ def test_a_request_with_a_keeper_plans_the_chosen_shot_away_from_it(shots):
     ((5.0, 0.4), NOW, (), GoalPose(math.nan, 0.0, math.pi), 'invalid_input', 'finite'),
 ])
 def test_stale_or_nan_opponents_and_goals_behind_are_refused(shots, keeper, stamp, obstacles,
-                                                              pose, code, words):
+                                                             pose, code, words):
     if keeper is not None:
         shots.set_keeper(keeper, stamp)
     shots.set_obstacles(obstacles, stamp)
@@ -91,8 +91,10 @@ def test_a_goal_shot_goes_through_the_shot_sequence_to_one_fire(shots):
     shots.set_keeper((5.0, 0.4), NOW)
     planner = shots.planner
     sequence = ShotSequence(planner, SequenceSettings(settle_time=0.05))
-    command = sequence.accept((5.3, 0.0, 0.0), NOW, plan_with=lambda now: shots.request(GOAL,
-                                                                                       now))
+
+    def request(now):
+        return shots.request(GOAL, now)
+    command = sequence.accept((5.3, 0.0, 0.0), NOW, plan_with=request)
     assert isinstance(command, Command)
     fire = None
     now = NOW
@@ -103,5 +105,5 @@ def test_a_goal_shot_goes_through_the_shot_sequence_to_one_fire(shots):
         planner.set_capacitor_voltage(400.0, now)
         fire = sequence.tick(now, command.plan.lever_angle)
     assert isinstance(fire, Fire) and fire.plan.target == command.plan.target
-    again = sequence.accept((5.3, 0.0, 0.0), now, plan_with=lambda now: shots.request(GOAL, now))
+    again = sequence.accept((5.3, 0.0, 0.0), now, plan_with=request)
     assert isinstance(again, Rejected) and again.code == 'cooldown'

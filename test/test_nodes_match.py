@@ -19,7 +19,8 @@ from turtle_kick.nodes import topics
 NS = '/match'
 GOAL = (5.5, 0.0)
 OPPONENTS = {'goal_x': GOAL[0], 'goal_y': GOAL[1], 'goal_yaw': math.pi,
-             'keeper_behaviour': 'following', 'defenders': '3.0,0.8', 'ball_file': 'ball_paper.yaml'}
+             'keeper_behaviour': 'following', 'defenders': '3.0,0.8',
+             'ball_file': 'ball_paper.yaml'}
 
 
 @pytest.fixture(scope='module')

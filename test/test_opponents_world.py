@@ -25,7 +25,7 @@ def world():
 
 
 def straight(end, height=0.3, speed=10.0):
-    """A ball from (0.3, 0, height) in a straight line through ``end`` (x, y) at ``speed``."""
+    """Return a ball from (0.3, 0, height) straight through ``end`` (x, y) at ``speed``."""
     start = np.array([0.3, 0.0, height])
     way = np.array([end[0], end[1], height]) - start
     times = np.arange(0, 2.0, 0.005)

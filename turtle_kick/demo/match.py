@@ -179,7 +179,7 @@ class Match:
 
 
 def mcnemar(a_goals, b_goals) -> dict:
-    """McNemar's exact test of paired goal flags: the discordant pairs and the two-sided p."""
+    """Return McNemar's exact test of paired goal flags: the discordant pairs, two-sided p."""
     a, b = np.asarray(a_goals, bool), np.asarray(b_goals, bool)
     only_a, only_b = int(np.sum(a & ~b)), int(np.sum(b & ~a))
     p = binomtest(only_a, only_a + only_b, 0.5).pvalue if only_a + only_b else 1.0
@@ -254,7 +254,7 @@ def main(argv=None) -> int:
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--json', default=None, metavar='FILE')
     parser.add_argument('--lateral-targets', type=int, default=None, metavar='N',
-                        help='the chooser\'s targets across the mouth (default: its own)')
+                        help="the chooser's targets across the mouth (default: its own)")
     args = parser.parse_args(argv)
     if args.scenarios < 1 or (args.lateral_targets is not None and args.lateral_targets < 1):
         sys.stderr.write('--scenarios and --lateral-targets must be at least 1\n')
