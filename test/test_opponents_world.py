@@ -87,7 +87,8 @@ def test_the_keeper_starts_where_its_behaviour_puts_it_never_behind_its_line(wor
     side = GoalPose(6.0, 3.0, math.pi)
     out = np.array(keeper_start(side, (0, 0), 'advancing', 2.0, spread, rng))
     assert np.linalg.norm(out - (6.0, 3.0)) == pytest.approx(2.0)
-    assert np.cross(out - (6.0, 3.0), (-6.0, -3.0)) == pytest.approx(0.0, abs=1e-9)
+    off = out - (6.0, 3.0)
+    assert off[0] * -3.0 - off[1] * -6.0 == pytest.approx(0.0, abs=1e-9)   # towards the ball
     jittered = [keeper_start(GOAL, (0, 0), 'following', 0.0, KeeperSpread(start_sd=1.0), rng)
                 for _ in range(200)]
     assert all(x <= 6.0 + 1e-12 for x, _ in jittered)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
 from turtle_kick.demo.experiment import isolate_dds
 
@@ -38,9 +39,10 @@ def main(argv=None) -> int:
         sys.stderr.write('--scenarios must be at least 1\n')
         return 2
     isolate_dds()
+    from diagnostic_msgs.msg import DiagnosticStatus
     from geometry_msgs.msg import PoseStamped
     from std_msgs.msg import Header
-    from turtle_kick.demo.client import DemoClient
+    from turtle_kick.demo.client import DemoClient, RETRY_PAUSE
     from turtle_kick.demo.match import (
         BASELINE_HEIGHT, draw_scenario, free_interval_target, Match, Scenario, STRATEGIES)
     from turtle_kick.files.config import config_dir
@@ -88,12 +90,22 @@ def main(argv=None) -> int:
                         message.pose.position.x, message.pose.position.y = pose.x, pose.y
                         message.pose.orientation.z = math.sin(pose.yaw / 2)
                         message.pose.orientation.w = math.cos(pose.yaw / 2)
-                        goal_publisher.publish(message)
-                        decision = client._wait(
-                            topics.STATUS, marks[topics.STATUS], 'decision',
-                            lambda m: messages.status_values(m).get('phase') in (
-                                'fired', 'rejected', 'aborted'))
-                        fired = messages.status_values(decision)['phase'] == 'fired'
+                        deadline = time.monotonic() + TIMEOUT
+                        while True:       # re-sent while not ready (WARN), as DemoClient.shoot
+                            marks = client._marks()
+                            goal_publisher.publish(message)
+                            decision = client._wait(
+                                topics.STATUS, marks[topics.STATUS], 'decision',
+                                lambda m: messages.status_values(m).get('phase') in (
+                                    'fired', 'rejected', 'aborted'))
+                            fired = messages.status_values(decision)['phase'] == 'fired'
+                            if (fired or decision.level != DiagnosticStatus.WARN
+                                    or time.monotonic() > deadline):
+                                break
+                            with client.condition:
+                                client.condition.wait(RETRY_PAUSE)
+                        if not fired:
+                            print(f'  score not fired: {decision.message}', flush=True)
                     else:
                         keeper = records[topics.KEEPER][-1].point
                         seen = Scenario(pose, scenario.behaviour, (keeper.x, keeper.y),
