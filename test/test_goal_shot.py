@@ -70,6 +70,14 @@ def test_stale_or_nan_opponents_and_goals_behind_are_refused(shots, keeper, stam
     assert plan.status == code and words in plan.reason and not plan.reachable
 
 
+def test_a_keeper_someone_publishes_but_not_yet_seen_refuses_the_request(shots):
+    plan = shots.request(GOAL, NOW, expected=('keeper',))
+    assert plan.status == 'stale_opponents' and 'no keeper reading received yet' in plan.reason
+    assert shots.request(GOAL, NOW).reachable          # nobody publishes one: no keeper
+    shots.set_keeper((5.0, 0.4), NOW)
+    assert shots.request(GOAL, NOW, expected=('keeper',)).reachable
+
+
 def test_the_opponents_going_silent_while_aiming_blocks_the_fire(shots):
     shots.set_keeper((5.0, 0.4), NOW)
     assert shots.stale(NOW + 0.1) is None

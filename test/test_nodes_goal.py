@@ -8,11 +8,12 @@ one fire per goal request at a point away from the keeper, the chance in the sta
 fire on a stale or NaN keeper or a goal behind the robot.
 """
 import math
+import time
 
 from geometry_msgs.msg import PointStamped, PoseStamped
 import pytest
-from ros_harness import (BALL, decision_after, FakeHardware, FAST_PLANNER, phase_is, RosTestNode,
-                         start, status_of, stop_all)
+from ros_harness import (BALL, decision_after, ERROR, FakeHardware, FAST_PLANNER, phase_is,
+                         RosTestNode, start, status_of, stop_all, TIMEOUT, WARN)
 from std_msgs.msg import Header
 from turtle_kick.nodes import topics
 
@@ -26,6 +27,24 @@ def goal_request(x, y, yaw=math.pi) -> PoseStamped:
     message.pose.position.x, message.pose.position.y = float(x), float(y)
     message.pose.orientation.z, message.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
     return message
+
+
+def wait_until_the_planner_sees_the_keeper(ros, namespace):
+    """
+    Send goal requests behind the robot (refused, never fired) until the markers show a keeper.
+
+    The test node receiving the keeper does not mean the planner does: DDS discovers each pair
+    of endpoints on its own. The goal markers of a refused request show the keeper it holds.
+    """
+    deadline = time.monotonic() + TIMEOUT
+    while True:
+        start = ros.count(namespace, topics.GOAL_MARKERS)
+        ros.publish(namespace, topics.GOAL, goal_request(-5.0, 0.0, 0.0))
+        shown = ros.wait_for(namespace, topics.GOAL_MARKERS, start=start)[0]
+        if 'keeper_reach' in {m.ns for m in shown.markers}:
+            return
+        assert time.monotonic() < deadline, 'the planner never saw the keeper'
+        time.sleep(0.1)
 
 
 class Keeper:
@@ -57,6 +76,7 @@ def planner():
         ros.handshake(NS, sensors=True)
         ros.wait_for_subscribers(NS, topics.GOAL)
         ros.wait_for_subscribers(NS, topics.KEEPER)
+        wait_until_the_planner_sees_the_keeper(ros, NS)
         yield ros, keeper
     finally:
         if hardware is not None:
@@ -74,12 +94,21 @@ def request(ros, message):
     return decision_after(ros, NS, statuses), duty, statuses
 
 
+def request_when_ready(ros, message):
+    """Publish a goal request until it is not refused as not ready (WARN: keeper not yet seen)."""
+    deadline = time.monotonic() + TIMEOUT
+    while True:
+        decision, duty, statuses = request(ros, message)
+        if decision.level != WARN or time.monotonic() > deadline:
+            return decision, duty, statuses
+
+
 def test_a_goal_request_with_a_keeper_fires_once_away_from_the_keeper_with_its_chance(planner):
     ros, keeper = planner
     sent = keeper.sent
     ros.wait_until(lambda: keeper.sent > sent + 5, 'keeper readings')
     markers = ros.count(NS, topics.GOAL_MARKERS)
-    decision, duty, statuses = request(ros, goal_request(*GOAL))
+    decision, duty, statuses = request_when_ready(ros, goal_request(*GOAL))
     values = status_of(decision)
     assert values['phase'] == 'fired', decision.message
     assert values['request'] == 'goal' and values['branch'] in ('flat', 'lob')
@@ -113,6 +142,7 @@ def test_a_stale_or_nan_keeper_refuses_the_goal_request(planner, keeper_position
         decision, duty, _ = request(ros, goal_request(*GOAL))
         assert status_of(decision)['status'] == code, decision.message
         assert status_of(decision)['phase'] == 'rejected'
+        assert decision.level == (WARN if code == 'stale_opponents' else ERROR)
         assert ros.count(NS, topics.DUTY_CYCLE_CMD) == duty
     finally:
         keeper.position = KEEPER

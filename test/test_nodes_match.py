@@ -8,11 +8,12 @@ that differs from the chooser's envelope (it runs for the ball): the test is the
 that a shot the chooser gives a high chance scores.
 """
 import math
+import time
 
 import pytest
 from ros_harness import (FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of,
-                         stop_all)
-from test_nodes_goal import goal_request
+                         stop_all, TIMEOUT, WARN)
+from test_nodes_goal import goal_request, wait_until_the_planner_sees_the_keeper
 from turtle_kick.model.shooting.goal import OUTCOMES
 from turtle_kick.nodes import topics
 
@@ -31,11 +32,13 @@ def match():
     try:
         for process in processes:
             process.wait_ready()
-        ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER)
+        ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER,
+                   topics.GOAL_MARKERS)
         ros.handshake(NS, sensors=True)
         ros.wait_for_subscribers(NS, topics.GOAL)
         ros.wait_for(NS, topics.KEEPER, count=5)
         ros.wait_for_publishers(NS, topics.OUTCOME)
+        wait_until_the_planner_sees_the_keeper(ros, NS)
         yield ros
     finally:
         ros.close()
@@ -47,13 +50,18 @@ def test_a_goal_request_fires_once_and_opponents_sim_names_the_outcome(match):
     ros = match
     duty = ros.count(NS, topics.DUTY_CYCLE_CMD)
     statuses, outcomes = ros.count(NS, topics.STATUS), ros.count(NS, topics.OUTCOME)
-    ros.publish(NS, topics.GOAL, goal_request(*GOAL))
-    decision = ros.wait_for(NS, topics.STATUS, phase_is('fired', 'rejected', 'aborted'),
-                            statuses)[0]
+    deadline = time.monotonic() + TIMEOUT
+    while True:     # not ready (WARN: the planner has not seen the keeper yet): send again
+        start = ros.count(NS, topics.STATUS)
+        ros.publish(NS, topics.GOAL, goal_request(*GOAL))
+        decision = ros.wait_for(NS, topics.STATUS, phase_is('fired', 'rejected', 'aborted'),
+                                start)[0]
+        if decision.level != WARN or time.monotonic() > deadline:
+            break
     values = status_of(decision)
     assert values['phase'] == 'fired', decision.message
     outcome = ros.wait_for(NS, topics.OUTCOME, start=outcomes)[0].data
-    print(f'goal request: chance {values["chance"]}, branch {values["branch"]}, outcome {outcome}')
+    print(f'goal request: chance {values["chance"]}, {values["branch"]}, outcome {outcome}')
     assert outcome in OUTCOMES
     if float(values['chance']) >= 0.9:
         assert outcome == 'goal', (outcome, values)

@@ -71,14 +71,19 @@ class GoalShots:
                                          f'{max_age:g} s)')
         return None
 
-    def request(self, pose: GoalPose, now: float, residuals=None) -> ShotPlan:
+    def request(self, pose: GoalPose, now: float, residuals=None, expected=()) -> ShotPlan:
         """
         Answer a goal request at ``pose`` (base_link) at ``now`` [s] with a plan or a rejection.
 
-        A rejection names the goal mouth's centre (:func:`goal_target`) as its target.
+        ``expected`` names the readings ('keeper', 'obstacles') that someone publishes: one of
+        them never received refuses the request (it is not "no keeper"). A rejection names the
+        goal mouth's centre (:func:`goal_target`) as its target.
         """
         target = goal_target(pose)
         self.shot = self.decision = None
+        for name, stamp in (('keeper', self.keeper_stamp), ('obstacles', self.obstacles_stamp)):
+            if name in expected and stamp == math.inf:
+                return ShotPlan(STALE_OPPONENTS, f'no {name} reading received yet', target, 0)
         problem = self.planner.sensor_problem(target, 0, now)
         if problem is not None:
             return problem

@@ -55,10 +55,17 @@ def main(argv=None) -> int:
                          PLANNER)
     client = DemoClient(namespace, 'match_demo')
     records = client.records
-    for topic in (topics.OUTCOME, topics.KEEPER):
+    for topic in (topics.OUTCOME, topics.KEEPER, topics.GOAL_MARKERS):
         records[topic] = []
         topics.subscription(client.node, topic, lambda m, t=topic: client._store(t, m))
     goal_publisher = topics.publisher(client.node, topics.GOAL)
+
+    def goal_message(x, y, yaw):
+        message = PoseStamped(header=Header(frame_id='base_link'))
+        message.pose.position.x, message.pose.position.y = float(x), float(y)
+        message.pose.orientation.z, message.pose.orientation.w = (math.sin(yaw / 2),
+                                                                  math.cos(yaw / 2))
+        return message
     table = {name: {} for name in STRATEGIES}
     try:
         planner.wait_ready()
@@ -82,14 +89,20 @@ def main(argv=None) -> int:
                     process.wait_ready()
                 client.connect()
                 client._wait(topics.KEEPER, len(records[topics.KEEPER]), 'keeper', count=5)
+                # The planner holds a keeper when the markers of a refused request (a goal
+                # behind the robot, never fired) show one: DDS discovers each pair on its own.
+                behind = goal_message(-5.0, 0.0, 0.0)
+                while True:
+                    start = len(records[topics.GOAL_MARKERS])
+                    goal_publisher.publish(behind)
+                    shown = client._wait(topics.GOAL_MARKERS, start, 'goal markers')
+                    if any(m.ns == 'keeper_reach' for m in shown.markers):
+                        break
                 for name in ('score', 'centre', 'free-interval'):
                     outcomes = len(records[topics.OUTCOME])
                     marks = client._marks()
                     if name == 'score':
-                        message = PoseStamped(header=Header(frame_id='base_link'))
-                        message.pose.position.x, message.pose.position.y = pose.x, pose.y
-                        message.pose.orientation.z = math.sin(pose.yaw / 2)
-                        message.pose.orientation.w = math.cos(pose.yaw / 2)
+                        message = goal_message(pose.x, pose.y, pose.yaw)
                         deadline = time.monotonic() + TIMEOUT
                         while True:       # re-sent while not ready (WARN), as DemoClient.shoot
                             marks = client._marks()

@@ -10,7 +10,9 @@ than ``max_target_age``, a second publisher, the cooldown, the sensors), the sam
 and fire as a ``kick/target``. Readings are stamped with their header stamp (a zero stamp: the
 time they arrive) and refused older than ``max_opponent_age``, at the choice and again right
 before the fire; a reading in another frame is ignored with a warning; a NaN one is kept, and
-refuses every goal request until a finite one comes. The statuses of a goal shot carry
+refuses every goal request until a finite one comes; while a topic has a publisher but no
+reading has come, requests are refused too (a keeper not yet seen is not "no keeper").
+``stale_opponents`` is a WARN (not ready: try again). The statuses of a goal shot carry
 ``request: goal``, ``chosen_target``, ``branch``, ``chance``, ``chance_error``, ``best_chance``,
 ``spread`` and the best alternative (``alternative.target``, ``.bounces``, ``.branch``,
 ``.chance``); a rejected request (below ``min_chance``: ``rejected``) carries the best chance
@@ -70,8 +72,9 @@ class GoalRequests:
                               node.planner.settings)
         self.shots = GoalShots(node.planner, chooser)
         self.markers = topics.publisher(node, topics.GOAL_MARKERS)
-        topics.subscription(node, topics.KEEPER, self.on_keeper)
-        topics.subscription(node, topics.OBSTACLES, self.on_obstacles)
+        self.readings = {'keeper': topics.subscription(node, topics.KEEPER, self.on_keeper),
+                         'obstacles': topics.subscription(node, topics.OBSTACLES,
+                                                          self.on_obstacles)}
         topics.subscription(node, topics.GOAL, self.on_goal)
 
     # -- readings ------------------------------------------------------------------------------
@@ -105,10 +108,15 @@ class GoalRequests:
             now = node.now()
             node._decided(node.sequence.accept(
                 target, now, node._refusal(message.header.frame_id, message.header.stamp, now),
-                plan_with=lambda now: self.shots.request(pose, now)))
+                plan_with=lambda now: self.shots.request(pose, now, expected=self._expected())))
             self._publish_markers(pose)
         except Exception:  # noqa: BLE001 - a bad message must never stop the kicker
             node._internal_error(target)
+
+    def _expected(self) -> tuple[str, ...]:
+        """Return the readings someone publishes (a keeper that is there but not yet seen)."""
+        return tuple(name for name, subscription in self.readings.items()
+                     if self.node.count_publishers(subscription.topic_name))
 
     def blocked(self, target) -> tuple[str, str] | None:
         """Return why the opponents' readings forbid firing the goal shot at ``target``."""

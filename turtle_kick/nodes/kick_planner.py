@@ -98,7 +98,7 @@ PARAMETERS = (
 #: Time [s] from a lever command to its plan's predicted path and markers.
 PREDICTION_DELAY = 0.005
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
-             'cooldown'}
+             'cooldown', 'stale_opponents'}
 DUPLICATE_PLANNER, STALE_TARGET = 'duplicate_planner', 'stale_target'
 DUPLICATE_SENSOR = 'duplicate_sensor'
 
