@@ -106,22 +106,28 @@ class ShotSequence:
         self.commanded_at = self.ready_at = 0.0
 
     def accept(self, target, now: float, refusal: tuple[str, str] | None = None,
-               frame: str = 'base_link', stamp: float | None = None) -> Command | Rejected:
+               frame: str = 'base_link', stamp: float | None = None,
+               plan_with: Callable[[float], ShotPlan] | None = None) -> Command | Rejected:
         """
         Plan a shot at ``target`` or reject it.
 
         ``refusal`` is the caller's (code, reason) against the target message (its frame, its
         stamp, a second publisher): it rejects the target unless the cooldown already does.
         ``frame`` and ``stamp`` (None: now) are the target's, for the moving planner.
+        ``plan_with(now)`` plans the shot instead of :meth:`Planner.plan` at the configured
+        bounces (a shot at a goal: :mod:`turtle_kick.app.goal_shot`).
         """
         if self.state == COOLDOWN:
             return self._reject(target, COOLDOWN, f'cooling down for {self.ready_at - now:.2f} '
                                 's more (capacitor recharging)')
         if refusal is not None:
             return self._reject(target, *refusal)
-        plan = self._plan(target, now, frame, stamp)
+        if plan_with is None:
+            def plan_with(now):
+                return self._plan(target, now, frame, stamp)
+        plan = plan_with(now)
         if plan.status == STALE_SENSORS and self.refresh():
-            plan = self._plan(target, now, frame, stamp)
+            plan = plan_with(now)
         if not plan.reachable:
             return self._reject(target, plan.status, plan.reason)
         replaces = self.state == AIMING
