@@ -61,6 +61,8 @@ def test_both_paths_answer_the_interface_and_are_values():
 @settings(max_examples=25, deadline=None)
 @example(speed=6.75, elevation=1.25, heading=-0.4375, spin=(11.0, 0.0, 0.0), height=0.0,
          roll=0.0, batch=False)     # crosses a plane just before a bounce that turns it
+@example(speed=1.0, elevation=1.0, heading=0.0, spin=(9.83491385555707e-135, 0.0, 0.0),
+         height=0.0, roll=0.0, batch=False)         # crosses y = -3 m after 5.8e135 s of roll
 @given(speed=st.floats(1.0, 12.0), elevation=st.floats(0.05, 1.3), heading=st.floats(-0.5, 0.5),
        spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), height=st.floats(0.0, 1.0),
        roll=st.sampled_from([0.0, 0.77]), batch=st.booleans())
@@ -95,8 +97,9 @@ def test_without_air_both_paths_give_the_same_answers(speed, elevation, heading,
         (t_air, s_air), (t_closed, s_closed) = (air.plane_crossing(point, normal),
                                                 closed.plane_crossing(point, normal))
         np.testing.assert_array_equal(np.isfinite(t_air), np.isfinite(t_closed))
-        np.testing.assert_allclose(t_air, t_closed, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(s_air, s_closed, rtol=0, atol=1e-9)
+        # Relative too: a ball rolling on forever with a tiny sideways speed crosses at 1e135 s.
+        np.testing.assert_allclose(t_air, t_closed, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(s_air, s_closed, rtol=1e-12, atol=1e-9)
 
 
 def _batch(rng, n, ball):
