@@ -26,10 +26,12 @@ OPPONENTS = {'goal_x': GOAL[0], 'goal_y': GOAL[1], 'goal_yaw': math.pi,
 
 @pytest.fixture(scope='module')
 def match():
-    processes = [start('kick_planner', NS, **FAST_PLANNER), start('kicker_sim', NS, **FAST_SIM),
-                 start('opponents_sim', NS, **OPPONENTS)]
-    ros = RosTestNode('match_test')
+    processes, ros = [], RosTestNode('match_test')
     try:
+        # Started inside the try: one that cannot start must not leave the others running.
+        for node, parameters in (('kick_planner', FAST_PLANNER), ('kicker_sim', FAST_SIM),
+                                 ('opponents_sim', OPPONENTS)):
+            processes.append(start(node, NS, **parameters))
         for process in processes:
             process.wait_ready()
         ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER,
