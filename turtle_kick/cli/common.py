@@ -69,5 +69,17 @@ def emit(result: dict, as_json: bool, text: str) -> None:
         print(text)
 
 
+def sensor_inputs(static_map, robot, ball_offset, capacitor_voltage) -> float:
+    """Check the ball offset and voltage flags against the map; return the voltage [V]."""
+    voltage = robot.solenoid.nominal_voltage if capacitor_voltage is None else capacitor_voltage
+    for index, value, name in ((2, ball_offset[0], '--ball-offset X'),
+                               (3, ball_offset[1], '--ball-offset Y'),
+                               (4, voltage, '--capacitor-voltage')):
+        low, high = static_map.lower[index], static_map.upper[index]
+        if not low <= value <= high:
+            raise UserError(f'{name} {value:g} is outside the map [{low:g}, {high:g}]')
+    return voltage
+
+
 def fmt(values, digits: int = 4) -> str:
     return '[' + ', '.join(f'{v:.{digits}f}' for v in np.ravel(values)) + ']'

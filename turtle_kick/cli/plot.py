@@ -13,6 +13,7 @@ from turtle_kick.cli.common import (
     add_robot_flag,
     emit,
     finite_float,
+    sensor_inputs,
     UserError,
     writing,
 )
@@ -154,14 +155,7 @@ def run_map(args) -> None:
         static_map, robot = load_checked_map(args.map, args.robot_config, args.ball_config)
     except StaticMapError as error:
         raise UserError(str(error)) from None
-    voltage = (robot.solenoid.nominal_voltage if args.capacitor_voltage is None
-               else args.capacitor_voltage)
-    for index, value, name in ((2, args.ball_offset[0], '--ball-offset X'),
-                               (3, args.ball_offset[1], '--ball-offset Y'),
-                               (4, voltage, '--capacitor-voltage')):
-        low, high = static_map.lower[index], static_map.upper[index]
-        if not low <= value <= high:
-            raise UserError(f'{name} {value:g} is outside the map [{low:g}, {high:g}]')
+    voltage = sensor_inputs(static_map, robot, args.ball_offset, args.capacitor_voltage)
     if not 0 <= args.model_points <= 20:
         raise UserError('--model-points must be in [0, 20]')
     component = OUTPUTS.index(args.component)

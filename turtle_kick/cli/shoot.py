@@ -20,6 +20,7 @@ from turtle_kick.cli.common import (
     emit,
     finite_float,
     fmt,
+    sensor_inputs,
     UserError,
 )
 from turtle_kick.files.field_config import load_goal, load_opponents, load_spread
@@ -94,14 +95,7 @@ def decide(args):
     x, y = args.goal
     yaw = math.atan2(-y, -x) if args.goal_yaw is None else args.goal_yaw
     pose = GoalPose(x, y, yaw)
-    voltage = (robot.solenoid.nominal_voltage if args.capacitor_voltage is None
-               else args.capacitor_voltage)
-    for index, value, name in ((2, args.ball_offset[0], '--ball-offset X'),
-                               (3, args.ball_offset[1], '--ball-offset Y'),
-                               (4, voltage, '--capacitor-voltage')):
-        low, high = static_map.lower[index], static_map.upper[index]
-        if not low <= value <= high:
-            raise UserError(f'{name} {value:g} is outside the map [{low:g}, {high:g}]')
+    voltage = sensor_inputs(static_map, robot, args.ball_offset, args.capacitor_voltage)
     opponents = Opponents(keeper=tuple(args.keeper) if args.keeper else None,
                           obstacles=tuple(tuple(o) for o in args.obstacle))
     decision = chooser.choose(pose, args.ball_offset, voltage, opponents)
