@@ -176,13 +176,10 @@ class Planner:
     # -- planning ------------------------------------------------------------------------------
     def plan(self, target, bounces: int, now: float) -> ShotPlan:
         """Step 1: lever angle and duty cycle for ``target`` (base_link, m) after ``bounces``."""
-        checked = self._check_target(target, bounces)
+        checked = self._target_and_sensors(target, bounces, now)
         if isinstance(checked, ShotPlan):
             return checked
-        state = self._sensor_state(checked, bounces, now)
-        if isinstance(state, ShotPlan):
-            return state
-        offset, voltage = state
+        checked, offset, voltage = checked
         try:
             solution, reason = self._inverter(offset, voltage).solve(checked, bounces,
                                                                      self.settings.route)
@@ -226,14 +223,19 @@ class Planner:
         The shot from a moving robot (:mod:`turtle_kick.app.moving_shot`) holds the lever where
         the standing rule's free variable would jump between two arcs.
         """
+        checked = self._target_and_sensors(target, bounces, now)
+        if isinstance(checked, ShotPlan):
+            return checked
+        return self._solve_duty(checked[0], bounces, lever_angle, duty_cycle, *checked[1:],
+                                f'lever angle {lever_angle:.3f} rad')
+
+    def _target_and_sensors(self, target, bounces: int, now: float):
+        """Return (the checked target, ball offset, voltage), or the ShotPlan that rejects."""
         checked = self._check_target(target, bounces)
         if isinstance(checked, ShotPlan):
             return checked
         state = self._sensor_state(checked, bounces, now)
-        if isinstance(state, ShotPlan):
-            return state
-        return self._solve_duty(checked, bounces, lever_angle, duty_cycle, *state,
-                                f'lever angle {lever_angle:.3f} rad')
+        return state if isinstance(state, ShotPlan) else (checked, *state)
 
     def _solve_duty(self, target, bounces, lever, duty, offset, voltage, which) -> ShotPlan:
         reason = f'no duty cycle reaches the target at {which}'
