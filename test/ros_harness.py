@@ -10,6 +10,7 @@ timeouts, since a late-joining endpoint can take seconds to be discovered.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import signal
 import threading
 import time
@@ -60,6 +61,20 @@ def start(node: str, namespace: str, *files, **parameters):
     The shipped parameter file comes first, then ``files``, then ``parameters``.
     """
     return start_node(node, namespace, [params_file(node), *files], parameters)
+
+
+def wait_ready(processes) -> None:
+    """
+    Wait until every process is ready and each kicker_sim among them hears a planner.
+
+    Each kicker_sim must have matched a publisher of the lever and duty-cycle commands: they
+    are volatile, so a command sent before that match would be lost (and the shot with it).
+    """
+    for process in processes:
+        process.wait_ready()
+    for process in processes:
+        if Path(process.command[0]).name == 'kicker_sim':
+            process.wait_commanded()
 
 
 def stop_all(processes, signum=signal.SIGINT) -> dict:
@@ -215,14 +230,17 @@ class FakeHardware:
     Publishes potentiometers, capacitor voltage and a lever that follows its command at once
     (plus ``lever_offset``) at 200 Hz. Set ``potentiometers``, ``voltage`` or ``lever_offset``
     to None to stop that sensor; ``lever_jitter`` [rad] makes the lever shake so that it never
-    settles.
+    settles. It listens to the duty-cycle command unless ``hears_fire`` is false.
     """
 
-    def __init__(self, ros: RosTestNode, namespace: str, potentiometers, voltage: float = 400.0):
+    def __init__(self, ros: RosTestNode, namespace: str, potentiometers, voltage: float = 400.0,
+                 hears_fire: bool = True):
         self.ros, self.namespace = ros, namespace
         self.potentiometers, self.voltage = potentiometers, voltage
         self.lever, self.lever_offset, self.lever_jitter, self.ticks = 0.0, 0.0, 0.0, 0
         topics.subscription(ros.node, topics.LEVER_ANGLE_CMD, self._on_command, namespace)
+        if hears_fire:   # a kicker listens to the fire; the planner refuses until one does
+            topics.subscription(ros.node, topics.DUTY_CYCLE_CMD, lambda _: None, namespace)
         self.timer = ros.node.create_timer(0.005, self._publish)
 
     def _on_command(self, message) -> None:

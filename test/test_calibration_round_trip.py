@@ -18,7 +18,9 @@ import tempfile
 
 import numpy as np
 import pytest
-from ros_harness import FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot, start, stop_all
+from ros_harness import (
+    FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot, start, stop_all, wait_ready,
+)
 from turtle_kick.cli import main as cli_main
 from turtle_kick.files.config import config_dir
 from turtle_kick.files.shot_log import find_shots, read_shot, TOPICS
@@ -94,8 +96,7 @@ def world():
         processes.append(start('kicker_sim', NAMESPACE, **FAST_SIM, robot_file=str(TRUTH)))
         planner = start('kick_planner', NAMESPACE, **PLANNER, shot_log_dir=str(logs))
         processes.append(planner)
-        for process in processes:
-            process.wait_ready()
+        wait_ready(processes)
         ros.record(NAMESPACE, topics.IMPACT, topics.BALL_VELOCITY)
         _connect(ros)
         before = _log_shots(ros)
@@ -112,9 +113,11 @@ def world():
                          '--json'])
         assert code == 0
         calibrated = output / 'static_map_calibrated.json'
+        heard = len(processes[0].log())
         planner = start('kick_planner', NAMESPACE, **PLANNER, map_file=str(calibrated))
         processes[1] = planner
         planner.wait_ready()
+        processes[0].wait_commanded(after=heard)
         _connect(ros)
         after = {t: shoot(ros, NAMESPACE, t) for t in PAPER_TARGETS}
         yield {'bags': bags, 'truth': truth, 'output': output, 'calibrated': calibrated,

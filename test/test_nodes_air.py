@@ -7,7 +7,9 @@ one that flies the paper's model (no air, concrete) misses the far ones by decim
 """
 import numpy as np
 import pytest
-from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all
+from ros_harness import (
+    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all, wait_ready,
+)
 from turtle_kick.nodes import topics
 
 WORLD = {**FAST_SIM, 'ball_file': 'ball.yaml'}
@@ -25,8 +27,7 @@ def robots():
                  for node, parameters in (('kick_planner', planner), ('kicker_sim', WORLD))]
     ros = RosTestNode('air_closed_loop_test')
     try:
-        for process in processes:
-            process.wait_ready()
+        wait_ready(processes)
         for namespace in PLANNERS:
             ros.record(namespace, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT)
             ros.handshake(namespace, sensors=True)

@@ -7,7 +7,9 @@ namespaces keep to themselves. The second robot's nodes spin on the SingleThread
 """
 import numpy as np
 import pytest
-from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all
+from ros_harness import (
+    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all, wait_ready,
+)
 from turtle_kick.nodes import topics
 
 ROBOTS = ('/robot1', '/robot2')
@@ -25,8 +27,7 @@ def robots():
                                           ('kicker_sim', FAST_SIM))]
     ros = RosTestNode('closed_loop_test')
     try:
-        for process in processes:
-            process.wait_ready()
+        wait_ready(processes)
         for namespace in ROBOTS:
             ros.record(namespace, *RECORDED)
             ros.handshake(namespace, sensors=True)

@@ -7,7 +7,9 @@ cycle re-solved for the measured lever angle and voltage keeps every impact with
 import math
 
 import pytest
-from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, start, stop_all
+from ros_harness import (
+    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, start, stop_all, wait_ready,
+)
 from test_nodes_closed_loop import RECORDED
 from turtle_kick.nodes import topics
 
@@ -21,8 +23,7 @@ def faulty_robot(request):
                        lever_error=math.radians(request.param))]
     ros = RosTestNode('faults_test')
     try:
-        for process in processes:
-            process.wait_ready()
+        wait_ready(processes)
         ros.record(NAMESPACE, *RECORDED)
         ros.handshake(NAMESPACE, sensors=True)
         ros.wait_for_publishers(NAMESPACE, topics.IMPACT)

@@ -84,9 +84,12 @@ def world(tmp_path_factory):
     processes = {}
 
     def launch(namespace, learn):
+        sim = processes[(namespace, 'kicker_sim')]
+        heard = len(sim.log())
         processes[(namespace, 'kick_planner')] = start(
             'kick_planner', namespace, **PLANNER, learn=learn, correction_file=str(correction))
         processes[(namespace, 'kick_planner')].wait_ready()
+        sim.wait_commanded(after=heard)
 
     for namespace in (LEARN, PLAIN):
         processes[(namespace, 'kicker_sim')] = start('kicker_sim', namespace, **SIM,

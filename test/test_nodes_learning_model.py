@@ -10,7 +10,7 @@ mean miss at most 1.1 times and the worst at most 1.2 times that without.
 import numpy as np
 import pytest
 from ros_harness import (
-    decision_after, phase_is, RosTestNode, start, status_of, stop_all, target,
+    decision_after, phase_is, RosTestNode, start, status_of, stop_all, target, wait_ready,
 )
 from turtle_kick.nodes import topics
 
@@ -60,10 +60,11 @@ def test_learning_on_a_right_model_is_not_worse_than_without(ros, tmp_path):
         processes = []
         try:
             for namespace in (LEARN, PLAIN):
-                processes.append(start('kicker_sim', namespace, **SIM, seed=seed).wait_ready())
+                processes.append(start('kicker_sim', namespace, **SIM, seed=seed))
                 processes.append(start(
                     'kick_planner', namespace, learn=namespace == LEARN,
-                    correction_file=str(tmp_path / f'correction_{seed}.json')).wait_ready())
+                    correction_file=str(tmp_path / f'correction_{seed}.json')))
+            wait_ready(processes)
             for namespace in (LEARN, PLAIN):
                 ros.handshake(namespace, sensors=True)
                 ros.wait_for_publishers(namespace, topics.IMPACT)

@@ -11,8 +11,10 @@ import math
 import time
 
 import pytest
-from ros_harness import (FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of,
-                         stop_all, TIMEOUT, WARN)
+from ros_harness import (
+    FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, TIMEOUT,
+    wait_ready, WARN,
+)
 from test_nodes_goal import goal_request, wait_until_the_planner_sees_the_keeper
 from turtle_kick.model.shooting.goal import OUTCOMES
 from turtle_kick.nodes import topics
@@ -32,8 +34,7 @@ def match():
         for node, parameters in (('kick_planner', FAST_PLANNER), ('kicker_sim', FAST_SIM),
                                  ('opponents_sim', OPPONENTS)):
             processes.append(start(node, NS, **parameters))
-        for process in processes:
-            process.wait_ready()
+        wait_ready(processes)
         ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER,
                    topics.GOAL_MARKERS)
         ros.handshake(NS, sensors=True)

@@ -16,8 +16,9 @@ import signal
 
 import numpy as np
 import pytest
-from ros_harness import FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, \
-    stop_all
+from ros_harness import (
+    FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, wait_ready,
+)
 from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import to_world_frame
 from turtle_kick.nodes import messages, topics
@@ -38,8 +39,7 @@ def robot():
                  'sim': start('kicker_sim', NS, **SIM)}
     ros = RosTestNode('moving_test')
     try:
-        for process in processes.values():
-            process.wait_ready()
+        wait_ready(processes.values())
         ros.record(NS, *RECORDED)
         ros.handshake(NS, sensors=True)
         ros.wait_for_subscribers(NS, topics.CMD_VEL)

@@ -2,7 +2,7 @@
 Check kick_planner as a real robot needs it (issue 9).
 
 No fire on stale data in any mode, none from a second planner or beside a second kicker
-driver, old targets refused, long
+driver, none while no kicker listens to the commands, old targets refused, long
 frame ids cut, a pending shot reported at a stop, unknown parameters named at start, and
 /diagnostics that shows a dead sensor before any target arrives.
 """
@@ -31,12 +31,14 @@ from ros_harness import (
     target,
     TIMEOUT,
     VALID_TARGET,
+    WARN,
 )
 from std_msgs.msg import Header
 from turtle_kick.nodes import diagnostics, messages, topics
 import yaml
 
 SAFE, TWICE, STOPPING, DEAD, DRIVERS = '/safe', '/twice', '/stopping', '/dead', '/drivers'
+DEAF = '/deaf'
 SENSORS = (topics.LEFT_POTENTIOMETER, topics.RIGHT_POTENTIOMETER, topics.LEVER_ANGLE,
            topics.CAPACITOR_VOLTAGE)
 HEALTHY = {'potentiometers': BALL, 'voltage': 400.0, 'lever_offset': 0.0, 'lever_jitter': 0.0}
@@ -282,6 +284,35 @@ def test_a_second_kicker_driver_blocks_firing_naming_the_topic_until_it_goes(ros
             ros.wait_for(DRIVERS, topics.STATUS, phase_is('ready'), statuses)
             fires_once(ros, DRIVERS)
         assert f'one publisher on {DRIVERS}/{SENSORS[-1]} again' in process.log()
+    finally:
+        if hardware is not None:
+            hardware.close()
+        assert process.stop() == 0
+
+
+def test_no_target_is_taken_until_a_kicker_listens_to_the_fire(ros):
+    """Sensors flow but nobody subscribes to kicker/duty_cycle_cmd: no_kicker, WARN, no lever."""
+    process = start('kick_planner', DEAF, **FAST_PLANNER)
+    hardware = None
+    try:
+        process.wait_ready()
+        hardware = FakeHardware(ros, DEAF, BALL, hears_fire=False)
+        lever_commands = []
+        topics.subscription(ros.node, topics.LEVER_ANGLE_CMD, lever_commands.append, DEAF)
+        ros.handshake(DEAF)
+        hardware.wait_ticks()
+        statuses = ros.count(DEAF, topics.STATUS)
+        ros.publish(DEAF, topics.TARGET, target(VALID_TARGET))
+        decision = decision_after(ros, DEAF, statuses)
+        assert status_of(decision)['status'] == 'no_kicker', decision.message
+        assert decision.level == WARN
+        assert 'no kicker subscribed to kicker/duty_cycle_cmd' in decision.message
+        hardware.wait_ticks()
+        assert lever_commands == []
+        ros.record(DEAF, topics.DUTY_CYCLE_CMD)          # a kicker driver comes up
+        ros.handshake(DEAF, sensors=True)                # its subscription has matched
+        fires_once(ros, DEAF)
+        assert len(lever_commands) == 1
     finally:
         if hardware is not None:
             hardware.close()

@@ -98,6 +98,8 @@ def run(quick: bool) -> list[Measurement]:
         received, echoed = [], {kind: [] for kind in ECHO_EXECUTORS}
         topics.subscription(node, topics.LEVER_ANGLE_CMD,
                             lambda _: received.append(time.perf_counter()))
+        # The bench is the kicker: without a duty-cycle listener the planner refuses (no_kicker).
+        topics.subscription(node, topics.DUTY_CYCLE_CMD, lambda _: None)
         pings = {kind: node.create_publisher(Float64, f'{kind}/{PING}', topics.COMMAND)
                  for kind in ECHO_EXECUTORS}
         for kind, answers in echoed.items():

@@ -234,6 +234,7 @@ def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
     try:
         for process in processes:
             process.wait_ready()
+        processes[1].wait_commanded()           # kicker_sim hears the planner's commands
         client = DemoClient(namespace, odometry=bool(SETTINGS[name].sim.get('drive')))
         client.connect()
         targets = TARGETS[options.bounces]

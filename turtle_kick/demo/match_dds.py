@@ -87,6 +87,7 @@ def main(argv=None) -> int:
             try:
                 for process in world:
                     process.wait_ready()
+                world[0].wait_commanded()       # kicker_sim hears the planner's commands
                 client.connect()
                 client._wait(topics.KEEPER, len(records[topics.KEEPER]), 'keeper', count=5)
                 # The planner holds a keeper when the markers of a refused request (a goal

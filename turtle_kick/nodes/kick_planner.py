@@ -24,7 +24,8 @@ targets behind the robot or out of reach, sensors older than ``max_sensor_age`` 
 received, potentiometers that say there is no ball, a lever that never settles, a target stamped
 more than ``max_target_age`` ago (a zero stamp means now), another publisher on
 ``kicker/duty_cycle_cmd`` (a second planner) or on a sensor topic (a second kicker driver, whose
-readings would mix with the first one's: :mod:`turtle_kick.nodes.duplicates`). Before every
+readings would mix with the first one's: :mod:`turtle_kick.nodes.duplicates`), no kicker
+subscribed to the lever and duty-cycle commands yet (``no_kicker``). Before every
 fire, in both modes, :meth:`Planner.refine` runs the same sensor checks; while aiming they run
 on every tick, so a dead sensor aborts the shot at once naming it. Sensor messages are stamped
 with their receipt time on the node clock; a non-finite sensor value counts as no reading. Every
@@ -114,8 +115,9 @@ PARAMETERS = (
 #: Statuses that mean "the robot is not ready, try again"; the rest mean "this cannot be shot".
 #: Time [s] from a lever command to its plan's predicted path and markers.
 PREDICTION_DELAY = 0.005
+NO_KICKER = 'no_kicker'
 NOT_READY = {shot_planner.STALE_SENSORS, shot_planner.NO_BALL, shot_planner.CAPACITOR_CHARGING,
-             'cooldown', 'stale_opponents'}
+             'cooldown', 'stale_opponents', NO_KICKER}
 DUPLICATE_PLANNER, STALE_TARGET = 'duplicate_planner', 'stale_target'
 DUPLICATE_SENSOR = 'duplicate_sensor'
 
@@ -309,13 +311,31 @@ class KickPlanner(Node):
                 f' (max_target_age {self.p["max_target_age"]:g} s)')
         if self.duplicates.current:     # as of the last check; checked afresh before the fire
             return self._duplicate_code(), self._duplicate_reason()
-        return None
+        return self._no_kicker(topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD)
+
+    def _no_kicker(self, *commands: str) -> tuple[str, str] | None:
+        """
+        Return (no_kicker, reason) unless a kicker listens on each command topic, else None.
+
+        The commands are reliable but volatile: one published before the kicker's subscription
+        has matched this publisher never reaches it, and a fire would be lost without a word.
+        So each topic needs a matched subscription, and every subscription this node has
+        discovered must have matched (one that is known but not yet matched is still joining).
+        """
+        deaf = [name for name in commands
+                if not 0 < self.pub[name].get_subscription_count()
+                >= self.count_subscribers(self.pub[name].topic_name)]
+        if not deaf:
+            return None
+        return NO_KICKER, (f'no kicker subscribed to {" and ".join(deaf)} yet (the kicker driver '
+                           'is not running or not yet discovered); refusing to shoot')
 
     def _blocked(self) -> tuple[str, str] | None:
-        """Return why a second publisher forbids the fire now (code, reason), or None."""
-        if not self.duplicates.check():
-            return self.goals.blocked(self.sequence.pending.target)
-        return self._duplicate_code(), self._duplicate_reason()
+        """Return why the fire is forbidden now (code, reason): a second publisher, no kicker."""
+        if self.duplicates.check():
+            return self._duplicate_code(), self._duplicate_reason()
+        return (self._no_kicker(topics.DUTY_CYCLE_CMD)
+                or self.goals.blocked(self.sequence.pending.target))
 
     def on_tick(self) -> None:
         pending = self.sequence.pending

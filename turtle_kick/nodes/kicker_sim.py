@@ -148,10 +148,12 @@ class KickerSim(Node):
         self.shots, self.robot_fingerprint = ShotCounter(), fingerprint(self.robot)
         self.diagnostics = Diagnostics(self, lambda now: sim_parts(self, now))
         # aim_yaw before duty_cycle_cmd: if both wait in one spin, the yaw is taken first.
-        topics.subscription(self, topics.LEVER_ANGLE_CMD, self.on_lever_command)
+        topics.subscription(self, topics.LEVER_ANGLE_CMD, self.on_lever_command,
+                            matched=lambda s: self.on_command_matched(topics.LEVER_ANGLE_CMD, s))
         topics.subscription(self, topics.AIM_YAW, self.on_aim_yaw)
         topics.subscription(self, topics.TARGET, self.on_target)
-        topics.subscription(self, topics.DUTY_CYCLE_CMD, self.on_duty_cycle)
+        topics.subscription(self, topics.DUTY_CYCLE_CMD, self.on_duty_cycle,
+                            matched=lambda s: self.on_command_matched(topics.DUTY_CYCLE_CMD, s))
         self.create_timer(1.0 / self.p['lever_rate'], self.publish_lever)
         self.create_timer(1.0 / self.p['sensor_rate'], self.publish_sensors)
         self.get_logger().info(
@@ -160,6 +162,12 @@ class KickerSim(Node):
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_command_matched(self, topic: str, status) -> None:
+        """Log each planner that starts or stops commanding (topics.COMMAND_MATCHED)."""
+        change = 'matched' if status.current_count_change > 0 else 'left'
+        self.get_logger().info(topics.COMMAND_MATCHED.format(topic=topic, change=change)
+                               + f' ({status.current_count} now)')
 
     # -- the robot's motion --------------------------------------------------------------------
     def _start_motion(self) -> RobotMotion | None:

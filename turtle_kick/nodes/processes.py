@@ -17,6 +17,8 @@ import sys
 import tempfile
 import time
 
+from turtle_kick.nodes import topics
+
 PACKAGE = 'turtle_kick'
 
 
@@ -88,6 +90,26 @@ class NodeProcess:
                                    f'{self.log()}')
             time.sleep(0.05)
         raise RuntimeError(f'{self.command[0]} not ready after {timeout:g} s:\n{self.log()}')
+
+    def wait_log(self, text: str, after: int = 0, timeout: float = 60.0) -> None:
+        """Wait until ``text`` is in the log beyond its first ``after`` characters."""
+        deadline = time.monotonic() + timeout
+        while text not in self.log()[after:]:
+            if not self.alive or time.monotonic() > deadline:
+                raise RuntimeError(f"{self.command[0]}: no '{text}' in its log after "
+                                   f'{timeout:g} s:\n{self.log()}')
+            time.sleep(0.05)
+
+    def wait_commanded(self, after: int = 0, timeout: float = 60.0) -> None:
+        """
+        Wait until this kicker has matched a publisher of the lever and duty-cycle commands.
+
+        Only log lines past its first ``after`` characters count (the length of :meth:`log`
+        before a planner was started or restarted).
+        """
+        for topic in (topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD):
+            self.wait_log(topics.COMMAND_MATCHED.format(topic=topic, change='matched'), after,
+                          timeout)
 
     def stop(self, timeout: float = 20.0, signum: int = signal.SIGINT) -> int:
         """Send ``signum``, wait for the exit; return the exit code (kill it after ``timeout``)."""

@@ -81,6 +81,10 @@ OBSTACLES = 'kick/obstacles'
 GOAL_MARKERS = 'kick/goal_markers'
 OUTCOME = 'kick/outcome'
 
+#: The kicker's log line when a publisher of one of its command topics matches or leaves
+#: (change: matched, left); a volatile command sent before the match is never received.
+COMMAND_MATCHED = '{topic}: a publisher {change}'
+
 #: topic -> (message type, QoS profile)
 TOPICS = {
     LEFT_POTENTIOMETER: (Float64, SENSOR),
@@ -124,9 +128,13 @@ def publisher(node, name: str, namespace: str = ''):
     return node.create_publisher(message_type, _full(name, namespace), qos, event_callbacks=events)
 
 
-def subscription(node, name: str, callback, namespace: str = ''):
-    """Create a subscription to ``name`` (below ``namespace``) with the contract's type and QoS."""
+def subscription(node, name: str, callback, namespace: str = '', matched=None):
+    """
+    Create a subscription to ``name`` (below ``namespace``) with the contract's type and QoS.
+
+    ``matched(status)``, if given, is called whenever a publisher matches or leaves.
+    """
     message_type, qos = TOPICS[name]
-    events = SubscriptionEventCallbacks(use_default_callbacks=qos is not SENSOR)
+    events = SubscriptionEventCallbacks(matched=matched, use_default_callbacks=qos is not SENSOR)
     return node.create_subscription(message_type, _full(name, namespace), callback, qos,
                                     event_callbacks=events)
