@@ -2,11 +2,15 @@
 The ``match`` demo (ROS-free): its scenarios, the baselines' targets, the paired test.
 
 A world that differs from the model (the truth robot, air on turf, the capacitor's spread:
-doc/shooting.md); here only the demo's own arithmetic and that a seed repeats a run.
+doc/shooting.md); here only the demo's own arithmetic, that a seed repeats a run and what the
+command writes.
 """
+import json
 import math
+from pathlib import Path
 
 import pytest
+from turtle_kick.analysis.plots import pixel_size
 from turtle_kick.demo import match
 
 
@@ -45,3 +49,40 @@ def test_a_seed_repeats_a_run_and_the_summary_counts_every_play():
     table = first['summary']['table']
     assert all(sum(row.values()) == 3 for row in table.values())
     assert 'mean_predicted' in first['summary'] and 'brier' in first['summary']
+
+
+def _png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n'
+    return int.from_bytes(data[16:20], 'big'), int.from_bytes(data[20:24], 'big')
+
+
+def test_the_demo_command_prints_the_table_and_writes_the_plots(run_cli, tmp_path):
+    out = run_cli('demo', '--settings', 'match', '--scenarios', 6, '--seed', 2,
+                  '--output-dir', tmp_path, '--json', check=True)
+    result = json.loads(out.stdout)
+    assert (result['scenarios'], result['seed']) == (6, 2)
+    assert set(result['table']) == set(match.STRATEGIES)
+    assert all(sum(row.values()) == 6 for row in result['table'].values())
+    files = {key: Path(path) for key, path in result['files'].items()}
+    assert _png_size(files['reliability']) == pixel_size('reliability')
+    views = [key for key in files if key.startswith('view_')]
+    assert views, 'at least one goal view'
+    assert all(_png_size(files[key]) == pixel_size('shot') for key in views)
+    saved = json.loads(files['summary'].read_text())
+    assert saved['summary']['table'] == result['table']
+    assert len(saved['results']['score']) == 6
+    text = run_cli('demo', '--settings', 'match', '--scenarios', 1, '--output-dir',
+                   tmp_path / 'text', check=True).stdout
+    assert 'free-interval' in text and 'McNemar' in text and 'match_reliability.png' in text
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--settings', 'match', 'paper'], 'runs alone'),
+    (['--settings', 'match', '--scenarios', '0'], '--scenarios'),
+])
+def test_bad_match_flags_exit_2_with_one_line(run_cli, tmp_path, args, words):
+    out = run_cli('demo', *args, '--output-dir', tmp_path)
+    assert out.returncode == 2, out.stdout
+    assert len(out.stderr.strip().splitlines()) == 1 and words in out.stderr, out.stderr
+    assert not list(tmp_path.iterdir())

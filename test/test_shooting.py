@@ -23,7 +23,7 @@ from turtle_kick.app.shooting import (
     ShotChooser,
     STALE_OPPONENTS,
 )
-from turtle_kick.files.field_config import load_goal, load_opponents, load_spread
+from turtle_kick.files.field_config import load_goal, load_opponents, load_spread, SpreadDefaults
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.shooting.goal import GoalPose
@@ -38,6 +38,11 @@ def setup():
     return static_map, robot, load_goal(), keeper, player, KickSpread.configured(load_spread())
 
 
+#: A calibrated robot's spread (the lever's settle tolerance, 0.5 % of the voltage, 5 cm/s per
+#: component of the launch velocity): the branch tests do not depend on config/shooting.yaml.
+NARROW = KickSpread.configured(SpreadDefaults(0.005, 2.0, 0.05, 10))
+
+
 def chooser(setup, spread=None, keeper=None, **settings):
     static_map, robot, goal, default_keeper, player, default_spread = setup
     return ShotChooser(static_map, robot, goal, keeper or default_keeper, player,
@@ -48,36 +53,52 @@ def ranked(decision):
     return ([decision.chosen] if decision.chosen else []) + list(decision.alternatives)
 
 
-def test_over_an_advanced_keeper_only_a_lob_scores(setup):
-    """The keeper 2 m out of a goal 6 m away: flat shots are saved, a lob drops in behind it."""
-    decision = chooser(setup).choose(GoalPose(6.0, 0.0, math.pi), OFFSET, VOLTAGE,
-                                     Opponents(keeper=(4.0, 0.0)))
+@pytest.mark.parametrize('lateral_targets, flat_at_most', [(5, 0.05), (9, 0.5)])
+def test_over_an_advanced_keeper_only_a_lob_scores(setup, lateral_targets, flat_at_most):
+    """
+    The keeper 2 m out of a goal 6 m away: flat shots are saved, a lob drops in behind it.
+
+    Aimed within 0.6 m of the centre (5 targets across) every flat shot is saved; with the
+    corners too (9, the default) the best flat one slips past the keeper's reach a quarter of
+    the time, still far below the lob.
+    """
+    decision = chooser(setup, NARROW, lateral_targets=lateral_targets).choose(
+        GoalPose(6.0, 0.0, math.pi), OFFSET, VOLTAGE, Opponents(keeper=(4.0, 0.0)))
     assert decision.status == SHOOT and decision.chosen.branch == LOB
     assert decision.chosen.chance > 0.9
     flat = [c for c in decision.alternatives if c.branch == FLAT]
-    assert flat and max(c.chance for c in flat) < 0.05
+    assert flat and max(c.chance for c in flat) < flat_at_most
 
 
-def test_below_the_bar_with_the_keeper_on_its_line_only_a_flat_shot_scores(setup):
-    """A lob cannot pass over a keeper on its line and under the bar; it is too slow beside it."""
-    decision = chooser(setup).choose(GoalPose(4.5, 0.0, math.pi), OFFSET, VOLTAGE,
-                                     Opponents(keeper=(4.4, 0.0)))
+@pytest.mark.parametrize('lateral_targets, lob_at_most', [(5, 0.05), (9, 0.6)])
+def test_below_the_bar_with_the_keeper_on_its_line_only_a_flat_shot_scores(setup, lateral_targets,
+                                                                          lob_at_most):
+    """
+    A lob cannot pass over a keeper on its line and under the bar; it is too slow beside it.
+
+    Into a corner (9 targets across) a slow lob beats the keeper's reach about half the time,
+    far less often than the flat shot.
+    """
+    decision = chooser(setup, NARROW, lateral_targets=lateral_targets).choose(
+        GoalPose(4.5, 0.0, math.pi), OFFSET, VOLTAGE, Opponents(keeper=(4.4, 0.0)))
     assert decision.status == SHOOT and decision.chosen.branch == FLAT
     assert decision.chosen.chance > 0.9 and decision.chosen.target[2] < 1.0 - 0.1155
     lobs = [c for c in decision.alternatives if c.branch == LOB]
-    assert lobs and max(c.chance for c in lobs) < 0.05
+    assert lobs and max(c.chance for c in lobs) < lob_at_most
 
 
 def test_the_linearised_chance_against_brute_force_sampling(setup):
     """The same candidates, each draw flown (brute force) vs the first-order paths."""
     spread = KickSpread(0.01, 5.0, np.eye(3) * 0.15 ** 2, 'test')
     pose, opponents = GoalPose(5.0, 0.0, math.pi), Opponents(keeper=(4.9, 0.0))
-    linear = chooser(setup, spread, samples=300)
+    # 5 targets across (the 9 of the default add corner lobs, whose first-order crossing height
+    # spreads 30 % wider than the flown draws': 0.13 against 0.10 m at this spread)
+    linear = chooser(setup, spread, samples=300, lateral_targets=5)
     found = linear.candidates(pose, OFFSET, VOLTAGE, opponents)
     candidates = found[:3] + [c for c in found if c.bounces >= 1][:1]      # and a bounce shot
     assert candidates[-1].bounces >= 1
     first = linear.evaluate(candidates, pose, OFFSET, VOLTAGE, opponents, spread)
-    brute = chooser(setup, spread, samples=300, method='sampled').evaluate(
+    brute = chooser(setup, spread, samples=300, method='sampled', lateral_targets=5).evaluate(
         candidates, pose, OFFSET, VOLTAGE, opponents, spread)
     chances = [(a.chance, b.chance) for a, b in zip(first, brute)]
     assert any(0.1 < p < 0.9 for p, _ in chances), chances

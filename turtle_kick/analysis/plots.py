@@ -9,6 +9,7 @@ Each function takes numpy data and an output path and draws one figure of a fixe
 - ``trajectory``, :func:`trajectory_figure` (Fig. 10): 800 x 600
 - ``map``, :func:`map_figure` (Fig. 9): 800 x 600
 - ``shot``, :func:`shot_figure` (the goal seen from the ball): 800 x 500
+- ``reliability``, :func:`reliability_figure` (predicted chance against scored): 600 x 600
 
 No pyplot: figures are plain :class:`matplotlib.figure.Figure` objects on an Agg canvas, so
 nothing depends on (or changes) the process's matplotlib backend.
@@ -27,12 +28,12 @@ from turtle_kick.analysis.shot_analysis import distance_to_path, plate_coordinat
 
 DPI = 100
 SIZES = {'impacts': (12.0, 5.0), 'trajectory': (8.0, 6.0), 'map': (8.0, 6.0),
-         'shot': (8.0, 5.0)}   # inches
+         'shot': (8.0, 5.0), 'reliability': (6.0, 6.0)}   # inches
 COLOURS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple', 'tab:brown')
 
 
 def pixel_size(kind: str) -> tuple[int, int]:
-    """(width, height) in pixels of every PNG of ``kind`` ('impacts', 'trajectory', 'map')."""
+    """(width, height) in pixels of every PNG of ``kind`` (a key of :data:`SIZES`)."""
     width, height = SIZES[kind]
     return round(width * DPI), round(height * DPI)
 
@@ -234,4 +235,39 @@ def shot_figure(path, goal, ball_radius: float, crossings, scored, chosen, block
     axes.set_ylabel('height z [m]')
     axes.set_title(title)
     axes.legend(loc='upper right', fontsize=7)
+    return _save(figure, path)
+
+
+def reliability_figure(path, predicted, scored, bins: int = 5, title: str = '') -> Path:
+    """
+    Draw predicted chances against what happened: the observed rate per bin of the chance.
+
+    ``predicted`` (N,) chances in [0, 1], ``scored`` (N,) bool. Each bin's dot sits at its
+    mean predicted chance and its observed rate, with the binomial standard error and its
+    count; an honest prediction lies on the diagonal.
+    """
+    predicted = np.asarray(predicted, dtype=float)
+    scored = np.asarray(scored, dtype=float)
+    index = np.clip((predicted * bins).astype(int), 0, bins - 1)
+    figure = _figure('reliability')
+    axes = figure.add_subplot()
+    axes.plot([0.0, 1.0], [0.0, 1.0], color='0.6', linestyle='--', label='honest')
+    for b in range(bins):
+        inside = index == b
+        n = int(inside.sum())
+        if not n:
+            continue
+        mean, rate = predicted[inside].mean(), scored[inside].mean()
+        error = np.sqrt(max(rate * (1.0 - rate), 0.25 / n) / n)
+        axes.errorbar([mean], [rate], yerr=[error], marker='o', color=COLOURS[0], capsize=3,
+                      label='observed rate per bin (1 s.e.)' if b == index.min() else None)
+        axes.annotate(f'n {n}', (mean, rate), textcoords='offset points', xytext=(6, -12),
+                      fontsize=8)
+    axes.set_xlim(0.0, 1.0)
+    axes.set_ylim(0.0, 1.0)
+    axes.set_aspect('equal')
+    axes.set_xlabel('predicted chance of a goal')
+    axes.set_ylabel('observed goal rate')
+    axes.set_title(title, fontsize=9)
+    axes.legend(loc='upper left', fontsize=8)
     return _save(figure, path)

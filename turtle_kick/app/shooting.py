@@ -96,7 +96,9 @@ class ShootSettings:
     min_chance: float = 0.3
     samples: int = 256
     method: str = 'linear'
-    lateral_targets: int = 5
+    # 9 across the 2 m mouth (0.2 m apart): with 5 (0.33 m) the gap between a keeper near its
+    # line and a post was often missed (doc/shooting.md, the match demo's seed 0).
+    lateral_targets: int = 9
     heights: int = 3
     max_bounces: int = 3
     evaluated: int = 8             # candidates whose chance is computed

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 from turtle_kick.analysis import plots
+from turtle_kick.analysis.goal_view import goal_view
 from turtle_kick.cli.common import (
     add_config_flags,
     add_json_flag,
@@ -24,8 +25,6 @@ from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map.static_map import OUTPUTS, StaticMapError
 from turtle_kick.model.robot.kicker import kick
-from turtle_kick.model.shooting.goal import GOAL
-from turtle_kick.model.shooting.opponents import reach_distance
 
 SAMPLES = 200
 MAP_GRID = 40
@@ -185,24 +184,6 @@ def run_shot(args) -> None:
     shot = decision.chosen or (decision.alternatives[0] if decision.alternatives else None)
     if shot is None:
         raise UserError(f'{decision.status}: {decision.reason}')
-    blockers = []
-    if opponents.keeper is not None:
-        keeper = chooser.keeper
-        _, across = pose.to_goal(np.array(opponents.keeper))
-        reach = (keeper.body_radius + keeper.frame_extension
-                 + float(reach_distance(shot.time_of_arrival, keeper)))
-        blockers.append((f'keeper reach at {shot.time_of_arrival:.2f} s', across - reach,
-                         across + reach, keeper.body_height + keeper.frame_extension))
-    for obstacle in opponents.obstacles:
-        _, across = pose.to_goal(np.array(obstacle))
-        player = chooser.field_player
-        blockers.append(('robot', across - player.body_radius, across + player.body_radius,
-                         player.body_height))
-    _, s = pose.to_goal(np.array(shot.target))
-    verb = 'shoot' if decision.shoot else 'rejected, best'
     with writing(output):
-        plots.shot_figure(output, chooser.goal, chooser.robot.ball.radius, shot.crossings,
-                          shot.draw_outcomes == GOAL, (float(s), shot.target[2]), blockers,
-                          title=f'{verb}: {shot.branch}, {shot.bounces} bounce(s), chance '
-                                f'{shot.chance:.2f} ({len(shot.crossings)} draws)')
+        goal_view(output, chooser, pose, opponents, shot, decision.shoot)
     _written(output, 'shot', args.json)

@@ -6,18 +6,20 @@ SimulatedRobot` as kicker_sim, :mod:`turtle_kick.app.opponents_world` as opponen
 :class:`~turtle_kick.app.planner.Planner` and :class:`~turtle_kick.app.shooting.ShotChooser`
 as kick_planner), so that 200 scenarios x 3 strategies run in minutes; the scenario
 distribution, the world and the statistics are stated in doc/shooting.md (section "The match
-demo"). ``python -m turtle_kick.demo.match --scenarios 200 --seed 0 [--json FILE]``.
+demo"). ``turtle-kick demo --settings match [--scenarios 200] [--seed 0]`` runs it
+(:mod:`turtle_kick.cli.demo`) and writes the table, a reliability plot and goal views.
 """
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 import json
 import math
-import sys
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import binomtest
+from turtle_kick.analysis.goal_view import goal_view
+from turtle_kick.analysis.plots import reliability_figure
 from turtle_kick.app.opponents_world import (
     BEHAVIOURS, draw_keeper, keeper_start, KeeperSpread, shot_outcome)
 from turtle_kick.app.planner import Planner, PlannerSettings
@@ -39,6 +41,8 @@ WORLD_ROBOT, WORLD_BALL = 'robot_truth_example.yaml', 'ball.yaml'
 CAPACITOR_ERROR, CAPACITOR_SPREAD = -0.02, 0.02
 #: The baselines' target height [m] and the truth flight's sample step [s] and length [s].
 BASELINE_HEIGHT, FLIGHT_STEP, FLIGHT_TIME = 0.5, 0.005, 3.0
+#: Goal views drawn: the first shot of ``score`` with each of these outcomes.
+VIEWED = ('goal', 'saved', 'blocked', 'wide', 'post')
 
 
 @dataclass(frozen=True)
@@ -109,8 +113,7 @@ def free_interval_target(scenario: Scenario, goal, keeper, player, ball_radius) 
 class Match:
     """The robot's model (planner, chooser) and the world (truth robot, opponents)."""
 
-    def __init__(self, spread: KeeperSpread = KeeperSpread(),
-                 lateral_targets: int | None = None):
+    def __init__(self, spread: KeeperSpread = KeeperSpread()):
         static_map, self.robot = load_checked_map(None, 'robot.yaml', 'ball.yaml')
         self.world_robot = load_robot(WORLD_ROBOT, WORLD_BALL)
         self.goal = load_goal()
@@ -119,10 +122,10 @@ class Match:
         self.planner = Planner(static_map, self.robot, settings=PlannerSettings())
         self.chooser = ShotChooser(static_map, self.robot, self.goal, self.keeper, self.player,
                                    KickSpread.configured(load_spread()),
-                                   ShootSettings(min_chance=0.0, lateral_targets=(
-                                       lateral_targets or ShootSettings.lateral_targets)))
+                                   ShootSettings(min_chance=0.0))
         self.times = sample_times(FLIGHT_TIME, FLIGHT_STEP)
         self.clock = 0.0         # s: the planner's time, on across the plays
+        self.last_view = None    # (goal pose, opponents, chosen shot) of the last score shot
 
     def play(self, scenario: Scenario, world_seed: int, strategy: str) -> dict:
         """Play one strategy on one scenario; return its outcome and prediction."""
@@ -138,13 +141,13 @@ class Match:
         chance = None
         if strategy == 'score':
             offset, voltage, _ = self.planner._measured_state()   # as GoalShots.request
-            decision = self.chooser.choose(
-                scenario.pose, offset, voltage,
-                Opponents(scenario.keeper_at, now, scenario.defenders, now), now)
+            opponents = Opponents(scenario.keeper_at, now, scenario.defenders, now)
+            decision = self.chooser.choose(scenario.pose, offset, voltage, opponents, now)
             if not decision.shoot:
                 return {'outcome': NO_SHOT, 'chance': decision.best_chance,
                         'reason': decision.reason}
             chosen, chance = decision.chosen, decision.chosen.chance
+            self.last_view = (scenario.pose, opponents, chosen)
             plan = self.planner.plan_at_lever(chosen.target, chosen.bounces, chosen.lever_angle,
                                               chosen.duty_cycle, now)
         else:
@@ -213,20 +216,54 @@ def summarise(results: dict) -> dict:
     }
 
 
-def run(scenarios: int, seed: int, progress=None, lateral_targets: int | None = None) -> dict:
-    """Play ``scenarios`` scenarios x the three strategies; return the results and summary."""
-    match = Match(lateral_targets=lateral_targets)
+def run(scenarios: int, seed: int, progress=None, output_dir: Path | None = None) -> dict:
+    """
+    Play ``scenarios`` scenarios x the three strategies; return the results and summary.
+
+    With ``output_dir``: also write ``match_summary.json`` (everything returned), the
+    reliability plot of ``score`` and a goal view of its first shot of each outcome in
+    :data:`VIEWED`; their paths are under ``files``.
+    """
+    match = Match()
     results = {name: [] for name in STRATEGIES}
-    drawn = []
+    drawn, views = [], {}
     for index in range(scenarios):
         scenario, world_seed = draw_scenario(seed, index, match.spread)
         drawn.append({'distance': scenario.distance, 'bearing': scenario.bearing,
                       'behaviour': scenario.behaviour, 'defenders': len(scenario.defenders)})
         for name in STRATEGIES:
+            match.last_view = None
             results[name].append(match.play(scenario, world_seed, name))
+        outcome = results['score'][-1]['outcome']
+        if match.last_view is not None and outcome in VIEWED and outcome not in views:
+            views[outcome] = (index, *match.last_view)
         if progress is not None:
             progress(index)
-    return {'scenarios': drawn, 'results': results, 'summary': summarise(results)}
+    out = {'scenarios': drawn, 'results': results, 'summary': summarise(results)}
+    if output_dir is not None:
+        out['files'] = _write(out, views, match, Path(output_dir), seed)
+    return out
+
+
+def _write(out: dict, views: dict, match: Match, output: Path, seed: int) -> dict:
+    """Write the summary JSON, the reliability plot and the goal views; return their paths."""
+    output.mkdir(parents=True, exist_ok=True)
+    shots = [r for r in out['results']['score'] if r['chance'] is not None]
+    files = {'reliability': str(reliability_figure(
+        output / 'match_reliability.png', [r['chance'] for r in shots],
+        [r['outcome'] == 'goal' for r in shots],
+        title=f"score: predicted chance against goals ({len(shots)} scenarios, seed {seed})"))}
+    for outcome in VIEWED:
+        if outcome in views:
+            index, pose, opponents, shot = views[outcome]
+            files[f'view_{outcome}'] = str(goal_view(
+                output / f'match_view_{outcome}.png', match.chooser, pose, opponents, shot,
+                True, title=f'scenario {index}: {outcome} (truth); chose {shot.branch}, '
+                            f'{shot.bounces} bounce(s), chance {shot.chance:.2f}'))
+    files['summary'] = str(output / 'match_summary.json')
+    (output / 'match_summary.json').write_text(json.dumps({**out, 'files': files}, indent=1,
+                                                          default=float))
+    return files
 
 
 def report(summary: dict) -> str:
@@ -245,30 +282,3 @@ def report(summary: dict) -> str:
         lines.append(f"  chance {b['bin']}: n {b['n']:>3}, predicted {b['predicted']:.2f}, "
                      f"observed {b['observed']:.2f}")
     return '\n'.join(lines)
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='python -m turtle_kick.demo.match',
-                                     description=__doc__.splitlines()[1])
-    parser.add_argument('--scenarios', type=int, default=200)
-    parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--json', default=None, metavar='FILE')
-    parser.add_argument('--lateral-targets', type=int, default=None, metavar='N',
-                        help="the chooser's targets across the mouth (default: its own)")
-    args = parser.parse_args(argv)
-    if args.scenarios < 1 or (args.lateral_targets is not None and args.lateral_targets < 1):
-        sys.stderr.write('--scenarios and --lateral-targets must be at least 1\n')
-        return 2
-    out = run(args.scenarios, args.seed,
-              lambda i: sys.stderr.write(f'\r{i + 1}/{args.scenarios}') if i % 10 == 9 else None,
-              args.lateral_targets)
-    sys.stderr.write('\n')
-    print(report(out['summary']))
-    if args.json:
-        with open(args.json, 'w') as f:
-            json.dump(out, f, indent=1, default=float)
-    return 0
-
-
-if __name__ == '__main__':
-    raise SystemExit(main())
