@@ -6,7 +6,9 @@ model. The opponents' readings' age and finiteness refuse a request; a chosen sh
 planner's own plan at the chosen lever angle and goes through the shot sequence to one fire.
 """
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 from turtle_kick.app.goal_shot import GoalShots
 from turtle_kick.app.planner import Planner, PlannerSettings
@@ -14,8 +16,10 @@ from turtle_kick.app.shooting import KickSpread, ShootSettings, ShotChooser
 from turtle_kick.app.shot_sequence import Command, Fire, Rejected, SequenceSettings, ShotSequence
 from turtle_kick.files.field_config import load_goal, load_opponents, load_spread
 from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.map.online_correction import CorrectionSettings, OnlineCorrection
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.shooting.goal import GoalPose
+from turtle_kick.nodes.goal_requests import GoalRequests
 
 NOW = 50.0
 GOAL = GoalPose(5.3, 0.0, math.pi)
@@ -115,3 +119,26 @@ def test_a_goal_shot_goes_through_the_shot_sequence_to_one_fire(shots):
     assert isinstance(fire, Fire) and fire.plan.target == command.plan.target
     again = sequence.accept((5.3, 0.0, 0.0), now, plan_with=request)
     assert isinstance(again, Rejected) and again.code == 'cooldown'
+
+
+def test_the_learned_shots_misses_become_the_spread_once_there_are_enough(shots, shipped):
+    """kick_planner hands the chooser its online correction's misses (nodes/goal_requests)."""
+    static_map, _ = shipped
+    correction = OnlineCorrection.for_map(static_map)
+    requests = SimpleNamespace(node=SimpleNamespace(learning=SimpleNamespace(
+        correction=correction)))
+    rng = np.random.default_rng(0)
+    for i in range(12):
+        residuals = GoalRequests._residuals(requests)
+        shots.set_keeper((5.0, 0.4), NOW)
+        assert shots.request(GOAL, NOW, residuals).reachable
+        spread = shots.values(shots.decision.chosen.target)['spread']
+        assert spread == ('configured (shooting.yaml)' if i < 10
+                          else f'the residuals of {i} observed shots'), (i, spread)
+        u = np.r_[np.array([0.6, 0.0]) + rng.uniform(-0.1, 0.1, 2), 0.0, 0.0, 400.0]
+        predicted = static_map.predict(u)
+        measured = predicted + np.r_[0, 0, 0, rng.normal(0, 0.03, 3), 0, 0, 0]
+        assert correction.update(u, measured, predicted).applied
+    other = OnlineCorrection.for_map(static_map, CorrectionSettings(components=('vx', 'wy')))
+    requests.node.learning.correction = other
+    assert GoalRequests._residuals(requests) is None      # not the launch velocity

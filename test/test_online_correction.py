@@ -355,3 +355,24 @@ def test_a_disagreeing_shot_and_then_a_wild_one_are_no_step_of_the_world():
     assert not result.applied and 'outlier' in result.reason
     assert kalman.summary()['changes'] == changes
     assert np.max(np.abs(kalman._state.theta - theta)) < 0.05
+
+
+def test_misses_are_each_learned_shot_against_the_correction_before_it():
+    """measured - (map + correction before the shot), per learned shot; none of a refused one."""
+    rng = np.random.default_rng(8)
+    kalman = OnlineCorrection(LOWER, UPPER, CorrectionSettings(**PLAIN))
+    expected = []
+    for u in random_inputs(rng, 12):
+        measured = truth_residual(np.array([0.3, 0.1, 0.0]), kalman.features(u))
+        measured += rng.normal(scale=0.02, size=9)
+        before = kalman.raw_correction(u)
+        assert kalman.update(u, measured, np.zeros(9)).applied
+        expected.append([measured[OUTPUTS.index(c)] - before[OUTPUTS.index(c)]
+                         for c in kalman.settings.components])
+    np.testing.assert_allclose(kalman.misses, expected, rtol=0, atol=1e-12)
+    assert kalman.misses.shape == (12, 3)
+    assert np.abs(kalman.misses[-4:, 0]).mean() < np.abs(kalman.misses[:4, 0]).mean()
+    kalman.update(np.array([0.5, 0.0]), np.full(9, np.nan), np.zeros(9))   # refused
+    assert kalman.misses.shape == (12, 3)
+    kalman.reset('the world moved')
+    assert kalman.misses.shape == (0, 3)

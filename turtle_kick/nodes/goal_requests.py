@@ -14,7 +14,9 @@ refuses every goal request until a finite one comes; while a topic has a publish
 reading has come, requests are refused too (a keeper not yet seen is not "no keeper").
 ``stale_opponents`` is a WARN (not ready: try again). The statuses of a goal shot carry
 ``request: goal``, ``chosen_target``, ``branch``, ``chance``, ``chance_error``, ``best_chance``,
-``spread`` and the best alternative (``alternative.target``, ``.bounces``, ``.branch``,
+``spread`` (where the kick's spread came from: the configured one, or the residuals of the
+last shots the online correction learned from, once there are ``minimum_shots`` of them) and
+the best alternative (``alternative.target``, ``.bounces``, ``.branch``,
 ``.chance``); a rejected request (below ``min_chance``: ``rejected``) carries the best chance
 found. ``kick/goal_markers`` shows the goal, the obstacles, the keeper's reach at the chosen
 shot's arrival and where the chance's sampled paths cross the goal plane.
@@ -33,6 +35,9 @@ from turtle_kick.model.shooting.opponents import reach_distance
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import Param
 from visualization_msgs.msg import Marker, MarkerArray
+
+#: The map's outputs of the launch velocity: a correction of these gives the chooser its spread.
+VELOCITY = ('vx', 'vy', 'vz')
 
 PARAMETERS = (
     Param('field_file', 'field.yaml', 'goal parameter file of the shot chooser (a path, or a '
@@ -108,10 +113,23 @@ class GoalRequests:
             now = node.now()
             node._decided(node.sequence.accept(
                 target, now, node._refusal(message.header.frame_id, message.header.stamp, now),
-                plan_with=lambda now: self.shots.request(pose, now, expected=self._expected())))
+                plan_with=lambda now: self.shots.request(pose, now, self._residuals(),
+                                                         self._expected())))
             self._publish_markers(pose)
         except Exception:  # noqa: BLE001 - a bad message must never stop the kicker
             node._internal_error(target)
+
+    def _residuals(self):
+        """
+        Return the learned shots' launch-velocity residuals (n, 3), or None.
+
+        The online correction's (:attr:`OnlineCorrection.misses`), if it corrects the velocity
+        (vx, vy, vz); the chooser takes their spread once there are enough of them.
+        """
+        correction = self.node.learning.correction
+        if tuple(correction.settings.components) != VELOCITY:
+            return None
+        return correction.misses
 
     def _expected(self) -> tuple[str, ...]:
         """Return the readings someone publishes (a keeper that is there but not yet seen)."""

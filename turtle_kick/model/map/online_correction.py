@@ -152,6 +152,11 @@ class Update:
     reset: bool = False
 
 
+#: How many of the last learned shots' residuals :attr:`OnlineCorrection.misses` keeps (not
+#: saved with the correction: after a restart they are gathered again).
+MISSES_KEPT = 50
+
+
 @dataclass
 class _State:
     theta: np.ndarray                  # (C, F)
@@ -163,6 +168,9 @@ class _State:
     in_a_row: int = 0
     steady: int = 0                    # shots since the last reset or change
     errors: deque = field(default_factory=deque)  # (with correction, without), out of sample
+    #: The learned shots' residuals from the corrected prediction before each (C,), out of
+    #: sample: what the correction does not know (the kick's spread for the shot chooser).
+    misses: deque = field(default_factory=lambda: deque(maxlen=MISSES_KEPT))
     #: The last shot, applied or refused as an outlier: (phi, residual, noise, theta and
     #: covariance before it, whether it disagreed beyond the change quantile and is not part of
     #: a change already), for a change's replay.
@@ -364,6 +372,7 @@ class OnlineCorrection:
                              float(np.sum(weight * residual ** 2))))
         while len(state.errors) > self.settings.window:
             state.errors.popleft()
+        state.misses.append(residual - expected)
         state.last = (phi, residual, noise, state.theta, predicted, disagrees and not change)
         state.theta, state.covariance = theta, covariance
         state.shots += 1
@@ -412,6 +421,16 @@ class OnlineCorrection:
         return _State(np.zeros((n, f)), per_coefficient[:, None, None] * np.eye(f))
 
     # -- state ---------------------------------------------------------------------------------
+    @property
+    def misses(self) -> np.ndarray:
+        """
+        The residuals (n, C) of the last learned shots from the corrected prediction.
+
+        Each is measured minus the corrected map before that shot (components as ``settings``,
+        at most :data:`MISSES_KEPT`, since the last reset), oldest first.
+        """
+        return np.array(self._state.misses, dtype=float).reshape(-1, len(self.index))
+
     def summary(self) -> dict:
         """Return the state in short for a status: estimates, their sigmas, counts."""
         state = self._state
