@@ -58,7 +58,8 @@ def test_each_executable_is_a_console_script_with_a_shipped_parameter_file(launc
     scripts = {entry.split('=')[0].strip()
                for entry in _setup_keywords()['entry_points']['console_scripts']}
     assert set(constants['NODES']) == {'kick_planner', 'kicker_sim'}
-    for executable, params_file in constants['NODES'].items():
+    assert set(constants['OPPONENTS']) == {'opponents_sim'}
+    for executable, params_file in {**constants['NODES'], **constants['OPPONENTS']}.items():
         assert executable in scripts, f'{executable} is no console_script of setup.py'
         assert (REPO / 'config' / params_file).is_file(), f'config/{params_file} is missing'
 
@@ -80,7 +81,7 @@ def test_a_namespace_argument_is_declared(launch_file):
     tree, _ = launch_file
     declared = [call.args[0].value for call in ast.walk(tree) if isinstance(call, ast.Call)
                 and getattr(call.func, 'id', None) == 'DeclareLaunchArgument']
-    assert declared == ['namespace']
+    assert declared == ['namespace', 'opponents']
 
 
 def test_setup_installs_the_launch_directory():
