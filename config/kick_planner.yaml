@@ -25,6 +25,9 @@
                               # odometry comes at 50-100 Hz, two periods and a margin
     fire_latency: 0.0         # s, [0, 0.1]: duty-cycle command to kick (with use_odometry); measure it:
                               # at a yaw rate w it costs w * range * latency (1 rad/s, 5 m, 10 ms: 5 cm)
+    stamp_fire: false         # publish kicker/fire_time = fire + fire_latency before the duty cycle, for a
+                              # kicker that kicks at that instant (then fire_latency is a chosen delay
+                              # longer than the command's delivery, not a measured mean)
     shot_log_dir: ""          # directory for one rosbag2 (MCAP) bag per fired shot; empty: none
     shot_log_window: 1.5      # s after a fire of observations (and impact) in its shot log
     learn: true               # learn a correction of the map from each shot's observed flight

@@ -34,6 +34,8 @@
     twist_yaw: 0.0                  # rad/s, [-6, 6]
     max_linear_acceleration: 3.0    # m/s^2, [0.01, 100]: assumed, an MSL robot's ~3 m/s^2
     max_angular_acceleration: 6.0   # rad/s^2, [0.01, 200]: assumed, as the linear one
+    honour_fire_time: true          # kick at a kicker/fire_time that came just before the duty cycle
+    max_fire_hold: 0.1              # s, [0, 1]: assumed, longest hold for a fire time (a kicker's timer)
     # The camera: kick/ball_observations after each kick (turtle_kick/nodes/observation_publisher.py).
     observation_rate: 50.0          # Hz (0: no camera)
     observation_noise: 0.015        # m, RMS per coordinate (1.06 cm across the ray, 2.12 along)

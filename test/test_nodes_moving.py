@@ -7,8 +7,9 @@ cmd_vel ramp of 10-40 ms); what is tested is the wiring (odom, frames, the secon
 fire) and the DDS latency between the fire's decision and the kick. One node pair.
 
 A turning robot's heading moves omega x that latency (1-20 ms under load) before the kick:
-at 4.5 m, 3 cm allow 6.7 mrad, so the turning case turns at 0.2 rad/s (33 ms of latency);
-doc/moving.md reports 2 rad/s from the demo.
+at 4.5 m, 3 cm allow 6.7 mrad, so the turning case turns at 0.2 rad/s (33 ms of latency). With
+a stamped fire (``stamp_fire``: kicker_sim kicks at the stamped instant, 20 ms after the
+decision) the latency drops out, and the robot turns at 2 rad/s.
 """
 import math
 import os
@@ -23,7 +24,7 @@ from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import to_world_frame
 from turtle_kick.nodes import messages, topics
 
-NS = '/moving'
+NS, STAMPED = '/moving', '/stamped'
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.ODOM)
 PLANNER = {**FAST_PLANNER, 'use_odometry': True}
 SIM = {**FAST_SIM, 'drive': True, 'max_linear_acceleration': 100.0,
@@ -51,11 +52,11 @@ def robot():
     assert set(codes.values()) == {0}, codes
 
 
-def drive(ros, twist):
+def drive(ros, twist, ns=NS):
     """Command ``twist`` and return the first odometry that has reached it."""
-    start = ros.count(NS, topics.ODOM)
-    ros.publish(NS, topics.CMD_VEL, messages.twist(twist))
-    return ros.wait_for(NS, topics.ODOM, lambda m: np.allclose(
+    start = ros.count(ns, topics.ODOM)
+    ros.publish(ns, topics.CMD_VEL, messages.twist(twist))
+    return ros.wait_for(ns, topics.ODOM, lambda m: np.allclose(
         messages.odometry_values(m)[1], twist, atol=1e-9), start)[0]
 
 
@@ -65,20 +66,55 @@ def world_target(odometry, ahead=AHEAD):
     return tuple(to_world_frame(ahead, pose).tolist())
 
 
-def shoot_world(ros, xyz, then=None):
+def shoot_world(ros, xyz, then=None, ns=NS):
     """Shoot at ``xyz`` in odom (``then()`` once aiming); return the miss [m] or the reason."""
-    impacts, statuses = ros.count(NS, topics.IMPACT), ros.count(NS, topics.STATUS)
-    ros.publish(NS, topics.TARGET, messages.point_stamped(xyz, Header(frame_id='odom')))
-    aiming = ros.wait_for(NS, topics.STATUS, phase_is('aiming', 'rejected'), statuses)[0]
+    impacts, statuses = ros.count(ns, topics.IMPACT), ros.count(ns, topics.STATUS)
+    ros.publish(ns, topics.TARGET, messages.point_stamped(xyz, Header(frame_id='odom')))
+    aiming = ros.wait_for(ns, topics.STATUS, phase_is('aiming', 'rejected'), statuses)[0]
     assert status_of(aiming)['phase'] == 'aiming', aiming.message
     if then is not None:
         then()
-    fired = ros.wait_for(NS, topics.STATUS, phase_is('fired', 'aborted'), statuses)[0]
+    fired = ros.wait_for(ns, topics.STATUS, phase_is('fired', 'aborted'), statuses)[0]
     assert status_of(fired)['phase'] == 'fired', fired.message
-    impact = ros.wait_for(NS, topics.IMPACT, start=impacts)[0]
-    ros.wait_for(NS, topics.STATUS, phase_is('ready'), statuses)
+    impact = ros.wait_for(ns, topics.IMPACT, start=impacts)[0]
+    ros.wait_for(ns, topics.STATUS, phase_is('ready'), statuses)
     assert impact.header.frame_id == 'odom'
     return float(np.linalg.norm(np.array(messages.point_xyz(impact.point)) - xyz))
+
+
+@pytest.fixture(scope='module')
+def stamped_robot():
+    """The same pair in /stamped, the planner stamping its fire 20 ms ahead (stamp_fire)."""
+    processes = {'planner': start('kick_planner', STAMPED, **PLANNER, stamp_fire=True,
+                                  fire_latency=0.02),
+                 'sim': start('kicker_sim', STAMPED, **SIM)}
+    ros = RosTestNode('stamped_test')
+    try:
+        wait_ready(processes.values())
+        ros.record(STAMPED, *RECORDED, topics.FIRE_TIME, topics.BALL_VELOCITY)
+        ros.handshake(STAMPED, sensors=True)
+        ros.wait_for_subscribers(STAMPED, topics.CMD_VEL)
+        ros.wait_for_publishers(STAMPED, topics.IMPACT)
+        yield ros
+    finally:
+        ros.close()
+        codes = stop_all(processes.values())
+    assert set(codes.values()) == {0}, codes
+
+
+@pytest.mark.parametrize('twist', [(0.0, 0.0, 2.0), (2.0, 0.0, -2.0)], ids=['turning', 'arc'])
+def test_a_stamped_fire_hits_from_a_robot_turning_at_2_rad_s_within_3_cm(stamped_robot, twist):
+    """The kick at the stamped instant: the DDS latency no longer turns the robot off its aim."""
+    ros = stamped_robot
+    fires = ros.count(STAMPED, topics.FIRE_TIME)
+    target = world_target(drive(ros, twist, STAMPED))
+    miss = shoot_world(ros, target, ns=STAMPED)
+    drive(ros, (0.0, 0.0, 0.0), STAMPED)
+    print(f'stamped, twist {twist}: miss {1000 * miss:.1f} mm')
+    fire_time = ros.received(STAMPED, topics.FIRE_TIME)[fires:][0]
+    kicked = ros.received(STAMPED, topics.BALL_VELOCITY)[-1].header.stamp
+    assert (kicked.sec, kicked.nanosec) == (fire_time.sec, fire_time.nanosec)
+    assert miss < 0.03
 
 
 @pytest.mark.parametrize('twist', [(2.0, 0.0, 0.0), (1.0, -1.0, 0.0), (1.0, 0.0, 0.2)],

@@ -126,10 +126,11 @@ SETTINGS['no-learning-step'] = Setting(
 #: Shooting on the move (issue 21): kicker_sim's robot drives with a constant twist (v_x, v_y
 #: [m/s] in base_link, omega [rad/s]) the whole time; each target is given in base_link at its
 #: stamp. ``on-the-move-<motion>`` plans and fires with the odometry (use_odometry), and
-#: ``on-the-move-<motion>-standing`` as a standing robot would (the contrast). The planner expects
-#: the kick MOVING_FIRE_LATENCY after its decision: measured from the demo's misses of a turning
-#: robot without it (omega x distance x latency: 3-12 ms, mean ~6 ms, localhost DDS under load).
-MOVING_FIRE_LATENCY = 0.006
+#: ``on-the-move-<motion>-standing`` as a standing robot would (the contrast). The planner stamps
+#: its fire (stamp_fire): kicker_sim kicks MOVING_FIRE_DELAY after the decision, the instant the
+#: fire was solved for, instead of when the command arrives (3-12 ms after it, localhost DDS
+#: under load: the spread of a turning robot's misses without the stamp).
+MOVING_FIRE_DELAY = 0.02
 MOTIONS = {'forward-1': (1.0, 0.0, 0.0), 'forward-3': (3.0, 0.0, 0.0),
            'sideways-3': (0.0, 3.0, 0.0), 'diagonal-3': (2.12, -2.12, 0.0),
            'turning-2': (0.0, 0.0, 2.0), 'arc-2': (2.0, 0.0, -2.0)}
@@ -137,7 +138,8 @@ for _motion, (_vx, _vy, _omega) in MOTIONS.items():
     _drive = {'drive': True, 'twist_x': _vx, 'twist_y': _vy, 'twist_yaw': _omega}
     SETTINGS[f'on-the-move-{_motion}'] = Setting(
         f'the robot drives at {_vx:g}, {_vy:g} m/s, {_omega:g} rad/s; the planner plans and fires '
-        'for its odometry', _drive, {'use_odometry': True, 'fire_latency': MOVING_FIRE_LATENCY})
+        'for its odometry', _drive,
+        {'use_odometry': True, 'fire_latency': MOVING_FIRE_DELAY, 'stamp_fire': True})
     SETTINGS[f'on-the-move-{_motion}-standing'] = Setting(
         'the same motion; the planner fires as for a standing robot', _drive,
         {'use_odometry': False})

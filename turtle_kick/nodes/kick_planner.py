@@ -14,6 +14,9 @@ capacitor voltage measured then (:meth:`Planner.refine`), publishes the refined 
 then ``kicker/duty_cycle_cmd``: the fire, exactly one per shot; then the refined plan. If the
 lever does not settle within ``settle_timeout`` or the re-solve fails, the shot is aborted
 (ERROR status, no command).
+With ``stamp_fire``, ``kicker/fire_time`` (builtin_interfaces/Time: the fire's instant plus
+``fire_latency``) goes out just before the duty-cycle command, for a kicker that kicks at that
+instant (kicker_sim's ``honour_fire_time``) rather than on the command's arrival.
 ``fired`` --> ``cooldown`` for ``cooldown`` seconds while the capacitor recharges: targets are
 rejected (WARN, status ``cooldown``); at its end a status ``ready`` is published.
 
@@ -49,6 +52,7 @@ import traceback
 
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.time import Time
 from std_msgs.msg import Header
 from turtle_kick.app import planner as shot_planner
 from turtle_kick.app.moving_shot import BASE_LINK, MotionSettings, MovingPlanner, ODOM
@@ -107,6 +111,9 @@ PARAMETERS = (
     Param('fire_latency', 0.0, 'time from the duty-cycle command to the kick: with '
           'use_odometry the fire is solved for the pose predicted that far ahead', 's', 0.0,
           0.1),
+    Param('stamp_fire', False, 'publish kicker/fire_time (the fire plus fire_latency) just '
+          'before each duty-cycle command, so that a kicker that honours it kicks at that '
+          'instant instead of when the command arrives'),
     Param('shot_log_dir', '', 'directory to write one rosbag2 (MCAP) bag per fired shot into; '
           'empty: no shot log'),
     Param('shot_log_window', 1.5, 'time after a fire during which the ball observations and '
@@ -146,7 +153,7 @@ class KickPlanner(Node):
         self.potentiometers = [None, None]    # (volts, stamp) of the left and right one
         self.lever_angle = None               # the latest measured lever angle [rad]
         self.pub = {topic: topics.publisher(self, topic) for topic in (
-            topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.AIM_YAW,
+            topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.FIRE_TIME, topics.AIM_YAW,
             topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH, topics.MARKERS, topics.STATUS)}
         self._sensor_subscriptions = [(topics.subscription(self, topic, handler), handler)
                                       for topic, handler in (
@@ -381,6 +388,9 @@ class KickPlanner(Node):
     def _fire(self, fire: Fire) -> None:
         refined, duty = fire.plan, fire.duty
         self.pub[topics.AIM_YAW].publish(messages.float64(refined.aim_yaw))
+        if self.p['stamp_fire']:    # the instant the fire was solved for
+            self.pub[topics.FIRE_TIME].publish(Time(
+                nanoseconds=round((fire.time + self.p['fire_latency']) * 1e9)).to_msg())
         self.pub[topics.DUTY_CYCLE_CMD].publish(messages.float64(duty))
         if self.shot_logger is not None:   # after the fire: never delays it
             self.shot_logger.fired(refined, duty, fire.lever_angle, fire.lever_angle_cmd,

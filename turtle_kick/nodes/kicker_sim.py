@@ -26,7 +26,10 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
   ``kick/ball_velocity`` (the true initial state) and ``kick/ball_path``; ``kick/impact`` is
   where the ball centre crosses the vertical plate through the latest ``kick/target``, facing
   the robot (the paper's experiment). Without a target, or if the ball never reaches the
-  plate, nothing is published on ``kick/impact`` and a warning is logged;
+  plate, nothing is published on ``kick/impact`` and a warning is logged. The kick's instant
+  is the command's arrival, or (``honour_fire_time``) the ``kicker/fire_time`` that came
+  within 0.5 s before it: the command is held until then, at most ``max_fire_hold``; a fire
+  time already past or further ahead kicks at once with a warning;
 * the camera: ``kick/ball_observations`` of the true flight, stamped with the capture times
   (:mod:`turtle_kick.nodes.observation_publisher`: rate, noise, latency, dropouts, outliers).
 
@@ -51,6 +54,7 @@ import math
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.time import Time
 from std_msgs.msg import Header
 from turtle_kick.app.simulated_robot import RobotErrors, RobotMotion, SimulatedRobot
 from turtle_kick.files.config import fingerprint
@@ -115,7 +119,13 @@ PARAMETERS = (
           'm/s^2', 0.01, 100.0),
     Param('max_angular_acceleration', 6.0, 'largest change of the yaw rate towards cmd_vel',
           'rad/s^2', 0.01, 200.0),
+    Param('honour_fire_time', True, 'kick at the instant of the kicker/fire_time that came '
+          'just before a duty-cycle command (false: always when the command arrives)'),
+    Param('max_fire_hold', 0.1, 'longest a duty-cycle command is held for its fire time; one '
+          'further ahead, or already past, kicks at once (with a warning)', 's', 0.0, 1.0),
 ) + observation_publisher.PARAMETERS + (EXECUTOR,)
+#: A fire time counts for the duty-cycle command that arrives within this long after it [s].
+FIRE_TIME_FRESH = 0.5
 SENSOR_NAMES = {topics.LEVER_ANGLE: 'lever angle', topics.LEFT_POTENTIOMETER: 'left potentiometer',
                 topics.RIGHT_POTENTIOMETER: 'right potentiometer',
                 topics.CAPACITOR_VOLTAGE: 'capacitor voltage'}
@@ -152,6 +162,9 @@ class KickerSim(Node):
                             matched=lambda s: self.on_command_matched(topics.LEVER_ANGLE_CMD, s))
         topics.subscription(self, topics.AIM_YAW, self.on_aim_yaw)
         topics.subscription(self, topics.TARGET, self.on_target)
+        self.fire_time = None      # (the instant to kick [s], its receipt [s]), used once
+        self._held = None          # the timer of a duty-cycle command held for its fire time
+        topics.subscription(self, topics.FIRE_TIME, self.on_fire_time)   # before the duty
         topics.subscription(self, topics.DUTY_CYCLE_CMD, self.on_duty_cycle,
                             matched=lambda s: self.on_command_matched(topics.DUTY_CYCLE_CMD, s))
         self.create_timer(1.0 / self.p['lever_rate'], self.publish_lever)
@@ -245,13 +258,44 @@ class KickerSim(Node):
         self.plate = target
         self.plate_normal = np.array([target[0] - robot[0], target[1] - robot[1], 0.0])
 
+    def on_fire_time(self, message) -> None:
+        at = message.sec + 1e-9 * message.nanosec
+        if self.p['honour_fire_time'] and math.isfinite(at):
+            self.fire_time = (at, self.now())
+
     def on_duty_cycle(self, message) -> None:
         duty = message.data
         if not (math.isfinite(duty) and 0.0 <= duty <= 1.0):
             self.get_logger().warn(f'ignoring duty cycle {duty!r} (must be in [0, 1])')
             self.shots.count('rejected', 'invalid_duty_cycle')
             return
-        kicked = self.get_clock().now()     # the kick's instant, before its computation
+        if self._held is not None:
+            self.get_logger().warn(f'ignoring duty cycle {duty:.4f}: a kick is already held for '
+                                   'its fire time')
+            self.shots.count('rejected', 'kick_held')
+            return
+        now = self.get_clock().now()
+        fire_time, self.fire_time = self.fire_time, None
+        if fire_time is None or now.nanoseconds * 1e-9 - fire_time[1] > FIRE_TIME_FRESH:
+            self._kick(duty, now)           # the kick's instant: the command's arrival
+            return
+        wait = fire_time[0] - now.nanoseconds * 1e-9
+        if not 0.0 <= wait <= self.p['max_fire_hold']:
+            self.get_logger().warn(f'fire time {1000 * wait:+.1f} ms from the duty-cycle '
+                                   f'command (hold 0 to {self.p["max_fire_hold"]:g} s): kicking '
+                                   'now')
+            self._kick(duty, now)
+            return
+        at = Time(nanoseconds=round(fire_time[0] * 1e9), clock_type=now.clock_type)
+
+        def kick_at_fire_time():
+            self.destroy_timer(self._held)
+            self._held = None
+            self._kick(duty, at)
+        self._held = self.create_timer(wait, kick_at_fire_time)
+
+    def _kick(self, duty: float, kicked) -> None:
+        """Kick with ``duty`` at the instant ``kicked`` (rclpy Time) and publish the shot."""
         try:
             shot = self.sim.kick(duty, kicked.nanoseconds * 1e-9)
         except ValueError as error:

@@ -38,6 +38,7 @@ planner's idle CPU.
 """
 from __future__ import annotations
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -64,6 +65,7 @@ CAPACITOR_VOLTAGE = 'kicker/capacitor_voltage'
 TARGET = 'kick/target'
 LEVER_ANGLE_CMD = 'kicker/lever_angle_cmd'
 DUTY_CYCLE_CMD = 'kicker/duty_cycle_cmd'
+FIRE_TIME = 'kicker/fire_time'
 AIM_YAW = 'kick/aim_yaw'
 PLANNED_BALL_VELOCITY = 'kick/planned_ball_velocity'
 PREDICTED_PATH = 'kick/predicted_path'
@@ -94,6 +96,7 @@ TOPICS = {
     TARGET: (PointStamped, COMMAND),
     LEVER_ANGLE_CMD: (Float64, COMMAND),
     DUTY_CYCLE_CMD: (Float64, COMMAND),
+    FIRE_TIME: (Time, COMMAND),
     AIM_YAW: (Float64, COMMAND),
     PLANNED_BALL_VELOCITY: (TwistStamped, EVENT),
     PREDICTED_PATH: (Path, LATCHED),
