@@ -24,7 +24,7 @@ from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import to_world_frame
 from turtle_kick.nodes import messages, topics
 
-NS, STAMPED = '/moving', '/stamped'
+NS, STAMPED, HELD = '/moving', '/stamped', '/held'
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.ODOM)
 PLANNER = {**FAST_PLANNER, 'use_odometry': True}
 SIM = {**FAST_SIM, 'drive': True, 'max_linear_acceleration': 100.0,
@@ -157,3 +157,31 @@ def test_stale_odometry_is_refused_naming_it(robot):
     answer = ros.received(NS, topics.STATUS)[-1]
     assert status_of(answer)['status'] == 'stale_sensors'
     assert math.isfinite(float(answer.message.split('odometry reading ')[1].split(' s')[0]))
+
+
+def test_kicker_sim_holds_the_fire_until_its_time_and_not_for_a_time_past(tmp_path):
+    """A fire time 50 ms ahead: the kick is stamped with it; one 1 s past: at once, warned."""
+    sim = start('kicker_sim', HELD, **FAST_SIM)
+    ros = RosTestNode('held_test')
+    try:
+        sim.wait_ready()
+        ros.record(HELD, topics.BALL_VELOCITY)
+        for name in (topics.FIRE_TIME, topics.DUTY_CYCLE_CMD):
+            ros.wait_for_subscribers(HELD, name)
+        sim.wait_commanded(commands=(topics.FIRE_TIME, topics.DUTY_CYCLE_CMD))
+        heard = len(sim.log())
+        for ahead in (0.05, -1.0):
+            kicks = ros.count(HELD, topics.BALL_VELOCITY)
+            at = messages.stamp_after(ros.node.get_clock().now().to_msg(), ahead)
+            ros.publish(HELD, topics.FIRE_TIME, at)
+            ros.publish(HELD, topics.DUTY_CYCLE_CMD, messages.float64(0.5))
+            kicked = ros.wait_for(HELD, topics.BALL_VELOCITY, start=kicks)[0].header.stamp
+            late = (kicked.sec - at.sec) + 1e-9 * (kicked.nanosec - at.nanosec)
+            if ahead > 0:
+                assert late == 0.0
+            else:
+                assert late > 0.9
+                sim.wait_log('kicking now', heard)
+    finally:
+        ros.close()
+        assert sim.stop() == 0

@@ -162,9 +162,10 @@ class KickerSim(Node):
                             matched=lambda s: self.on_command_matched(topics.LEVER_ANGLE_CMD, s))
         topics.subscription(self, topics.AIM_YAW, self.on_aim_yaw)
         topics.subscription(self, topics.TARGET, self.on_target)
-        self.fire_time = None      # (the instant to kick [s], its receipt [s]), used once
+        self.fire_time = None      # (the instant to kick [ns], its receipt [s]), used once
         self._held = None          # the timer of a duty-cycle command held for its fire time
-        topics.subscription(self, topics.FIRE_TIME, self.on_fire_time)   # before the duty
+        topics.subscription(self, topics.FIRE_TIME, self.on_fire_time,   # before the duty
+                            matched=lambda s: self.on_command_matched(topics.FIRE_TIME, s))
         topics.subscription(self, topics.DUTY_CYCLE_CMD, self.on_duty_cycle,
                             matched=lambda s: self.on_command_matched(topics.DUTY_CYCLE_CMD, s))
         self.create_timer(1.0 / self.p['lever_rate'], self.publish_lever)
@@ -259,9 +260,8 @@ class KickerSim(Node):
         self.plate_normal = np.array([target[0] - robot[0], target[1] - robot[1], 0.0])
 
     def on_fire_time(self, message) -> None:
-        at = message.sec + 1e-9 * message.nanosec
-        if self.p['honour_fire_time'] and math.isfinite(at):
-            self.fire_time = (at, self.now())
+        if self.p['honour_fire_time']:       # (the instant [ns], its receipt [s])
+            self.fire_time = (message.sec * 1_000_000_000 + message.nanosec, self.now())
 
     def on_duty_cycle(self, message) -> None:
         duty = message.data
@@ -279,14 +279,14 @@ class KickerSim(Node):
         if fire_time is None or now.nanoseconds * 1e-9 - fire_time[1] > FIRE_TIME_FRESH:
             self._kick(duty, now)           # the kick's instant: the command's arrival
             return
-        wait = fire_time[0] - now.nanoseconds * 1e-9
+        wait = (fire_time[0] - now.nanoseconds) * 1e-9
         if not 0.0 <= wait <= self.p['max_fire_hold']:
             self.get_logger().warn(f'fire time {1000 * wait:+.1f} ms from the duty-cycle '
                                    f'command (hold 0 to {self.p["max_fire_hold"]:g} s): kicking '
                                    'now')
             self._kick(duty, now)
             return
-        at = Time(nanoseconds=round(fire_time[0] * 1e9), clock_type=now.clock_type)
+        at = Time(nanoseconds=fire_time[0], clock_type=now.clock_type)
 
         def kick_at_fire_time():
             self.destroy_timer(self._held)

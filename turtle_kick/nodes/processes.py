@@ -100,14 +100,16 @@ class NodeProcess:
                                    f'{timeout:g} s:\n{self.log()}')
             time.sleep(0.05)
 
-    def wait_commanded(self, after: int = 0, timeout: float = 60.0) -> None:
+    def wait_commanded(self, after: int = 0, timeout: float = 60.0,
+                       commands=(topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD,
+                                 topics.FIRE_TIME)) -> None:
         """
-        Wait until this kicker has matched a publisher of the lever and duty-cycle commands.
+        Wait until this kicker has matched a publisher of each of its ``commands``.
 
         Only log lines past its first ``after`` characters count (the length of :meth:`log`
         before a planner was started or restarted).
         """
-        for topic in (topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD):
+        for topic in commands:
             self.wait_log(topics.COMMAND_MATCHED.format(topic=topic, change='matched'), after,
                           timeout)
 
