@@ -41,6 +41,7 @@ def test_the_shipped_parameter_file_holds_every_parameter_with_its_default(node)
     ('kick_planner', 'max_sensor_age', -1.0), ('kick_planner', 'bounces', 7),
     ('kick_planner', 'cooldown', 2), ('kick_planner', 'route', 'sideways'),
     ('kick_planner', 'settle_time', 1.5),          # longer than settle_timeout (1 s)
+    ('kick_planner', 'use_odometry', True),        # with learn true (the shipped default)
     ('kicker_sim', 'lever_error', 0.5), ('kicker_sim', 'ball_offset_x', 0.09),
     ('kick_planner', 'executor', 'threaded'), ('kicker_sim', 'executor', ''),
 ])

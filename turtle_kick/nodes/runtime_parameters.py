@@ -28,6 +28,10 @@ def check_planner(values: dict) -> str | None:
         return (f"parameter 'settle_time' ({values['settle_time']:g} s) must not exceed "
                 f"'settle_timeout' ({values['settle_timeout']:g} s): the lever could never "
                 'settle in time')
+    if values.get('use_odometry') and values.get('learn'):
+        return ("parameter 'learn' must be false with 'use_odometry': the online correction "
+                "learns from flights seen from a standing robot, and a moving robot's are in the "
+                'world frame (doc/moving.md)')
     return None
 
 
