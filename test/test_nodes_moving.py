@@ -84,7 +84,7 @@ def shoot_world(ros, xyz, then=None, ns=NS):
 
 @pytest.fixture(scope='module')
 def stamped_robot():
-    """The same pair in /stamped, the planner stamping its fire 20 ms ahead (stamp_fire)."""
+    """Start the same pair in /stamped, the planner stamping its fire 20 ms ahead (stamp_fire)."""
     processes = {'planner': start('kick_planner', STAMPED, **PLANNER, stamp_fire=True,
                                   fire_latency=0.02),
                  'sim': start('kicker_sim', STAMPED, **SIM)}

@@ -358,7 +358,7 @@ def test_a_disagreeing_shot_and_then_a_wild_one_are_no_step_of_the_world():
 
 
 def test_misses_are_each_learned_shot_against_the_correction_before_it():
-    """measured - (map + correction before the shot), per learned shot; none of a refused one."""
+    """Each learned shot: measured - (map + correction before it); none of a refused one."""
     rng = np.random.default_rng(8)
     kalman = OnlineCorrection(LOWER, UPPER, CorrectionSettings(**PLAIN))
     expected = []

@@ -71,8 +71,8 @@ def test_over_an_advanced_keeper_only_a_lob_scores(setup, lateral_targets, flat_
 
 
 @pytest.mark.parametrize('lateral_targets, lob_at_most', [(5, 0.05), (9, 0.6)])
-def test_below_the_bar_with_the_keeper_on_its_line_only_a_flat_shot_scores(setup, lateral_targets,
-                                                                          lob_at_most):
+def test_below_the_bar_with_the_keeper_on_its_line_only_a_flat_shot_scores(
+        setup, lateral_targets, lob_at_most):
     """
     A lob cannot pass over a keeper on its line and under the bar; it is too slow beside it.
 

@@ -87,9 +87,7 @@ class GoalShots:
         problem = self.planner.sensor_problem(target, 0, now)
         if problem is not None:
             return problem
-        # The planner's measured state (ball offset, voltage to plan with); planner.py offers no
-        # public accessor for it and is not this module's to change.
-        offset, voltage, problem = self.planner._measured_state()
+        offset, voltage, problem = self.planner.measured_state()
         if problem is not None:
             return ShotPlan(*problem, target, 0)
         self.chooser.correction_terms = self.planner.correction_terms

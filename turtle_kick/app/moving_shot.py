@@ -51,12 +51,13 @@ import math
 
 import numpy as np
 from turtle_kick.app.planner import (
-    _coordinates,
     INVALID_TARGET,
     OUT_OF_REACH,
     Planner,
+    rejection,
     ShotPlan,
     STALE_SENSORS,
+    target_coordinates,
 )
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.ball.path import ball_path
@@ -148,7 +149,7 @@ class MovingPlanner:
 
         The pose is predicted ``fire_delay`` ahead; the duty cycle is the first step's.
         """
-        values = _coordinates(target)
+        values = target_coordinates(target)
         if frame not in (ODOM, BASE_LINK):
             return self._refused(values, bounces, INVALID_TARGET,
                                  f"target frame '{frame}' is neither '{ODOM}' nor "
@@ -320,7 +321,7 @@ class MovingPlanner:
         return None
 
     def _refused(self, target, bounces, status, reason, reference=_ORIGIN) -> MovingPlan:
-        return self._wrap(Planner._reject(target, bounces, status, reason), target, reference)
+        return self._wrap(rejection(target, bounces, status, reason), target, reference)
 
     @staticmethod
     def _wrap(shot: ShotPlan, target, reference) -> MovingPlan:

@@ -162,7 +162,7 @@ class Planner:
             self._inverters.clear()
             self._start_inverters.clear()
             if self._potentiometers.value is not None:
-                self._prepare(*self._measured_state())
+                self._prepare(*self.measured_state())
         return ''
 
     def _prepare(self, offset, voltage, problem) -> None:
@@ -201,15 +201,15 @@ class Planner:
         if problem is not None:
             return problem
         if not self.lever_settled(now):
-            return self._reject(plan.target, plan.bounces, LEVER_NOT_SETTLED,
-                                'the measured lever angle has not settled')
+            return rejection(plan.target, plan.bounces, LEVER_NOT_SETTLED,
+                             'the measured lever angle has not settled')
         offset, voltage = self._sensor_state(plan.target, plan.bounces, now)
         lever = self._lever.value
         low, high = self._lower[1], self._upper[1]
         if not low <= lever <= high:
-            return self._reject(plan.target, plan.bounces, OUT_OF_REACH,
-                                f'measured lever angle {lever:.3f} rad is outside the map '
-                                f'[{low:g}, {high:g}]')
+            return rejection(plan.target, plan.bounces, OUT_OF_REACH,
+                             f'measured lever angle {lever:.3f} rad is outside the map '
+                             f'[{low:g}, {high:g}]')
         if not self.settings.compensate:
             return plan
         return self._solve_duty(plan.target, plan.bounces, lever, plan.duty_cycle, offset,
@@ -263,44 +263,38 @@ class Planner:
     def _age(reading: _Reading, now: float) -> float:
         return 0.0 if reading.stamp == np.inf else now - reading.stamp
 
-    @staticmethod
-    def _reject(target, bounces, status, reason) -> ShotPlan:
-        shown = tuple(float(v) for v in target) if len(target) == 3 else (np.nan,) * 3
-        return ShotPlan(status, reason, shown,
-                        int(bounces) if isinstance(bounces, (int, np.integer)) else -1)
-
     def _check_target(self, target, bounces):
         """Return the target as 3 floats, or a rejection (in floats: on every plan's path)."""
-        values = _coordinates(target)
+        values = target_coordinates(target)
         if len(values) != 3:
-            return self._reject((np.nan,) * 3, bounces, INVALID_TARGET,
-                                'a target has 3 coordinates')
+            return rejection((np.nan,) * 3, bounces, INVALID_TARGET,
+                             'a target has 3 coordinates')
         if not all(map(math.isfinite, values)):
-            return self._reject(values, bounces, INVALID_TARGET,
-                                'target coordinates must be finite')
+            return rejection(values, bounces, INVALID_TARGET,
+                             'target coordinates must be finite')
         if (not isinstance(bounces, (int, np.integer))
                 or not 0 <= bounces <= self.settings.max_bounces):
-            return self._reject(values, bounces, INVALID_TARGET,
-                                'bounces must be a whole number in '
-                                f'[0, {self.settings.max_bounces}]')
+            return rejection(values, bounces, INVALID_TARGET,
+                             'bounces must be a whole number in '
+                             f'[0, {self.settings.max_bounces}]')
         if values[0] == values[1] == 0:
-            return self._reject(values, bounces, OUT_OF_REACH, 'target straight above the robot '
-                                '(x = y = 0): no direction to kick in')
+            return rejection(values, bounces, OUT_OF_REACH, 'target straight above the robot '
+                             '(x = y = 0): no direction to kick in')
         if values[0] <= 0:
-            return self._reject(values, bounces, OUT_OF_REACH,
-                                'target behind the robot' if values[0] < 0 else
-                                'target beside the robot (x = 0), not in front of it')
+            return rejection(values, bounces, OUT_OF_REACH,
+                             'target behind the robot' if values[0] < 0 else
+                             'target beside the robot (x = 0), not in front of it')
         return values
 
     def _stale(self, reading: _Reading, name: str, target, bounces, now) -> ShotPlan | None:
         """Return a stale_sensors rejection naming the sensor and its age, None if fresh."""
         max_age = self.settings.max_sensor_age
         if reading.value is None:
-            return self._reject(target, bounces, STALE_SENSORS, f'no {name} reading received yet')
+            return rejection(target, bounces, STALE_SENSORS, f'no {name} reading received yet')
         age = self._age(reading, now)
         if age > max_age:
-            return self._reject(target, bounces, STALE_SENSORS,
-                                f'{name} reading {age:.2f} s old (older than {max_age:g} s)')
+            return rejection(target, bounces, STALE_SENSORS,
+                             f'{name} reading {age:.2f} s old (older than {max_age:g} s)')
         return None
 
     def _sensor_state(self, target, bounces, now):
@@ -310,12 +304,12 @@ class Planner:
             stale = self._stale(reading, name, target, bounces, now)
             if stale is not None:
                 return stale
-        offset, voltage, problem = self._measured_state()
+        offset, voltage, problem = self.measured_state()
         if problem is not None:
-            return self._reject(target, bounces, *problem)
+            return rejection(target, bounces, *problem)
         return offset, voltage
 
-    def _measured_state(self):
+    def measured_state(self):
         """
         Return what the latest potentiometer and capacitor readings say to plan with.
 
@@ -423,7 +417,14 @@ class Planner:
                         predicted_miss=solution.miss, on_bound=solution.on_bound, **base)
 
 
-def _coordinates(target) -> tuple[float, ...]:
+def rejection(target, bounces, status: str, reason: str) -> ShotPlan:
+    """Return the plan that rejects ``target`` at ``bounces`` with ``status`` and ``reason``."""
+    shown = tuple(float(v) for v in target) if len(target) == 3 else (np.nan,) * 3
+    return ShotPlan(status, reason, shown,
+                    int(bounces) if isinstance(bounces, (int, np.integer)) else -1)
+
+
+def target_coordinates(target) -> tuple[float, ...]:
     """
     Return the numbers of ``target`` as floats, () if it is not numbers.
 

@@ -80,7 +80,7 @@ def run(args) -> None:
 
 
 def run_match(args) -> None:
-    """The match demo: play, print the table, write the figures and match_summary.json."""
+    """Play the match demo, print its table, write its figures and match_summary.json."""
     if not 1 <= args.scenarios <= MAX_SCENARIOS:
         raise UserError(f'--scenarios must be in [1, {MAX_SCENARIOS}]')
     from tqdm import tqdm

@@ -140,7 +140,7 @@ class Match:
         self._sense(sim, now)
         chance = None
         if strategy == 'score':
-            offset, voltage, _ = self.planner._measured_state()   # as GoalShots.request
+            offset, voltage, _ = self.planner.measured_state()   # as GoalShots.request
             opponents = Opponents(scenario.keeper_at, now, scenario.defenders, now)
             decision = self.chooser.choose(scenario.pose, offset, voltage, opponents, now)
             if not decision.shoot:
@@ -252,7 +252,7 @@ def _write(out: dict, views: dict, match: Match, output: Path, seed: int) -> dic
     files = {'reliability': str(reliability_figure(
         output / 'match_reliability.png', [r['chance'] for r in shots],
         [r['outcome'] == 'goal' for r in shots],
-        title=f"score: predicted chance against goals ({len(shots)} scenarios, seed {seed})"))}
+        title=f'score: predicted chance against goals ({len(shots)} scenarios, seed {seed})'))}
     for outcome in VIEWED:
         if outcome in views:
             index, pose, opponents, shot = views[outcome]

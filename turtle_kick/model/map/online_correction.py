@@ -424,7 +424,7 @@ class OnlineCorrection:
     @property
     def misses(self) -> np.ndarray:
         """
-        The residuals (n, C) of the last learned shots from the corrected prediction.
+        Return the residuals (n, C) of the last learned shots from the corrected prediction.
 
         Each is measured minus the corrected map before that shot (components as ``settings``,
         at most :data:`MISSES_KEPT`, since the last reset), oldest first.
