@@ -9,6 +9,7 @@ timeouts, since a late-joining endpoint can take seconds to be discovered.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 import signal
@@ -63,18 +64,23 @@ def start(node: str, namespace: str, *files, **parameters):
     return start_node(node, namespace, [params_file(node), *files], parameters)
 
 
-def wait_ready(processes) -> None:
+def wait_ready(processes, ros: RosTestNode | None = None) -> None:
     """
     Wait until every process is ready and each kicker_sim among them hears a planner.
 
-    Each kicker_sim must have matched a publisher of the lever and duty-cycle commands: they
-    are volatile, so a command sent before that match would be lost (and the shot with it).
+    Each kicker_sim must have matched a publisher of the lever, fire-time and duty-cycle
+    commands: they are volatile, so a command sent before that match would be lost (and the
+    shot with it). With ``ros``, each must also have matched ``ros``'s ``kick/target``
+    publisher: a target it never receives puts up no plate, and the shot has no impact.
     """
     for process in processes:
         process.wait_ready()
     for process in processes:
         if Path(process.command[0]).name == 'kicker_sim':
             process.wait_commanded()
+            if ros is not None:
+                ros.publisher(process.namespace, topics.TARGET)
+                process.wait_commanded(commands=(topics.TARGET,))
 
 
 def stop_all(processes, signum=signal.SIGINT) -> dict:
@@ -190,35 +196,44 @@ class RosTestNode:
                         problems.append(f'{topic}: {pub.node_name} -> {sub.node_name}: {reason}')
         return problems
 
-    def handshake(self, namespace: str, sensors: bool = False) -> None:
+    def handshake(self, namespace: str, sensors: bool = False, planners: int = 1) -> None:
         """
         Wait until the kick_planner in ``namespace`` answers targets.
 
         It answers when a target in a frame of its own name comes back rejected. With
         ``sensors``, also wait until it receives fresh sensor values: a target too far away then
-        comes back out_of_reach, not stale_sensors.
+        comes back out_of_reach, not stale_sensors. With ``planners`` > 1 (several in one
+        namespace), each probe has a frame of its own and all must answer the same one.
         """
         if f'{namespace}/{topics.STATUS}' not in self.records:
             self.record(namespace, topics.STATUS)
-        self.wait_for_subscribers(namespace, topics.TARGET)
+        self.wait_for_subscribers(namespace, topics.TARGET, planners)
         self.wait_for_publishers(namespace, topics.STATUS)
-        probe, expected = ((target(FAR_TARGET), lambda m: status_of(m)['status'] == 'out_of_reach')
-                           if sensors else (target(FAR_TARGET, 'handshake'),
-                                            lambda m: "'handshake'" in m.message))
         deadline = time.monotonic() + TIMEOUT
-        while True:
+        for attempt in itertools.count():
+            frame = 'handshake' if planners == 1 else f'handshake{attempt}'
+            if sensors:
+                probe = target(FAR_TARGET)
+
+                def expected(m):
+                    return status_of(m)['status'] == 'out_of_reach'
+            else:
+                probe = target(FAR_TARGET, frame)
+
+                def expected(m, frame=frame):
+                    return f"'{frame}'" in m.message
             start = self.count(namespace, topics.STATUS)
             self.publish(namespace, topics.TARGET, probe)
             try:
-                answer = self.wait_for(namespace, topics.STATUS, phase_is('rejected'), start,
-                                       timeout=HANDSHAKE_RESEND)[0]
+                answers = self.wait_for(namespace, topics.STATUS, phase_is('rejected'), start,
+                                        count=planners, timeout=HANDSHAKE_RESEND)
             except AssertionError:
-                # A probe sent before the planner matched this publisher is lost: send again.
-                answer = None
-            if answer is not None and expected(answer):
+                # A probe sent before a planner matched this publisher is lost: send again.
+                answers = []
+            if answers and all(expected(answer) for answer in answers):
                 return
             if time.monotonic() > deadline:
-                why = answer.message if answer is not None else 'no answer to any probe'
+                why = answers[-1].message if answers else 'no answer to any probe'
                 raise AssertionError(f'{namespace}: kick_planner not ready: {why}')
             time.sleep(0.1)
 

@@ -96,7 +96,7 @@ def world():
         processes.append(start('kicker_sim', NAMESPACE, **FAST_SIM, robot_file=str(TRUTH)))
         planner = start('kick_planner', NAMESPACE, **PLANNER, shot_log_dir=str(logs))
         processes.append(planner)
-        wait_ready(processes)
+        wait_ready(processes, ros)
         ros.record(NAMESPACE, topics.IMPACT, topics.BALL_VELOCITY)
         _connect(ros)
         before = _log_shots(ros)

@@ -27,7 +27,7 @@ def robots():
                  for node, parameters in (('kick_planner', planner), ('kicker_sim', WORLD))]
     ros = RosTestNode('air_closed_loop_test')
     try:
-        wait_ready(processes)
+        wait_ready(processes, ros)
         for namespace in PLANNERS:
             ros.record(namespace, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT)
             ros.handshake(namespace, sensors=True)

@@ -27,7 +27,7 @@ def robots():
                                           ('kicker_sim', FAST_SIM))]
     ros = RosTestNode('closed_loop_test')
     try:
-        wait_ready(processes)
+        wait_ready(processes, ros)
         for namespace in ROBOTS:
             ros.record(namespace, *RECORDED)
             ros.handshake(namespace, sensors=True)

@@ -23,7 +23,7 @@ def faulty_robot(request):
                        lever_error=math.radians(request.param))]
     ros = RosTestNode('faults_test')
     try:
-        wait_ready(processes)
+        wait_ready(processes, ros)
         ros.record(NAMESPACE, *RECORDED)
         ros.handshake(NAMESPACE, sensors=True)
         ros.wait_for_publishers(NAMESPACE, topics.IMPACT)

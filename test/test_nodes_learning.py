@@ -98,7 +98,9 @@ def world(tmp_path_factory):
         launch(namespace, namespace == LEARN)
     ros = RosTestNode('learning_test')
     try:
-        for namespace in (LEARN, PLAIN):
+        for namespace in (LEARN, PLAIN):       # kicker_sim puts its plate through our targets
+            ros.publisher(namespace, topics.TARGET)
+            processes[(namespace, 'kicker_sim')].wait_commanded(commands=(topics.TARGET,))
             ros.record(namespace, *RECORDED)
             ros.handshake(namespace, sensors=True)
             ros.wait_for_publishers(namespace, topics.IMPACT)

@@ -64,7 +64,7 @@ def test_learning_on_a_right_model_is_not_worse_than_without(ros, tmp_path):
                 processes.append(start(
                     'kick_planner', namespace, learn=namespace == LEARN,
                     correction_file=str(tmp_path / f'correction_{seed}.json')))
-            wait_ready(processes)
+            wait_ready(processes, ros)
             for namespace in (LEARN, PLAIN):
                 ros.handshake(namespace, sensors=True)
                 ros.wait_for_publishers(namespace, topics.IMPACT)

@@ -34,7 +34,7 @@ def match():
         for node, parameters in (('kick_planner', FAST_PLANNER), ('kicker_sim', FAST_SIM),
                                  ('opponents_sim', OPPONENTS)):
             processes.append(start(node, NS, **parameters))
-        wait_ready(processes)
+        wait_ready(processes, ros)
         ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER,
                    topics.GOAL_MARKERS)
         ros.handshake(NS, sensors=True)

@@ -40,7 +40,7 @@ def robot():
                  'sim': start('kicker_sim', NS, **SIM)}
     ros = RosTestNode('moving_test')
     try:
-        wait_ready(processes.values())
+        wait_ready(processes.values(), ros)
         ros.record(NS, *RECORDED)
         ros.handshake(NS, sensors=True)
         ros.wait_for_subscribers(NS, topics.CMD_VEL)
@@ -90,7 +90,7 @@ def stamped_robot():
                  'sim': start('kicker_sim', STAMPED, **SIM)}
     ros = RosTestNode('stamped_test')
     try:
-        wait_ready(processes.values())
+        wait_ready(processes.values(), ros)
         ros.record(STAMPED, *RECORDED, topics.FIRE_TIME, topics.BALL_VELOCITY)
         ros.handshake(STAMPED, sensors=True)
         ros.wait_for_subscribers(STAMPED, topics.CMD_VEL)

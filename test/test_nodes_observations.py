@@ -38,6 +38,7 @@ def shot():
         for namespace, process in processes.items():
             process.wait_ready()
             ros.wait_for_subscribers(namespace, topics.DUTY_CYCLE_CMD)
+            process.wait_commanded(commands=(topics.DUTY_CYCLE_CMD,))   # it hears this node
             ros.wait_for_publishers(namespace, topics.BALL_OBSERVATIONS)
             ros.publish(namespace, topics.DUTY_CYCLE_CMD, messages.float64(0.7))
         frames = int(RATE * DURATION) - 1

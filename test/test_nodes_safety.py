@@ -206,7 +206,7 @@ def test_two_planners_in_one_namespace_refuse_to_fire_and_name_each_other(ros):
             process.wait_ready()
         hardware = FakeHardware(ros, TWICE, BALL)
         ros.record(TWICE, topics.STATUS, topics.DUTY_CYCLE_CMD)
-        ros.wait_for_subscribers(TWICE, topics.TARGET, count=2)
+        ros.handshake(TWICE, planners=2)      # both have matched this node's target publisher
         for process in processes:       # at start: an ERROR line naming the other node
             ros.wait_until(lambda: f'2 publishers on {TWICE}/kicker/duty_cycle_cmd: '
                            f'{TWICE}/kick_planner, {TWICE}/kick_planner' in process.log(),

@@ -27,9 +27,11 @@ def sims():
         for namespace, process in processes.items():
             process.wait_ready()
             ros.wait_for(namespace, topics.CAPACITOR_VOLTAGE)
-            ros.wait_for_subscribers(namespace, topics.DUTY_CYCLE_CMD)
-            ros.wait_for_subscribers(namespace, topics.LEVER_ANGLE_CMD)
-            ros.wait_for_subscribers(namespace, topics.TARGET)
+            commands = (topics.DUTY_CYCLE_CMD, topics.LEVER_ANGLE_CMD, topics.TARGET,
+                        topics.AIM_YAW)
+            for name in commands:
+                ros.wait_for_subscribers(namespace, name)
+            process.wait_commanded(commands=commands)     # and it has matched this node's
         yield ros, processes
     finally:
         ros.close()

@@ -227,6 +227,7 @@ def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
     Returns the shots per target and all of them in firing order.
     """
     from turtle_kick.demo.client import DemoClient  # rclpy: after isolate_dds()
+    from turtle_kick.nodes import topics
     namespace = f'/demo_{os.getpid()}_{name.replace("-", "_")}'
     parameters = node_parameters(name, options)
     processes = [_start(node, namespace, parameters[node])
@@ -239,6 +240,7 @@ def _shoot_setting(name: str, options: Options, bar) -> tuple[list[list], list]:
         processes[1].wait_commanded()           # kicker_sim hears the planner's commands
         client = DemoClient(namespace, odometry=bool(SETTINGS[name].sim.get('drive')))
         client.connect()
+        processes[1].wait_commanded(commands=(topics.TARGET,))   # its plate: our targets
         targets = TARGETS[options.bounces]
         records, order = [[] for _ in targets], []
         for i in range(options.shots * (1 if SETTINGS[name].in_turn else len(targets))):

@@ -89,6 +89,7 @@ def main(argv=None) -> int:
                     process.wait_ready()
                 world[0].wait_commanded()       # kicker_sim hears the planner's commands
                 client.connect()
+                world[0].wait_commanded(commands=(topics.TARGET,))     # the client's targets
                 client._wait(topics.KEEPER, len(records[topics.KEEPER]), 'keeper', count=5)
                 # The planner holds a keeper when the markers of a refused request (a goal
                 # behind the robot, never fired) show one: DDS discovers each pair on its own.

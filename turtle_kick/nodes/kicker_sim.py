@@ -157,17 +157,17 @@ class KickerSim(Node):
         self.sensors, self.pub = monitored(self, self.pub, SENSOR_NAMES)
         self.shots, self.robot_fingerprint = ShotCounter(), fingerprint(self.robot)
         self.diagnostics = Diagnostics(self, lambda now: sim_parts(self, now))
-        # aim_yaw before duty_cycle_cmd: if both wait in one spin, the yaw is taken first.
-        topics.subscription(self, topics.LEVER_ANGLE_CMD, self.on_lever_command,
-                            matched=lambda s: self.on_command_matched(topics.LEVER_ANGLE_CMD, s))
-        topics.subscription(self, topics.AIM_YAW, self.on_aim_yaw)
-        topics.subscription(self, topics.TARGET, self.on_target)
         self.fire_time = None      # (the instant to kick [ns], its receipt [s]), used once
         self._held = None          # the timer of a duty-cycle command held for its fire time
-        topics.subscription(self, topics.FIRE_TIME, self.on_fire_time,   # before the duty
-                            matched=lambda s: self.on_command_matched(topics.FIRE_TIME, s))
-        topics.subscription(self, topics.DUTY_CYCLE_CMD, self.on_duty_cycle,
-                            matched=lambda s: self.on_command_matched(topics.DUTY_CYCLE_CMD, s))
+        self._commanders = {}      # command topic -> its matched publishers, as last told
+        # aim_yaw and fire_time before duty_cycle_cmd: if they wait in one spin, they come first.
+        for topic, callback in ((topics.LEVER_ANGLE_CMD, self.on_lever_command),
+                                (topics.AIM_YAW, self.on_aim_yaw),
+                                (topics.TARGET, self.on_target),
+                                (topics.FIRE_TIME, self.on_fire_time),
+                                (topics.DUTY_CYCLE_CMD, self.on_duty_cycle)):
+            topics.subscription(self, topic, callback, matched=lambda status, topic=topic:
+                                self.on_command_matched(topic, status))
         self.create_timer(1.0 / self.p['lever_rate'], self.publish_lever)
         self.create_timer(1.0 / self.p['sensor_rate'], self.publish_sensors)
         self.get_logger().info(
@@ -178,10 +178,13 @@ class KickerSim(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def on_command_matched(self, topic: str, status) -> None:
-        """Log each planner that starts or stops commanding (topics.COMMAND_MATCHED)."""
-        change = 'matched' if status.current_count_change > 0 else 'left'
-        self.get_logger().info(topics.COMMAND_MATCHED.format(topic=topic, change=change)
-                               + f' ({status.current_count} now)')
+        """Log each publisher that starts or stops commanding (topics.COMMAND_MATCHED)."""
+        before = self._commanders.get(topic, 0)
+        self._commanders[topic] = status.current_count
+        if status.current_count != before:     # (the event's own change count may read 0)
+            change = 'matched' if status.current_count > before else 'left'
+            self.get_logger().info(topics.COMMAND_MATCHED.format(topic=topic, change=change)
+                                   + f' ({status.current_count} now)')
 
     # -- the robot's motion --------------------------------------------------------------------
     def _start_motion(self) -> RobotMotion | None:

@@ -17,8 +17,6 @@ import sys
 import tempfile
 import time
 
-from turtle_kick.nodes import topics
-
 PACKAGE = 'turtle_kick'
 
 
@@ -100,16 +98,17 @@ class NodeProcess:
                                    f'{timeout:g} s:\n{self.log()}')
             time.sleep(0.05)
 
-    def wait_commanded(self, after: int = 0, timeout: float = 60.0,
-                       commands=(topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD,
-                                 topics.FIRE_TIME)) -> None:
+    def wait_commanded(self, after: int = 0, timeout: float = 60.0, commands=None) -> None:
         """
         Wait until this kicker has matched a publisher of each of its ``commands``.
 
+        ``commands``: topic names (default: the lever, fire-time and duty-cycle commands).
         Only log lines past its first ``after`` characters count (the length of :meth:`log`
         before a planner was started or restarted).
         """
-        for topic in commands:
+        from turtle_kick.nodes import topics    # rclpy: not before the caller isolated DDS
+        for topic in commands or (topics.LEVER_ANGLE_CMD, topics.FIRE_TIME,
+                                  topics.DUTY_CYCLE_CMD):
             self.wait_log(topics.COMMAND_MATCHED.format(topic=topic, change='matched'), after,
                           timeout)
 
@@ -129,5 +128,7 @@ class NodeProcess:
 def start_node(name: str, namespace: str | None = None, params_files=(), parameters=None,
                env: dict | None = None) -> NodeProcess:
     """Start the installed node ``name`` (kick_planner, kicker_sim) and return its process."""
-    return NodeProcess(node_executable(name), ros_arguments(namespace, params_files, parameters),
-                       env)
+    process = NodeProcess(node_executable(name), ros_arguments(namespace, params_files,
+                                                               parameters), env)
+    process.namespace = namespace or ''
+    return process
