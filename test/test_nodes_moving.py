@@ -11,6 +11,7 @@ at 4.5 m, 3 cm allow 6.7 mrad, so the turning case turns at 0.2 rad/s (33 ms of 
 a stamped fire (``stamp_fire``: kicker_sim kicks at the stamped instant, 20 ms after the
 decision) the latency drops out, and the robot turns at 2 rad/s.
 """
+from contextlib import contextmanager
 import math
 import os
 import signal
@@ -33,23 +34,30 @@ SIM = {**FAST_SIM, 'drive': True, 'max_linear_acceleration': 100.0,
 AHEAD = (4.5, 0.0, 1.008)
 
 
-@pytest.fixture(scope='module')
-def robot():
-    """Start a kick_planner with use_odometry and a kicker_sim that drives, in /moving."""
-    processes = {'planner': start('kick_planner', NS, **PLANNER),
-                 'sim': start('kicker_sim', NS, **SIM)}
-    ros = RosTestNode('moving_test')
+@contextmanager
+def moving_pair(namespace, recorded=RECORDED, **planner):
+    """Run a kick_planner with use_odometry (and ``planner``) and a driving kicker_sim."""
+    processes = {'planner': start('kick_planner', namespace, **PLANNER, **planner),
+                 'sim': start('kicker_sim', namespace, **SIM)}
+    ros = RosTestNode(f'{namespace[1:]}_test')
     try:
         wait_ready(processes.values(), ros)
-        ros.record(NS, *RECORDED)
-        ros.handshake(NS, sensors=True)
-        ros.wait_for_subscribers(NS, topics.CMD_VEL)
-        ros.wait_for_publishers(NS, topics.IMPACT)
+        ros.record(namespace, *recorded)
+        ros.handshake(namespace, sensors=True)
+        ros.wait_for_subscribers(namespace, topics.CMD_VEL)
+        ros.wait_for_publishers(namespace, topics.IMPACT)
         yield ros, processes
     finally:
         ros.close()
         codes = stop_all(processes.values())
     assert set(codes.values()) == {0}, codes
+
+
+@pytest.fixture(scope='module')
+def robot():
+    """Start a kick_planner with use_odometry and a kicker_sim that drives, in /moving."""
+    with moving_pair(NS) as pair:
+        yield pair
 
 
 def drive(ros, twist, ns=NS):
@@ -85,21 +93,9 @@ def shoot_world(ros, xyz, then=None, ns=NS):
 @pytest.fixture(scope='module')
 def stamped_robot():
     """Start the same pair in /stamped, the planner stamping its fire 20 ms ahead (stamp_fire)."""
-    processes = {'planner': start('kick_planner', STAMPED, **PLANNER, stamp_fire=True,
-                                  fire_latency=0.02),
-                 'sim': start('kicker_sim', STAMPED, **SIM)}
-    ros = RosTestNode('stamped_test')
-    try:
-        wait_ready(processes.values(), ros)
-        ros.record(STAMPED, *RECORDED, topics.FIRE_TIME, topics.BALL_VELOCITY)
-        ros.handshake(STAMPED, sensors=True)
-        ros.wait_for_subscribers(STAMPED, topics.CMD_VEL)
-        ros.wait_for_publishers(STAMPED, topics.IMPACT)
+    with moving_pair(STAMPED, RECORDED + (topics.FIRE_TIME, topics.BALL_VELOCITY),
+                     stamp_fire=True, fire_latency=0.02) as (ros, _):
         yield ros
-    finally:
-        ros.close()
-        codes = stop_all(processes.values())
-    assert set(codes.values()) == {0}, codes
 
 
 @pytest.mark.parametrize('twist', [(0.0, 0.0, 2.0), (2.0, 0.0, -2.0)], ids=['turning', 'arc'])

@@ -232,10 +232,9 @@ def run(scenarios: int, seed: int, progress=None, output_dir: Path | None = None
         drawn.append({'distance': scenario.distance, 'bearing': scenario.bearing,
                       'behaviour': scenario.behaviour, 'defenders': len(scenario.defenders)})
         for name in STRATEGIES:
-            match.last_view = None
             results[name].append(match.play(scenario, world_seed, name))
         outcome = results['score'][-1]['outcome']
-        if match.last_view is not None and outcome in VIEWED and outcome not in views:
+        if outcome in VIEWED and outcome not in views:    # it shot: its view is this one
             views[outcome] = (index, *match.last_view)
         if progress is not None:
             progress(index)

@@ -329,9 +329,11 @@ class KickPlanner(Node):
         So each topic needs a matched subscription, and every subscription this node has
         discovered must have matched (one that is known but not yet matched is still joining).
         """
-        deaf = [name for name in commands
-                if not 0 < self.pub[name].get_subscription_count()
-                >= self.count_subscribers(self.pub[name].topic_name)]
+        deaf = []
+        for name in commands:
+            matched = self.pub[name].get_subscription_count()
+            if matched == 0 or matched < self.count_subscribers(self.pub[name].topic_name):
+                deaf.append(name)
         if not deaf:
             return None
         return NO_KICKER, (f'no kicker subscribed to {" and ".join(deaf)} yet (the kicker driver '

@@ -49,11 +49,11 @@ def ros_arguments(namespace: str | None = None, params_files=(), parameters=None
 
 
 class NodeProcess:
-    """One node executable running as a child process, with its output in ``log_path``."""
+    """One node executable running as a child process in ``namespace``, its log ``log_path``."""
 
     def __init__(self, executable: str, args=(), env: dict | None = None,
-                 log_dir: str | None = None):
-        self.command = [executable, *args]
+                 log_dir: str | None = None, namespace: str = ''):
+        self.command, self.namespace = [executable, *args], namespace
         log_dir = log_dir or os.environ.get('ROS_LOG_DIR') or tempfile.gettempdir()
         os.makedirs(log_dir, exist_ok=True)     # as rclpy itself would
         handle, name = tempfile.mkstemp(prefix=Path(executable).name + '_', suffix='.log',
@@ -79,21 +79,21 @@ class NodeProcess:
 
     def wait_ready(self, timeout: float = 60.0) -> 'NodeProcess':
         """Wait for the node's ``ready`` log line; RuntimeError (with the log) if it exits."""
+        self.wait_log(']: ready:', timeout=timeout)
+        return self
+
+    def wait_log(self, text: str, after: int = 0, timeout: float = 60.0) -> None:
+        """
+        Wait until ``text`` is in the log beyond its first ``after`` characters.
+
+        RuntimeError (with the log) if the process exits first or ``timeout`` passes.
+        """
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if ']: ready:' in self.log():
-                return self
+        while text not in self.log()[after:]:
             if not self.alive:
                 raise RuntimeError(f'{self.command[0]} exited with {self.process.returncode}:\n'
                                    f'{self.log()}')
-            time.sleep(0.05)
-        raise RuntimeError(f'{self.command[0]} not ready after {timeout:g} s:\n{self.log()}')
-
-    def wait_log(self, text: str, after: int = 0, timeout: float = 60.0) -> None:
-        """Wait until ``text`` is in the log beyond its first ``after`` characters."""
-        deadline = time.monotonic() + timeout
-        while text not in self.log()[after:]:
-            if not self.alive or time.monotonic() > deadline:
+            if time.monotonic() > deadline:
                 raise RuntimeError(f"{self.command[0]}: no '{text}' in its log after "
                                    f'{timeout:g} s:\n{self.log()}')
             time.sleep(0.05)
@@ -128,7 +128,5 @@ class NodeProcess:
 def start_node(name: str, namespace: str | None = None, params_files=(), parameters=None,
                env: dict | None = None) -> NodeProcess:
     """Start the installed node ``name`` (kick_planner, kicker_sim) and return its process."""
-    process = NodeProcess(node_executable(name), ros_arguments(namespace, params_files,
-                                                               parameters), env)
-    process.namespace = namespace or ''
-    return process
+    return NodeProcess(node_executable(name), ros_arguments(namespace, params_files, parameters),
+                       env, namespace=namespace or '')
