@@ -12,7 +12,7 @@ from turtle_kick.files.config import load_section
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.air.forces import acceleration
-from turtle_kick.model.air.path_point import _Arc, air_range_point, arc_start
+from turtle_kick.model.air.path_point import _Arc, air_range_point, arc_start, flight_point
 from turtle_kick.model.air.trajectory import AirTrajectory
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.map import inversion
@@ -109,6 +109,25 @@ def test_the_scalar_rk4_step_is_the_flight_paths(velocity, spin, step, turf):
     expected = flight_positions([*start, *velocity, *spin], ball, [step, 2 * step],
                                 max_step=step)
     np.testing.assert_allclose([first, arc.p], expected, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=100, deadline=None)
+@given(velocity=st.tuples(st.floats(2.0, 25.0), st.floats(-5.0, 5.0), st.floats(0.0, 10.0)),
+       spin=st.tuples(*[st.floats(-60.0, 60.0)] * 3), duration=st.floats(0.0, 1.5),
+       turf=st.booleans())
+def test_the_scalar_flight_point_is_the_flight_paths(velocity, spin, duration, turf):
+    """
+    flight_point (one state, floats) is flight_positions (numpy) to 1e-12 m.
+
+    Its velocity is the 8th order path's (AirTrajectory, 20 m up: no bounce) to 1e-3 m/s.
+    """
+    ball = TURF if turf else CONCRETE
+    q0 = [0.3, -0.1, 20.0, *velocity, *spin]
+    position, velocity = flight_point(q0, duration, ball)
+    np.testing.assert_allclose(position, flight_positions(q0, ball, [duration])[0], rtol=0,
+                               atol=1e-12)
+    expected = AirTrajectory(np.array(q0), ball).states_at(np.array([duration]))[..., 3:6]
+    np.testing.assert_allclose(velocity, expected.reshape(3), rtol=0, atol=1e-3)
 
 
 def test_air_range_point_refuses_a_ball_below_the_floor():

@@ -105,6 +105,19 @@ def test_the_lever_settles_at_2000_hz_with_a_settle_time_of_1_5_s(shipped):
     assert not planner.lever_settled(NOW + 0.001)
 
 
+def test_a_clock_that_goes_back_starts_the_lever_history_afresh(shipped):
+    """A restarted simulation or bag: the readings of the old clock neither count nor pile up."""
+    static_map, robot = shipped
+    planner = Planner(static_map, robot)
+    settle_lever(planner, 0.3, NOW + 100.0)              # the old clock, 100 s ahead
+    settle_lever(planner, 0.2, NOW, duration=2.0)        # 200 Hz
+    assert planner.lever_settled(NOW)
+    kept = len(planner._lever_history)
+    assert kept <= 2 + 200 * planner.settings.settle_time   # one settle time, not 2 s
+    planner.set_lever_angle(0.25, NOW + 0.001)           # and still notices a jump
+    assert not planner.lever_settled(NOW + 0.001)
+
+
 def test_a_recharging_capacitor_is_not_ready_yet_and_an_overcharged_one_out_of_reach(shipped):
     planner, _, _ = planner_with_a_plan(shipped, True)
     low, high = planner.static_map.lower[4], planner.static_map.upper[4]

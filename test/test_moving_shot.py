@@ -345,7 +345,11 @@ def test_the_standing_plan_misses_from_a_moving_robot(airless, motion):
 
 @pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 1e-4)])
 def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance):
-    """Before the first bounce: D = (v_G - v_S) t without air, the one-arc flight in air."""
+    """
+    Before the first bounce: D = (v_G - v_S) t without air, the one-arc flight in air.
+
+    The positions within 0.1 mm and the velocities within 1 mm/s of the flown paths in air.
+    """
     robot = load_checked_map(ball_file=ball_file)[1]
     rng = np.random.default_rng(5)
     for _ in range(20):
@@ -356,8 +360,8 @@ def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance):
         t = rng.uniform(0.05, 0.8) * 2 * kick_state[5] / robot.ball.gravity   # before bounce 1
         fast = drift_at(kick_state, launched, t, 0, robot.ball)
         flown = drift_at(kick_state, launched, t, 0, robot.ball, fast=False)
-        assert fast[3] == flown[3] == 0
-        for ours, theirs in zip(fast[:2], flown[:2]):
+        assert fast.arc == flown.arc == 0
+        for ours, theirs in zip(fast[:2], flown[:2]):                   # S(t), D(t) [m]
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance)
-        if not robot.ball.in_air:
-            np.testing.assert_allclose(fast[2], flown[2], rtol=0, atol=1e-12)
+        for ours, theirs in zip(fast[2:4], flown[2:4]):                 # dD/dt, v_h [m/s]
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=10 * tolerance)

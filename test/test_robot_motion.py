@@ -5,6 +5,7 @@ from scipy.integrate import solve_ivp
 from turtle_kick.model.map.inversion import rotate
 from turtle_kick.model.robot.motion import (
     launch_state,
+    launch_state_from_origin,
     predict_pose,
     relative_pose,
     to_robot_frame,
@@ -36,6 +37,15 @@ def test_launch_state_at_rest_is_the_kick_turned_and_placed():
     np.testing.assert_allclose(q, expected, atol=1e-14)
     at_origin = launch_state(kick, np.zeros(3), np.zeros(2), 0.0)
     np.testing.assert_array_equal(at_origin, kick)                    # exactly
+
+
+@settings(max_examples=200, deadline=None)
+@given(kick=st.lists(st.floats(-30.0, 30.0), min_size=9, max_size=9),
+       twist=st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3))
+def test_the_float_launch_from_the_origin_is_launch_state(kick, twist):
+    """The moving planner's float twin equals launch_state with the pose zero, bit for bit."""
+    expected = launch_state(kick, np.zeros(3), twist[:2], twist[2])
+    np.testing.assert_array_equal(launch_state_from_origin(kick, twist), expected)
 
 
 def test_launch_state_is_frame_independent():

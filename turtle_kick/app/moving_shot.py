@@ -22,8 +22,8 @@ predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the targ
    r) t before the first bounce without air; after a bounce and in air the two paths are
    flown). The standing planner solved for a virtual target T' puts S(t') on T' at its time
    of arrival t'; the moving shot needs G(t') = T, that is the fixed point
-   T' = T - D(t'(T')), solved by Broyden's method from the Jacobian I + a b^T (a = D/t',
-   b = the standing path's horizontal velocity / its square: a farther T' takes longer).
+   T' = T - D(t'(T')), solved by Broyden's method from the Jacobian I + a b^T (a = dD/dt at t',
+   b = the standing path's horizontal velocity there / its square: a farther T' takes longer).
    Where the standing rule's free variable jumps (the rising or the falling crossing, apex or
    fallback: t'(T') is discontinuous and the fixed point may lie in the jump), step 1 holds
    the lever angle of its best T' and solves for the duty cycle and heading alone
@@ -48,6 +48,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 import math
+from typing import NamedTuple
 
 import numpy as np
 from turtle_kick.app.planner import (
@@ -59,10 +60,10 @@ from turtle_kick.app.planner import (
     STALE_SENSORS,
     target_coordinates,
 )
-from turtle_kick.model.air.flight import flight_positions
+from turtle_kick.model.air.path_point import flight_point
 from turtle_kick.model.ball.path import ball_path
-from turtle_kick.model.robot.motion import launch_state, predict_pose, relative_pose, \
-    to_robot_frame
+from turtle_kick.model.robot.motion import launch_state_from_origin, predict_pose, \
+    relative_pose, to_robot_frame
 
 ODOM = 'odom'
 BASE_LINK = 'base_link'
@@ -79,6 +80,7 @@ class MotionSettings:
     max_yaw_rate: float = 6.0            # rad/s (assumed, as max_speed)
     max_extrapolation: float = 0.5       # s: target stamp to odometry stamp
     tolerance: float = 5e-4              # m: |G(t') - T| that ends the fixed point
+    first_step_tolerance: float = 0.01   # m: the same for step 1 of a straight shot
     max_iterations: int = 8
     compensate_motion: bool = True
 
@@ -172,13 +174,25 @@ class MovingPlanner:
             return self._wrap(self.planner.plan(local, bounces, now), values, reference)
         fire_time = now + self.settings.fire_delay
 
-        def first_step(virtual, _):
+        def first_step(virtual, last):
+            # Newton from the last T''s answer (the fixed point moves T' by less each time),
+            # from the grid where that does not reach T'.
+            if last is not None:
+                answer = self.planner.plan(virtual, bounces, now,
+                                           (last.duty_cycle, last.lever_angle))
+                if answer.reachable:
+                    return answer
             return self.planner.plan(virtual, bounces, now)
 
         def held_lever(virtual, lever, last):
             return self.planner.plan_at_lever(virtual, bounces, lever, last.duty_cycle, now)
-
-        return self._solve(first_step, values, bounces, reference, fire_time, None,
+        # Step 1 sets the lever angle only, if step 2 re-solves the rest for T at the fire;
+        # after a bounce step 2 has little room (the duty cycle barely moves the height at
+        # the apex of arc k), so there step 1 solves as closely as step 2.
+        s = self.settings
+        loose = self.planner.settings.compensate and bounces == 0
+        tolerance = s.first_step_tolerance if loose else s.tolerance
+        return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
                            hold_lever=held_lever)
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
@@ -202,18 +216,31 @@ class MovingPlanner:
             return self._refused(plan.target, plan.shot.bounces, *problem)
 
         def second_step(virtual, shot):
-            return self.planner.refine(replace(shot, target=tuple(virtual.tolist())), now)
+            return self.planner.refine(replace(shot, target=tuple(virtual)), now)
 
-        # Start from step 1's kick (relative to the robot: the same numbers in any frame F),
-        # which the second step reaches at once; the steps then walk it to the new fixed point.
+        # Start from step 1's allowance for the motion T - T' (in the robot's frame: the
+        # same for the same twist and kick wherever the robot is), so that only the change of
+        # the twist and of the lever angle since step 1 is left to the steps. Where that does
+        # not reach (after a bounce the duty cycle has little room), from step 1's T' itself:
+        # its kick, which the second step reaches at once.
+        planned = self._local(plan.target, plan.reference, plan.fire_pose)
+        allowance = _combine(1.0, planned, -1.0, plan.shot.target)
+        fired = self._solve(second_step, plan.target, plan.shot.bounces, plan.reference,
+                            now + latency, plan.shot, self.settings.tolerance, allowance)
+        if fired.reachable:
+            return fired
         return self._solve(second_step, plan.target, plan.shot.bounces, plan.reference,
-                           now + latency, plan.shot, np.array(plan.shot.target))
+                           now + latency, plan.shot, self.settings.tolerance,
+                           start=plan.shot.target)
 
     # -- the fixed point -----------------------------------------------------------------------
-    def _solve(self, step, target, bounces, reference, fire_time, shot, guess=None,
-               hold_lever=None) -> MovingPlan:
+    def _solve(self, step, target, bounces, reference, fire_time, shot, tolerance,
+               allowance=None, hold_lever=None, start=None) -> MovingPlan:
         """
         Solve T' = T - D(t'(T')), ``step(T', last answer)`` the standing planner's answer for T'.
+
+        From T' = ``start`` if given, else T - ``allowance`` (default: T), until |r| <
+        ``tolerance`` [m].
 
         ``hold_lever(lever)``: the step with the lever held (Newton on the duty cycle from the
         last answer's), run from the best T' if ``step`` does not converge: the standing rule
@@ -222,44 +249,48 @@ class MovingPlanner:
         """
         odometry = self._odometry
         pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
-        local = np.array(self._local(target, reference, pose))
-        virtual = local.copy() if guess is None else np.asarray(guess, dtype=float)
-        best, refusal = self._fixed_point(step, local, bounces, odometry.twist, virtual, shot)
-        if hold_lever is not None and best is not None and best[0] >= self.settings.tolerance:
-            held = best[2].lever_angle
+        local = self._local(target, reference, pose)
+        twist = odometry.twist.tolist()
+        virtual = (tuple(start) if start is not None else local if allowance is None
+                   else _combine(1.0, local, -1.0, allowance))
+        best, refusal = self._fixed_point(step, local, bounces, twist, virtual, shot, tolerance)
+        if hold_lever is not None and best is not None and best.size >= tolerance:
+            held = best.answer.lever_angle
             again, refusal = self._fixed_point(lambda v, last: hold_lever(v, held, last), local,
-                                               bounces, odometry.twist, best[6], best[2])
-            if again is not None and again[0] < best[0]:
+                                               bounces, twist, best.virtual, best.answer,
+                                               tolerance)
+            if again is not None and again.size < best.size:
                 best = again
         if best is None:
             return self._wrap(refusal, target, reference)
-        size, miss, answer, launched, t, iteration, _ = best
-        limit = self.planner.settings.max_predicted_miss
-        if miss > limit:
+        if best.miss > self.planner.settings.max_predicted_miss:
             why = f' ({refusal.reason})' if refusal is not None else ''
             return self._refused(target, bounces, OUT_OF_REACH,
-                                 f'the shot from the moving robot misses by {100 * miss:.1f} cm '
-                                 f'at best{why}', reference)
-        return MovingPlan(answer, tuple(target), reference, fire_time, pose,
-                          odometry.twist.copy(), launched, t, miss, iteration)
+                                 'the shot from the moving robot misses by '
+                                 f'{100 * best.miss:.1f} cm at best{why}', reference)
+        return MovingPlan(best.answer, tuple(target), reference, fire_time, pose,
+                          odometry.twist.copy(), np.array(best.launched), best.time, best.miss,
+                          best.iteration)
 
-    def _fixed_point(self, step, local, bounces, twist, virtual, shot):
+    def _fixed_point(self, step, local, bounces, twist, virtual, shot,
+                     tolerance) -> tuple['_Iterate | None', ShotPlan | None]:
         """
-        Broyden's method on r(T') = T' + D - T from J = I + a b^T.
+        Broyden's method on r(T') = T' + D - T from J = I + a b^T, in floats.
 
-        Returns (best, refusal): best = (|r|, |G - T|, answer, launch state, t', iteration,
-        T') of the smallest |r| seen on arc ``bounces`` (None if none), refusal the ShotPlan
-        that says why not.
+        Returns (best, refusal): the :class:`_Iterate` of the smallest |r| seen on arc
+        ``bounces`` (None if none), and the ShotPlan that says why not. The inverse H = J^-1
+        is kept and updated by Sherman-Morrison (the good Broyden update of J, rank one).
         """
         ball = self.planner.robot.ball
-        best, jacobian, previous, refusal = None, None, None, None
+        local, virtual = tuple(local), tuple(virtual)
+        best, inverse, previous, refusal = None, None, None, None
         for iteration in range(1, self.settings.max_iterations + 1):
             answer = step(virtual, shot)
             if answer.reachable:
-                launched = launch_state(answer.ball_state, _ORIGIN, twist[:2], twist[2])
+                kick = answer.ball_state.tolist()
+                launched = launch_state_from_origin(kick, twist)
                 t = answer.time_of_arrival
-                point, drift, velocity, arc = drift_at(answer.ball_state, launched, t, bounces,
-                                                       ball)
+                point, drift, rate, velocity, arc = drift_at(kick, launched, t, bounces, ball)
                 if arc != bounces:
                     answer = replace(answer, status=OUT_OF_REACH, reason='the shot from the '
                                      f'moving robot reaches the target on arc {arc}, not '
@@ -268,24 +299,36 @@ class MovingPlanner:
                 refusal = replace(answer, reason=_moved(answer.reason, virtual, local))
                 if previous is None:
                     break
-                virtual = 0.5 * (previous[0] + virtual)     # back towards the last good T'
+                virtual = _combine(0.5, previous[0], 0.5, virtual)  # back to the last good T'
                 continue
-            residual = virtual + drift - local
-            size = float(np.linalg.norm(residual))
-            if best is None or size < best[0]:
-                miss = float(np.linalg.norm(point + drift - local))
-                best = (size, miss, answer, launched, t, iteration, virtual)
-            if size < self.settings.tolerance:
+            residual = tuple(v + d - x for v, d, x in zip(virtual, drift, local))
+            size = math.sqrt(_dot(residual, residual))
+            if best is None or size < best.size:
+                miss = math.dist([p + d for p, d in zip(point, drift)], local)
+                best = _Iterate(size, miss, answer, launched, t, iteration, virtual)
+            if size < tolerance:
                 break
-            if jacobian is None:
-                drift_rate = drift / t
-                speed_h = velocity / float(velocity @ velocity)
-                jacobian = np.eye(3) + np.outer(drift_rate, [speed_h[0], speed_h[1], 0.0])
+            if inverse is None:
+                # J = I + a b^T: a = dD/dt at t', b = dt'/dT', the standing path's horizontal
+                # velocity there over its square (a farther T' takes longer).
+                a = rate
+                speed_sq = velocity[0] * velocity[0] + velocity[1] * velocity[1]
+                b = (velocity[0] / speed_sq, velocity[1] / speed_sq, 0.0)
+                scale = 1.0 / (1.0 + _dot(b, a))
+                inverse = [[float(i == j) - scale * a[i] * b[j] for j in range(3)]
+                           for i in range(3)]
             else:
-                dx, dr = virtual - previous[0], residual - previous[1]
-                jacobian += np.outer(dr - jacobian @ dx, dx) / float(dx @ dx)
+                dx = _combine(1.0, virtual, -1.0, previous[0])
+                dr = _combine(1.0, residual, -1.0, previous[1])
+                h_dr = _apply(inverse, dr)
+                dx_h = [_dot(dx, [row[j] for row in inverse]) for j in range(3)]
+                denominator = _dot(dx_h, dr)
+                if denominator != 0:
+                    gap = _combine(1.0, dx, -1.0, h_dr)
+                    inverse = [[inverse[i][j] + gap[i] * dx_h[j] / denominator
+                                for j in range(3)] for i in range(3)]
             previous, shot = (virtual, residual), answer
-            virtual = virtual - np.linalg.solve(jacobian, residual)
+            virtual = _combine(1.0, virtual, -1.0, _apply(inverse, residual))
         return best, refusal
 
     # -- helpers -------------------------------------------------------------------------------
@@ -333,33 +376,73 @@ class MovingPlanner:
 
 def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
     """
-    Where the standing path of ``kick`` (9,) is at ``t``, and what the robot's motion adds.
+    Where the standing path of ``kick`` (9) is at ``t``, and what the robot's motion adds.
 
-    Returns (S(t) (3,), D(t) = G(t) - S(t) (3,), the standing path's horizontal velocity (2,),
-    the arc of the ground path G of ``launched`` at t). Both paths are flown
-    (:func:`~turtle_kick.model.ball.path.ball_path`); with ``fast``, before the first bounce
-    (k = 0) without air D = (v_G - v_S) t in closed form (both fall alike, eq. 15) and in air
-    the one-arc flight :func:`~turtle_kick.model.air.flight.flight_positions` (within 0.1 mm),
-    the velocity then the kick's (tested equal).
+    Returns a :class:`Drift` in floats: S(t), D(t) = G(t) - S(t) with G the ground path of
+    ``launched``, its rate dD/dt, the standing path's horizontal velocity and the arc of G at
+    t. Both paths are flown (:func:`~turtle_kick.model.ball.path.ball_path`); with ``fast``,
+    before the first bounce (k = 0) without air in closed form (both fall alike, eq. 15: D =
+    (v_G - v_S) t) and in air by the one-arc flight in floats
+    (:func:`~turtle_kick.model.air.path_point.flight_point`, within 0.1 mm; tested equal).
     """
+    kick, launched = tuple(map(float, kick)), tuple(map(float, launched))
     if fast and bounces == 0:
         if ball.in_air:
-            standing, ground = flight_positions(np.stack([kick, launched]), ball, [t])[:, 0]
+            standing, speed = flight_point(kick, t, ball)
+            ground, ground_speed = flight_point(launched, t, ball)
             above = min(standing[2], ground[2]) >= ball.radius     # concave: not yet landed
-            return standing, ground - standing, kick[3:5], 0 if above else 1
-        fall = np.array([0.0, 0.0, 0.5 * ball.gravity * t * t])
-        drift = (launched[3:6] - kick[3:6]) * t
-        drift[2] = 0.0
-        return kick[0:3] + kick[3:6] * t - fall, drift, kick[3:5], 0
-    paths = ball_path(np.stack([kick, launched]), ball)
-    standing, ground = paths.state_at(t)
-    return (standing[0:3], ground[0:3] - standing[0:3], standing[3:5],
-            int(paths.arc_index(np.array([t, t]))[1]))
+            return Drift(standing, _combine(1.0, ground, -1.0, standing),
+                         _combine(1.0, ground_speed, -1.0, speed), speed[0:2],
+                         0 if above else 1)
+        fall = 0.5 * ball.gravity * t * t
+        standing = (kick[0] + kick[3] * t, kick[1] + kick[4] * t, kick[2] + kick[5] * t - fall)
+        rate = (launched[3] - kick[3], launched[4] - kick[4], 0.0)
+        return Drift(standing, (rate[0] * t, rate[1] * t, 0.0), rate, kick[3:5], 0)
+    paths = ball_path(np.array([kick, launched]), ball)
+    standing, ground = paths.state_at(t).tolist()
+    return Drift(tuple(standing[0:3]), _combine(1.0, ground[0:3], -1.0, standing[0:3]),
+                 _combine(1.0, ground[3:6], -1.0, standing[3:6]), tuple(standing[3:5]),
+                 int(paths.arc_index(np.array([t, t]))[1]))
+
+
+class Drift(NamedTuple):
+    """What the robot's motion does to the ball at t (:func:`drift_at`), in floats [m, m/s]."""
+
+    standing: tuple      # S(t): the standing path's position
+    drift: tuple         # D(t) = G(t) - S(t)
+    rate: tuple          # dD/dt
+    velocity: tuple      # the standing path's horizontal velocity (2)
+    arc: int             # of the ground path G at t
+
+
+class _Iterate(NamedTuple):
+    """One step of the fixed point: |r|, |G(t') - T|, the standing answer and where it led."""
+
+    size: float
+    miss: float
+    answer: ShotPlan
+    launched: tuple
+    time: float
+    iteration: int
+    virtual: tuple
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _combine(alpha, a, beta, b) -> tuple:
+    """Return alpha a + beta b of two 3-vectors."""
+    return (alpha * a[0] + beta * b[0], alpha * a[1] + beta * b[1], alpha * a[2] + beta * b[2])
+
+
+def _apply(matrix, vector) -> tuple:
+    return tuple(_dot(row, vector) for row in matrix)
 
 
 def _moved(reason: str, virtual, local) -> str:
     """Return the standing planner's reason, naming where the robot's motion moved the target."""
-    if np.array_equal(virtual, local):
+    if tuple(virtual) == tuple(local):
         return reason
     return (f'{reason} (aiming at ({virtual[0]:.2f}, {virtual[1]:.2f}, {virtual[2]:.2f}) m from '
             f'the robot at the fire, for the target at ({local[0]:.2f}, {local[1]:.2f}, '

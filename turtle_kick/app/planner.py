@@ -125,9 +125,12 @@ class Planner:
 
     def set_lever_angle(self, angle: float, stamp: float) -> None:
         self._lever = _Reading(float(angle), stamp)
-        self._lever_history.append((stamp, float(angle)))
+        history = self._lever_history
+        if history and stamp < history[-1][0]:
+            history.clear()              # the clock went back (a restarted simulation, a bag)
+        history.append((stamp, float(angle)))
         # Kept by time, not by count: any lever rate settles within any settle time.
-        history, oldest = self._lever_history, stamp - self.settings.settle_time
+        oldest = stamp - self.settings.settle_time
         while len(history) > 2 and history[1][0] <= oldest:
             history.popleft()
 
@@ -174,15 +177,21 @@ class Planner:
                 pass
 
     # -- planning ------------------------------------------------------------------------------
-    def plan(self, target, bounces: int, now: float) -> ShotPlan:
-        """Step 1: lever angle and duty cycle for ``target`` (base_link, m) after ``bounces``."""
+    def plan(self, target, bounces: int, now: float, start=None) -> ShotPlan:
+        """
+        Step 1: lever angle and duty cycle for ``target`` (base_link, m) after ``bounces``.
+
+        ``start`` (duty cycle, lever angle): Newton's start instead of the grid's (the answer
+        for a nearby target: :meth:`Inverter.solve <turtle_kick.model.map.inversion.Inverter.\
+solve>`).
+        """
         checked = self._target_and_sensors(target, bounces, now)
         if isinstance(checked, ShotPlan):
             return checked
         checked, offset, voltage = checked
         try:
-            solution, reason = self._inverter(offset, voltage).solve(checked, bounces,
-                                                                     self.settings.route)
+            solution, reason = self._inverter(offset, voltage).solve(
+                checked, bounces, self.settings.route, start=start)
         except ValueError as error:          # e.g. a corrected map that starts below the floor
             solution, reason = None, f'the map gives no valid ball state: {error}'
         return self._answer(checked, bounces, solution, reason, offset, voltage)

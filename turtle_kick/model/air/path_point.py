@@ -219,6 +219,20 @@ def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcSt
     return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w, arc.law, arc.a), farthest)
 
 
+def flight_point(q0, duration: float, ball: Ball, max_step: float = MAX_STEP):
+    """
+    Return one ball's position and velocity (3 floats each) ``duration`` [s] after q0 (9).
+
+    :func:`~turtle_kick.model.air.flight.flight_positions` for one state and one time, in
+    floats (its Runge-Kutta nodes: the position equal to 1e-12 m, tested); it knows no floor
+    either.
+    """
+    x, y, z, vx, vy, vz, wx, wy, wz = map(float, q0)
+    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+    arc.run(duration, max_step)
+    return arc.p, arc.v
+
+
 def air_range_point(q0, target, bounces: int, ball: Ball, max_step: float = MAX_STEP):
     """
     Return one path's (9 floats) height error, yaw, time and vertical velocity at the range.

@@ -551,12 +551,15 @@ class Inverter:
                                        self._first_step_bounds if box is self._first_step_box
                                        else box), route)
 
-    def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0)):
+    def solve(self, target, bounces: int = 0, route: str = 'direct', spin=(0.0, 0.0, 0.0),
+              start=None):
         """
         Solve for the inputs that put the ball through ``target`` (3,) after ``bounces`` bounces.
 
         Returns ``(solution, reason)``: a :class:`Solution` (None when unreachable) and why not.
-        ``spin`` is the spin the paper's route assumes for q0*.
+        ``spin`` is the spin the paper's route assumes for q0*. ``start`` (duty cycle, lever
+        angle): where the direct route's Newton starts instead of the grid start (the solution
+        of a nearby target; the grid start stays the fallback's restart).
         """
         if route not in ROUTES:
             raise ValueError(f'route must be one of {ROUTES}')
@@ -582,15 +585,17 @@ class Inverter:
                 return self._direct_solve(points, u, target, bounces, want_z, box,
                                           real_apex and exact)
 
+            if start is not None:
+                start = tuple(map(float, start))
             if air is None:
-                u = direct(None)
+                u = direct(start)
             elif bounces == 0:
-                u = air.corrected(direct, None, target, bounces, self._first_step_bounds)
+                u = air.corrected(direct, start, target, bounces, self._first_step_bounds)
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
                 # 40 random targets). The airless solution is the start of the fallback.
-                u = direct(None)
+                u = direct(start)
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
         if air is not None and route == 'direct':           # the fallback, and k >= 1
             solution = air.fallback(

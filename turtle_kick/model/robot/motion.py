@@ -11,7 +11,8 @@ broadcast together; heights are the same in both frames (the robot drives on the
   of radius |v|/omega, continuous into the straight line as omega -> 0.
 * :func:`launch_state` - the ball's initial state in the world frame from the kick's in the
   robot frame: the robot carries the ball with its own velocity and turns it with its yaw
-  rate (rigid-body kinematics of the ball at the moment it leaves the handler).
+  rate (rigid-body kinematics of the ball at the moment it leaves the handler);
+  :func:`launch_state_from_origin` the same for one kick from a robot at the origin, in floats.
 * :func:`to_robot_frame` / :func:`to_world_frame` - points between the two frames, and
   :func:`relative_pose` - one pose in the base_link of another (exactly zero when they agree,
   so that a robot at rest sees its target exactly where it was given).
@@ -84,6 +85,18 @@ def launch_state(kick_state, pose, velocity, yaw_rate) -> np.ndarray:
     q[..., 3] += velocity[..., 0]
     q[..., 4] += velocity[..., 1]
     return q
+
+
+def launch_state_from_origin(kick_state, twist) -> tuple[float, ...]:
+    """
+    Return :func:`launch_state` of one kick (9 floats) from a robot at the origin of the frame.
+
+    The robot's pose is zero and its velocity its twist (v_x, v_y, omega): the moving planner's
+    fire frame. In floats, for its loop (equal to :func:`launch_state` bit for bit, tested).
+    """
+    x, y, z, vx, vy, vz, wx, wy, wz = map(float, kick_state)
+    speed_x, speed_y, omega = map(float, twist)
+    return (x, y, z, vx - omega * y + speed_x, vy + omega * x + speed_y, vz, wx, wy, wz + omega)
 
 
 def _broadcast(q, pose, velocity, omega):
