@@ -33,6 +33,7 @@
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <!-- the independent MCAP reader the shot-log tests read the bags back with -->
   <test_depend>python3-mcap-pip</test_depend>

@@ -5,8 +5,16 @@ import sys
 import tempfile
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('TURTLE_KICK_TEST_DOMAIN_ID',
-                                             str(1 + os.getpid() % 100))
+# Each pytest-xdist worker (gw0, gw1, ...; one worker without xdist) has a block of four
+# domains from the base: its tests', its demos', its node bench's and a spare (a second demo
+# side by side). Two suites side by side need bases at least 4 x their workers apart.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:] or 0)
+_BASE = int(os.environ.get('TURTLE_KICK_TEST_DOMAIN_ID', 1 + os.getpid() % 100))
+_DOMAINS = [str((_BASE - 1 + 4 * _WORKER + i) % 100 + 1) for i in range(4)]
+for _name, _domain in zip(('ROS_DOMAIN_ID', 'TURTLE_KICK_DEMO_DOMAIN_ID',
+                           'TURTLE_KICK_BENCH_DOMAIN_ID', 'TURTLE_KICK_TEST_SPARE_DOMAIN_ID'),
+                          _DOMAINS):
+    os.environ[_name] = _domain
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='turtle_kick_roslog_'))
 # Learned corrections (kick_planner's default learn:=true) stay in the test run's own ROS home.
 os.environ['ROS_HOME'] = tempfile.mkdtemp(prefix='turtle_kick_roshome_')
@@ -95,8 +103,15 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark every test of a module that starts nodes or talks over DDS ``ros`` and ``slow``."""
+    """
+    Mark every test of a module that starts nodes or talks over DDS ``ros`` and ``slow``.
+
+    Those modules run first, each as a whole (stable order): they are the long ones and mostly
+    wait on real-time shots, so that pytest-xdist's workers (one module at a time, ``--dist
+    loadfile``) fill the rest of the time with the others and end together.
+    """
     for item in items:
         if item.module.__name__.startswith(ROS_MODULES):
             item.add_marker(pytest.mark.ros)
             item.add_marker(pytest.mark.slow)
+    items.sort(key=lambda item: item.get_closest_marker('ros') is None)

@@ -21,20 +21,28 @@ SEED = 3
 SETTINGS = ('ideal', 'paper', 'paper-compensated')
 
 
-def run_demo(output_dir, *extra):
-    """Run the demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads)."""
-    out = subprocess.run([sys.executable, '-m', 'turtle_kick', 'demo', '--shots', str(SHOTS),
-                          '--seed', str(SEED), '--settings', *SETTINGS, '--output-dir',
-                          str(output_dir), '--json', *extra],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout)
+def start_demo(output_dir, domain):
+    """Start the demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads)."""
+    return subprocess.Popen([sys.executable, '-m', 'turtle_kick', 'demo', '--shots', str(SHOTS),
+                             '--seed', str(SEED), '--settings', *SETTINGS, '--output-dir',
+                             str(output_dir), '--json'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=os.environ | {'TURTLE_KICK_DEMO_DOMAIN_ID': domain})
 
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
-    """Two runs with the same seed."""
-    return [run_demo(tmp_path_factory.mktemp(f'demo{i}')) for i in range(2)]
+    """Two runs with the same seed, side by side, each on a DDS domain of its own."""
+    domains = (os.environ['TURTLE_KICK_DEMO_DOMAIN_ID'],
+               os.environ['TURTLE_KICK_TEST_SPARE_DOMAIN_ID'])
+    demos = [start_demo(tmp_path_factory.mktemp(f'demo{i}'), domain)
+             for i, domain in enumerate(domains)]
+    results = []
+    for process in demos:
+        out, err = process.communicate(timeout=300)
+        assert process.returncode == 0, err
+        results.append(json.loads(out))
+    return results
 
 
 def test_ideal_run_hits_every_target_within_2_cm(runs):
@@ -119,6 +127,7 @@ def test_on_the_move_is_each_motion_with_and_without_the_odometry():
 
 def test_dds_stays_on_this_machine_and_on_a_domain_of_its_own(monkeypatch):
     monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE', raising=False)
+    monkeypatch.delenv('TURTLE_KICK_DEMO_DOMAIN_ID', raising=False)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
     monkeypatch.delenv('ROS_LOG_DIR', raising=False)
     log_dir = demo.isolate_dds()
@@ -129,6 +138,9 @@ def test_dds_stays_on_this_machine_and_on_a_domain_of_its_own(monkeypatch):
         assert log_dir.is_dir() and os.environ['ROS_LOG_DIR'] == str(log_dir)
     finally:
         log_dir.rmdir()
+    monkeypatch.setenv('TURTLE_KICK_DEMO_DOMAIN_ID', '77')     # given: taken as it is
+    monkeypatch.setenv('ROS_LOG_DIR', str(log_dir.parent))
+    assert demo.isolate_dds() is None and os.environ['ROS_DOMAIN_ID'] == '77'
 
 
 def test_every_fired_shot_is_logged_to_a_bag(runs):

@@ -58,22 +58,41 @@ class Camera:
             self.ros.publish(namespace, topics.BALL_OBSERVATIONS, message)
 
 
+def shots(ros, camera, namespaces, xyz, **observe):
+    """
+    Fire at xyz in every namespace at once, show each the camera's track (in that order).
+
+    Returns {namespace: (miss or None, learning status or the decision that did not fire)}.
+    """
+    marks = {n: (ros.count(n, topics.STATUS), ros.count(n, topics.BALL_PATH),
+                 ros.count(n, topics.IMPACT)) for n in namespaces}
+    for namespace in namespaces:
+        ros.publish(namespace, topics.TARGET, target(xyz))
+    results = {}
+    for namespace in namespaces:
+        decision = decision_after(ros, namespace, marks[namespace][0])
+        if status_of(decision)['phase'] != 'fired':
+            results[namespace] = (None, decision)
+    fired = [n for n in namespaces if n not in results]
+    for namespace in fired:
+        path = ros.wait_for(namespace, topics.BALL_PATH, start=marks[namespace][1])[0]
+        camera.observe(namespace, path, **observe)
+    for namespace in fired:
+        statuses, _, impacts = marks[namespace]
+        impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
+        learned = None
+        if namespace == LEARN:
+            learned = ros.wait_for(namespace, topics.STATUS, phase_is('learned'),
+                                   start=statuses)[0]
+        ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses, timeout=30)
+        miss = float(np.linalg.norm(np.array([impact.x, impact.y, impact.z]) - xyz))
+        results[namespace] = (miss, learned)
+    return results
+
+
 def shot(ros, camera, namespace, xyz, **observe):
     """Fire at xyz, show the camera's track; return (miss or None, learning status or None)."""
-    statuses, paths = ros.count(namespace, topics.STATUS), ros.count(namespace, topics.BALL_PATH)
-    impacts = ros.count(namespace, topics.IMPACT)
-    ros.publish(namespace, topics.TARGET, target(xyz))
-    decision = decision_after(ros, namespace, statuses)
-    if status_of(decision)['phase'] != 'fired':
-        return None, decision
-    path = ros.wait_for(namespace, topics.BALL_PATH, start=paths)[0]
-    camera.observe(namespace, path, **observe)
-    impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
-    learned = None
-    if namespace == LEARN:
-        learned = ros.wait_for(namespace, topics.STATUS, phase_is('learned'), start=statuses)[0]
-    ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses, timeout=30)
-    return float(np.linalg.norm(np.array([impact.x, impact.y, impact.z]) - xyz)), learned
+    return shots(ros, camera, (namespace,), xyz, **observe)[namespace]
 
 
 @pytest.fixture(scope='module')
@@ -115,9 +134,9 @@ def world(tmp_path_factory):
 def test_learning_makes_the_last_10_of_40_shots_3_times_better_and_survives_a_restart(world):
     ros, camera, processes, launch, correction = world
     misses = {LEARN: [], PLAIN: []}
-    for i in range(40):
-        for namespace in (LEARN, PLAIN):
-            miss, learned = shot(ros, camera, namespace, TARGETS[i % 12])
+    for i in range(40):                       # the two robots shoot side by side
+        for namespace, (miss, learned) in shots(ros, camera, (LEARN, PLAIN),
+                                                TARGETS[i % 12]).items():
             misses[namespace].append(miss)
             if learned is not None:
                 assert 'shots' in status_of(learned)['correction']

@@ -4,8 +4,9 @@ Learning never makes a right model worse: world = model over real DDS, learning 
 kicker_sim and kick_planner run with their shipped files (the ball in air on turf in both, the
 simulated robot = the planner's robot.yaml: the world is the planner's model, so this measures
 consistency, and what learning does to it), kicker_sim's own camera on (50 Hz, 1.5 cm), each
-seed a fresh correction file. The paper's 12 targets in turn, three seeds: with learning the
-mean miss at most 1.1 times and the worst at most 1.2 times that without.
+seed a fresh correction file. The paper's 12 targets in turn, three seeds (three pairs of
+robots side by side): with learning the mean miss at most 1.1 times and the worst at most 1.2
+times that without.
 """
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from ros_harness import (
 )
 from turtle_kick.nodes import topics
 
-LEARN, PLAIN = '/model_learn', '/model_plain'
+LEARN, PLAIN = '/model_learn', '/model_plain'     # one pair of robots per seed, side by side
 TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.510)]
 SEEDS = (0, 1, 2)
 #: A fast recharge (0.1 s) and an instant lever: the lever angle at the fire, and so the shot,
@@ -45,36 +46,44 @@ def volley(ros, namespaces):
     return misses
 
 
+def pair(seed):
+    """Return the namespaces of the learning and the plain robot of one seed."""
+    return f'{LEARN}_{seed}', f'{PLAIN}_{seed}'
+
+
 @pytest.fixture(scope='module')
 def ros():
     node = RosTestNode('learning_model_test')
-    for namespace in (LEARN, PLAIN):
-        node.record(namespace, *RECORDED)
+    for seed in SEEDS:
+        for namespace in pair(seed):
+            node.record(namespace, *RECORDED)
     yield node
     node.close()
 
 
 def test_learning_on_a_right_model_is_not_worse_than_without(ros, tmp_path):
-    misses = {LEARN: [], PLAIN: []}
-    for seed in SEEDS:
-        processes = []
-        try:
-            for namespace in (LEARN, PLAIN):
+    processes = []
+    try:
+        for seed in SEEDS:
+            for namespace in pair(seed):
                 processes.append(start('kicker_sim', namespace, **SIM, seed=seed))
                 processes.append(start(
-                    'kick_planner', namespace, learn=namespace == LEARN,
+                    'kick_planner', namespace, learn=namespace.startswith(LEARN),
                     correction_file=str(tmp_path / f'correction_{seed}.json')))
-            wait_ready(processes, ros)
-            for namespace in (LEARN, PLAIN):
+        wait_ready(processes, ros)
+        for seed in SEEDS:
+            for namespace in pair(seed):
                 ros.handshake(namespace, sensors=True)
                 ros.wait_for_publishers(namespace, topics.IMPACT)
-            ros.wait_for_subscribers(LEARN, topics.BALL_OBSERVATIONS)
-            for namespace, values in volley(ros, (LEARN, PLAIN)).items():
-                misses[namespace] += values
-        finally:
-            codes = stop_all(processes)
-        assert set(codes.values()) == {0}, codes
-    learned = [status_of(m)['status'] for m in ros.received(LEARN, topics.STATUS)
+            ros.wait_for_subscribers(pair(seed)[0], topics.BALL_OBSERVATIONS)
+        shot = volley(ros, [n for seed in SEEDS for n in pair(seed)])
+    finally:
+        codes = stop_all(processes)
+    assert set(codes.values()) == {0}, codes
+    misses = {kind: [m for seed in SEEDS for m in shot[pair(seed)[i]]]
+              for i, kind in enumerate((LEARN, PLAIN))}
+    learned = [status_of(m)['status'] for seed in SEEDS
+               for m in ros.received(pair(seed)[0], topics.STATUS)
                if status_of(m).get('phase') == 'learned']
     applied = learned.count('learned')
     learn, plain = (np.array(misses[n]) for n in (LEARN, PLAIN))

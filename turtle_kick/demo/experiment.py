@@ -178,13 +178,17 @@ def isolate_dds() -> Path | None:
     """
     Keep DDS on this machine and on a domain of its own.
 
-    Returns the ROS log directory it created (None if the user set ROS_LOG_DIR). Must run
-    before rclpy is imported: the node processes inherit the environment.
+    The domain is ``TURTLE_KICK_DEMO_DOMAIN_ID`` if set (a test run that runs demos side by
+    side gives each its own), else one from the process id that is not the caller's
+    ``ROS_DOMAIN_ID``. Returns the ROS log directory it created (None if the user set
+    ROS_LOG_DIR). Must run before rclpy is imported: the node processes inherit the
+    environment.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     theirs = os.environ.get('ROS_DOMAIN_ID')
     domain = 1 + os.getpid() % 100
-    os.environ['ROS_DOMAIN_ID'] = str(domain + 1 if str(domain) == theirs else domain)
+    os.environ['ROS_DOMAIN_ID'] = os.environ.get(
+        'TURTLE_KICK_DEMO_DOMAIN_ID', str(domain + 1 if str(domain) == theirs else domain))
     if 'ROS_LOG_DIR' in os.environ:
         return None
     os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='turtle_kick_demo_log_')
