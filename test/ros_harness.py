@@ -111,6 +111,7 @@ class RosTestNode:
         self.executor.add_node(self.node)
         self.condition = threading.Condition()
         self.records: dict[str, list] = {}
+        self.recorders: dict[str, object] = {}      # topic -> its recording subscription
         self.publishers: dict[str, object] = {}
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
         self.thread.start()
@@ -127,7 +128,8 @@ class RosTestNode:
         for name in names:
             topic = f'{namespace}/{name}'
             self.records.setdefault(topic, [])
-            topics.subscription(self.node, name, lambda m, t=topic: self._store(t, m), namespace)
+            self.recorders[topic] = topics.subscription(
+                self.node, name, lambda m, t=topic: self._store(t, m), namespace)
 
     def _store(self, topic: str, message) -> None:
         with self.condition:
@@ -180,9 +182,20 @@ class RosTestNode:
                         f'{count} subscriber(s) of {namespace}/{name}')
 
     def wait_for_publishers(self, namespace: str, name: str, count: int = 1) -> None:
+        """
+        Wait for ``count`` publishers of ``namespace/name``: matched, for a recorded topic.
+
+        A recorded topic's messages are volatile: one sent before the recording subscription
+        matched its publisher is lost, though the graph already shows the publisher.
+        """
         topic = f'{namespace}/{name}'
-        self.wait_until(lambda: self.node.count_publishers(topic) >= count,
-                        f'{count} publisher(s) of {topic}')
+        recorder = self.recorders.get(topic)
+        if recorder is None:
+            self.wait_until(lambda: self.node.count_publishers(topic) >= count,
+                            f'{count} publisher(s) of {topic}')
+        else:
+            self.wait_until(lambda: recorder.get_publisher_count() >= count,
+                            f'{count} matched publisher(s) of {topic}')
 
     def incompatible_endpoints(self, namespace: str) -> list[str]:
         """Publisher/subscription pairs of the contract's topics whose QoS do not match."""

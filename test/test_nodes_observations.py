@@ -39,7 +39,8 @@ def shot():
             process.wait_ready()
             ros.wait_for_subscribers(namespace, topics.DUTY_CYCLE_CMD)
             process.wait_commanded(commands=(topics.DUTY_CYCLE_CMD,))   # it hears this node
-            ros.wait_for_publishers(namespace, topics.BALL_OBSERVATIONS)
+            for name in (topics.BALL_OBSERVATIONS, topics.BALL_VELOCITY, topics.BALL_PATH):
+                ros.wait_for_publishers(namespace, name)      # matched: none of them is lost
             ros.publish(namespace, topics.DUTY_CYCLE_CMD, messages.float64(0.7))
         frames = int(RATE * DURATION) - 1
         observations = ros.wait_for('/cam_a', topics.BALL_OBSERVATIONS, count=frames)
