@@ -9,8 +9,11 @@ import pytest
 from ros_harness import BALL, RosTestNode, start, stop_all, target
 from turtle_kick.nodes import messages, topics
 
-SIMS = {'/sim_a': {'seed': 1, 'capacitor_spread': 0.05, 'lever_error': 0.02},
-        '/sim_b': {'seed': 1, 'capacitor_spread': 0.05},
+#: A slow recharge (2 s): the capacitor stays below a fifth of its charge for 0.45 s after a
+#: kick, so that a kicker_sim held up for a while on a loaded machine still shows it empty.
+SLOW = {'recharge_time_constant': 2.0}
+SIMS = {'/sim_a': {'seed': 1, 'capacitor_spread': 0.05, 'lever_error': 0.02, **SLOW},
+        '/sim_b': {'seed': 1, 'capacitor_spread': 0.05, **SLOW},
         '/sim_c': {'seed': 2, 'capacitor_spread': 0.05}}
 RECORDED = (topics.CAPACITOR_VOLTAGE, topics.BALL_VELOCITY, topics.BALL_PATH, topics.IMPACT)
 
