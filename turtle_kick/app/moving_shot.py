@@ -388,11 +388,11 @@ def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
     kick, launched = tuple(map(float, kick)), tuple(map(float, launched))
     if fast and bounces == 0:
         if ball.in_air:
-            standing, speed = flight_point(kick, t, ball)
-            ground, ground_speed = flight_point(launched, t, ball)
+            standing, velocity = flight_point(kick, t, ball)
+            ground, ground_velocity = flight_point(launched, t, ball)
             above = min(standing[2], ground[2]) >= ball.radius     # concave: not yet landed
             return Drift(standing, _combine(1.0, ground, -1.0, standing),
-                         _combine(1.0, ground_speed, -1.0, speed), speed[0:2],
+                         _combine(1.0, ground_velocity, -1.0, velocity), velocity[0:2],
                          0 if above else 1)
         fall = 0.5 * ball.gravity * t * t
         standing = (kick[0] + kick[3] * t, kick[1] + kick[4] * t, kick[2] + kick[5] * t - fall)
