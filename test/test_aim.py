@@ -1,5 +1,5 @@
 """The inverse: targets -> initial ball states, round-tripped through the forward model."""
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 import numpy as np
 import pytest
 from turtle_kick.model.ball import Ball
@@ -82,6 +82,7 @@ def test_backspin_assumption_changes_the_kick_after_a_bounce():
 
 
 @settings(max_examples=300, deadline=None)
+@example(target=(1.0, 0.0, BALL.radius), start=(0.0, 0.0), spin=(0.0, 0.0, 0.0), bounces=1)
 @given(target=st.tuples(st.floats(-2.0, 20.0), st.floats(-3.0, 3.0), st.floats(-0.1, 4.0)),
        start=st.tuples(st.floats(0.0, 0.4), st.floats(-0.1, 0.1)),
        spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), bounces=st.integers(0, 3))

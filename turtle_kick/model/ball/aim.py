@@ -293,6 +293,8 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
         v_h, arrival = (ox * scale, oy * scale), distance / vh
         strategy = APEX if apex else FALLBACK_DESCENDING
     else:
+        if not h > 0:
+            return None          # the apex on the floor: no arc to time, the search decides
         eps, a = ball.restitution, ball.alpha
         vz = math.sqrt(2 * g * h) / eps ** bounces
         u = eps ** bounces * vz
@@ -302,7 +304,7 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
         since_first = arc_start - first + tau
         lead, share = a * radius * since_first / (1 + a), first + since_first / (1 + a)
         v_h = ((ox - lead * spin[1]) / share, (oy + lead * spin[0]) / share)
-        if not (h > 0 and math.hypot(math.hypot(*v_h), vz) <= limits.max_speed):
+        if not math.hypot(math.hypot(*v_h), vz) <= limits.max_speed:
             return None                                      # the lowest-speed search decides
         arrival, strategy = arc_start + tau, APEX
     if not v_h[0] * ox + v_h[1] * oy > 0:
