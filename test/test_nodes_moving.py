@@ -156,8 +156,13 @@ def test_stale_odometry_is_refused_naming_it(robot):
 
 
 def test_kicker_sim_holds_the_fire_until_its_time_and_not_for_a_time_past(tmp_path):
-    """A fire time 50 ms ahead: the kick is stamped with it; one 1 s past: at once, warned."""
-    sim = start('kicker_sim', HELD, **FAST_SIM)
+    """
+    A fire time 0.5 s ahead: the kick is stamped with it; one 1 s past: at once, warned.
+
+    Held up to 1 s: a kicker_sim held up for a while (0.3 s once in CI) still holds the
+    command for the fire time rather than finding it past.
+    """
+    sim = start('kicker_sim', HELD, **FAST_SIM, max_fire_hold=1.0)
     ros = RosTestNode('held_test')
     try:
         sim.wait_ready()
@@ -166,7 +171,7 @@ def test_kicker_sim_holds_the_fire_until_its_time_and_not_for_a_time_past(tmp_pa
             ros.wait_for_subscribers(HELD, name)
         sim.wait_commanded(commands=(topics.FIRE_TIME, topics.DUTY_CYCLE_CMD))
         heard = len(sim.log())
-        for ahead in (0.05, -1.0):
+        for ahead in (0.5, -1.0):
             kicks = ros.count(HELD, topics.BALL_VELOCITY)
             at = messages.stamp_after(ros.node.get_clock().now().to_msg(), ahead)
             ros.publish(HELD, topics.FIRE_TIME, at)
