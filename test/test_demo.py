@@ -22,12 +22,20 @@ SETTINGS = ('ideal', 'paper', 'paper-compensated')
 
 
 def start_demo(output_dir, domain):
-    """Start the demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads)."""
-    return subprocess.Popen([sys.executable, '-m', 'turtle_kick', 'demo', '--shots', str(SHOTS),
-                             '--seed', str(SEED), '--settings', *SETTINGS, '--output-dir',
-                             str(output_dir), '--json'],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=os.environ | {'TURTLE_KICK_DEMO_DOMAIN_ID': domain})
+    """
+    Start the demo as a user runs it, in a subprocess (it sets up DDS before rclpy loads).
+
+    Its output goes to ``stdout.txt`` and ``stderr.txt`` beside ``output_dir``: files, not
+    pipes, so that two demos side by side never wait on a full pipe.
+    """
+    streams = [open(output_dir.parent / f'{output_dir.name}_{name}.txt', 'w+')
+               for name in ('stdout', 'stderr')]
+    process = subprocess.Popen([sys.executable, '-m', 'turtle_kick', 'demo', '--shots',
+                                str(SHOTS), '--seed', str(SEED), '--settings', *SETTINGS,
+                                '--output-dir', str(output_dir), '--json'],
+                               stdout=streams[0], stderr=streams[1], text=True,
+                               env=os.environ | {'TURTLE_KICK_DEMO_DOMAIN_ID': domain})
+    return process, streams
 
 
 @pytest.fixture(scope='module')
@@ -38,10 +46,20 @@ def runs(tmp_path_factory):
     demos = [start_demo(tmp_path_factory.mktemp(f'demo{i}'), domain)
              for i, domain in enumerate(domains)]
     results = []
-    for process in demos:
-        out, err = process.communicate(timeout=300)
-        assert process.returncode == 0, err
-        results.append(json.loads(out))
+    try:
+        for process, (out, err) in demos:
+            process.wait(timeout=300)
+            out.seek(0)
+            err.seek(0)
+            assert process.returncode == 0, err.read()
+            results.append(json.loads(out.read()))
+    finally:
+        for process, streams in demos:
+            if process.poll() is None:      # a run that failed or hung: no orphan left behind
+                process.kill()
+                process.wait()
+            for stream in streams:
+                stream.close()
     return results
 
 

@@ -585,8 +585,6 @@ class Inverter:
                 return self._direct_solve(points, u, target, bounces, want_z, box,
                                           real_apex and exact)
 
-            if start is not None:
-                start = tuple(map(float, start))
             if air is None:
                 u = direct(start)
             elif bounces == 0:
