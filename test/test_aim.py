@@ -3,7 +3,15 @@ from hypothesis import example, given, settings, strategies as st
 import numpy as np
 import pytest
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim, aim_one, AimLimits, APEX, FALLBACK_DESCENDING
+from turtle_kick.model.ball import aim as aim_module
+from turtle_kick.model.ball.aim import (
+    aim,
+    aim_one,
+    AimLimits,
+    APEX,
+    FALLBACK_DESCENDING,
+    LOWEST_SPEED,
+)
 from turtle_kick.model.ball.trajectory import Trajectory
 
 BALL = Ball()
@@ -99,6 +107,18 @@ def test_one_target_in_floats_is_the_batch_code(target, start, spin, bounces):
                                                                   one.strategy)
     np.testing.assert_array_equal(floats.ball_state, one.ball_state)
     np.testing.assert_array_equal(floats.time_of_arrival, one.time_of_arrival)
+
+
+@pytest.mark.parametrize('target, bounces', [((15.0, 0.0, 0.5), 1), ((6.0, 0.0, BALL.radius), 1),
+                                             ((12.0, 0.4, 0.3), 2)])
+def test_the_lowest_speed_search_runs_in_floats(monkeypatch, target, bounces):
+    """Past the apex shot's speed (and for an apex on the floor) aim_one needs no batch code."""
+    batch = aim(np.array([target]), BALL, bounces=bounces)
+    monkeypatch.setattr(aim_module, '_aim_batch', None)          # a call would raise
+    floats = aim_one(target, BALL, bounces=bounces)
+    assert floats.strategy == batch.strategy[0] == LOWEST_SPEED
+    np.testing.assert_array_equal(floats.ball_state, batch.ball_state[0])
+    assert floats.time_of_arrival == batch.time_of_arrival[0]
 
 
 @pytest.mark.parametrize('target', [(1e200, 0.0, 1.0), (3.0, 1e200, 1.0), (3.0, 0.0, 1e200),

@@ -121,17 +121,53 @@ def _after_bounces(offset, h, k, spin, ball: Ball, vz0, rising):
     return v_h, arc_start + tau
 
 
+def _after_bounces_one(ox, oy, h, k, spin, ball: Ball, vz0, rising):
+    """
+    :func:`_after_bounces` for one target in floats: ((v_x, v_y), arrival time).
+
+    The same operations in the same order (bit for bit), so that the lowest-speed search
+    in floats takes the batch's every decision. None where the batch divides by zero.
+    """
+    g, eps, a, r = ball.gravity, ball.restitution, ball.alpha, ball.radius
+    u = eps ** k * vz0
+    root = math.sqrt(max(u * u - 2 * g * h, 0.0))
+    tau = (u - root if rising else u + root) / g
+    t1 = 2 * vz0 / g
+    arc_start = t1 + bounce_spacing(eps ** k, eps, g) * vz0
+    since_first = arc_start - t1 + tau
+    lead, share = since_first / (1 + a), t1 + since_first / (1 + a)
+    if share == 0:
+        return None
+    return (((ox - a * r * spin[1] * lead) / share, (oy - a * r * -spin[0] * lead) / share),
+            arc_start + tau)
+
+
+def _speed(v_h, vz):
+    """Return the launch speed |(v_h, v_z)| (v_h (..., 2)): one rounding for both codes."""
+    return np.sqrt(np.sum(v_h * v_h, axis=-1) + vz * vz)
+
+
+def _speed_one(v_h, vz):
+    """:func:`_speed` in floats, bit for bit."""
+    return math.sqrt(v_h[0] * v_h[0] + v_h[1] * v_h[1] + vz * vz)
+
+
+#: The lowest-speed search's grid over [v_z,min, v_z,max] (as shares of it), then the golden
+#: section's iterations on the two cells around its best point.
+_SEARCH_GRID, _GOLDEN_STEPS = np.linspace(0.0, 1.0, 48), 40
+
+
 def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
     """Find, for k >= 1, the launch with the lowest speed through the target on arc k."""
     eps = ball.restitution
     vz_min = (np.maximum(np.sqrt(2 * ball.gravity * np.maximum(h, 0.0)), ball.rolling_speed)
               / eps ** k)
-    grid = np.linspace(0.0, 1.0, 48)
+    grid = _SEARCH_GRID
 
     def speed(vz0, rising):
         v_h, _ = _after_bounces(offset[..., None, :], h[..., None], k, spin[..., None, :], ball,
                                 vz0, rising)
-        return np.hypot(np.linalg.norm(v_h, axis=-1), vz0)
+        return _speed(v_h, vz0)
 
     lo = vz_min[..., None]
     hi = np.maximum(limits.max_speed, vz_min)[..., None]
@@ -142,7 +178,7 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
         i = np.argmin(speed(vz, rising), axis=-1)[..., None]
         a = np.maximum(np.take_along_axis(vz, i, -1) - step, lo)
         b = np.minimum(np.take_along_axis(vz, i, -1) + step, hi)
-        for _ in range(40):                               # golden section on [a, b]
+        for _ in range(_GOLDEN_STEPS):                    # golden section on [a, b]
             c = b - _GOLDEN * (b - a)
             d = a + _GOLDEN * (b - a)
             left = speed(c, rising) < speed(d, rising)
@@ -157,6 +193,44 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
             best_vz = np.where(take, vz0, best_vz)
             best_rising = np.where(take, rising, best_rising)
     return best_speed, best_vz, best_rising
+
+
+def _lowest_speed_one(ox, oy, h, k, spin, ball: Ball, limits: AimLimits):
+    """
+    :func:`_lowest_speed` for one target in floats: (speed, v_z0, rising), or None.
+
+    The batch's grid, golden section and ties, operation for operation (tested equal); None
+    where a launch on its grid divides by zero (the batch code decides).
+    """
+    eps = ball.restitution
+    lo = max(math.sqrt(2 * ball.gravity * max(h, 0.0)), ball.rolling_speed) / eps ** k
+    hi = max(limits.max_speed, lo)
+    step = (hi - lo) / (len(_SEARCH_GRID) - 1)
+
+    def speed(vz0, rising):
+        launch = _after_bounces_one(ox, oy, h, k, spin, ball, vz0, rising)
+        if launch is None:
+            raise ZeroDivisionError
+        return _speed_one(launch[0], vz0)
+
+    best = None
+    try:
+        for rising in (True, False):
+            vz = [lo + (hi - lo) * share for share in _SEARCH_GRID.tolist()]
+            speeds = [speed(v, rising) for v in vz]
+            middle = vz[speeds.index(min(speeds))]
+            a, b = max(middle - step, lo), min(middle + step, hi)
+            for _ in range(_GOLDEN_STEPS):
+                c = b - _GOLDEN * (b - a)
+                d = a + _GOLDEN * (b - a)
+                a, b = (a, d) if speed(c, rising) < speed(d, rising) else (c, b)
+            vz0 = 0.5 * (a + b)
+            found = (speed(vz0, rising), vz0, rising)
+            if best is None or found[0] < best[0]:
+                best = found
+    except ZeroDivisionError:
+        return None
+    return best
 
 
 def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
@@ -222,7 +296,7 @@ def _aim_batch(target, ball: Ball, limits: AimLimits, bounces: int, ball_positio
     else:
         apex_vz = np.sqrt(2 * ball.gravity * np.maximum(h, 0.0)) / ball.restitution ** bounces
         v_h, t = _after_bounces(offset, h, bounces, spin, ball, apex_vz, True)
-        apex = (h > 0) & (np.hypot(np.linalg.norm(v_h, axis=-1), apex_vz) <= limits.max_speed)
+        apex = (h > 0) & (_speed(v_h, apex_vz) <= limits.max_speed)
         vz, ok = apex_vz, apex
         if not np.all(apex):                  # the search, only when some target needs it
             speed, vz_low, rising = _lowest_speed(offset, h, bounces, spin, ball, limits)
@@ -263,9 +337,9 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
     """
     Compute :func:`aim` for one target in plain floats: the planner's call (issue 11).
 
-    The same rules and answers as the batch code (tested equal); k = 0 and the apex shots of
-    k >= 1 only. None where the batch code's lowest-speed search decides (k >= 1, apex shot
-    too fast).
+    The same rules and answers as the batch code (tested equal), the lowest-speed search
+    of k >= 1 included (:func:`_lowest_speed_one`). None where the batch code decides: a
+    launch on the search's grid that divides by zero or is not a number.
     """
     g, radius = ball.gravity, ball.radius
     ox, oy = target[0] - ball_position[0], target[1] - ball_position[1]
@@ -293,20 +367,21 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
         v_h, arrival = (ox * scale, oy * scale), distance / vh
         strategy = APEX if apex else FALLBACK_DESCENDING
     else:
-        if not h > 0:
-            return None          # the apex on the floor: no arc to time, the search decides
-        eps, a = ball.restitution, ball.alpha
-        vz = math.sqrt(2 * g * h) / eps ** bounces
-        u = eps ** bounces * vz
-        tau = (u - math.sqrt(max(u * u - 2 * g * h, 0.0))) / g
-        first = 2 * vz / g
-        arc_start = first + bounce_spacing(eps ** bounces, eps, g) * vz
-        since_first = arc_start - first + tau
-        lead, share = a * radius * since_first / (1 + a), first + since_first / (1 + a)
-        v_h = ((ox - lead * spin[1]) / share, (oy + lead * spin[0]) / share)
-        if not math.hypot(math.hypot(*v_h), vz) <= limits.max_speed:
-            return None                                      # the lowest-speed search decides
-        arrival, strategy = arc_start + tau, APEX
+        launch = None
+        if h > 0:                                  # else the apex on the floor: no arc to time
+            vz = math.sqrt(2 * g * h) / ball.restitution ** bounces
+            launch = _after_bounces_one(ox, oy, h, bounces, spin, ball, vz, True)
+        if launch is not None and _speed_one(launch[0], vz) <= limits.max_speed:
+            (v_h, arrival), strategy = launch, APEX
+        else:
+            lowest = _lowest_speed_one(ox, oy, h, bounces, spin, ball, limits)
+            if lowest is None:
+                return None                                  # the batch code decides
+            speed, vz, rising = lowest
+            if not speed <= limits.max_speed * (1 + 1e-9):
+                return _unreachable(too_fast)
+            v_h, arrival = _after_bounces_one(ox, oy, h, bounces, spin, ball, vz, rising)
+            strategy = LOWEST_SPEED
     if not v_h[0] * ox + v_h[1] * oy > 0:
         return _unreachable(_reasons(ball, too_fast)[4])
     state = np.array([*ball_position, radius, *v_h, vz, *spin])
