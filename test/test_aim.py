@@ -2,8 +2,7 @@
 from hypothesis import example, given, settings, strategies as st
 import numpy as np
 import pytest
-from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball import aim as aim_module
+from turtle_kick.model.ball import aim as aim_module, Ball
 from turtle_kick.model.ball.aim import (
     aim,
     aim_one,

@@ -12,9 +12,16 @@ from turtle_kick.files.config import load_section
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.air.forces import acceleration
-from turtle_kick.model.air.path_point import _Arc, air_range_point, arc_start, flight_point
+from turtle_kick.model.air.path_point import (
+    _Arc,
+    air_range_point,
+    arc_start,
+    flight_point,
+    path_state,
+)
 from turtle_kick.model.air.trajectory import AirTrajectory
 from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.map import inversion
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.inversion import Inverter
@@ -128,6 +135,36 @@ def test_the_scalar_flight_point_is_the_flight_paths(velocity, spin, duration, t
                                atol=1e-12)
     expected = AirTrajectory(np.array(q0), ball).states_at(np.array([duration]))[..., 3:6]
     np.testing.assert_allclose(velocity, expected.reshape(3), rtol=0, atol=1e-3)
+
+
+@pytest.mark.parametrize('turf', [False, True])
+def test_the_scalar_path_state_through_bounces_is_the_batch_paths(turf):
+    """
+    path_state (one state, floats, through the bounces) is the batch path's state at t.
+
+    In air the 8th order path (AirPath) to 0.2 mm and 2 mm/s, the arc the same; without air
+    the closed form (Trajectory) to 1e-12. None only where the batch's ball rolls by t.
+    """
+    in_air = TURF if turf else CONCRETE
+    rng = np.random.default_rng(2)
+    for ball, tolerance in ((in_air, 2e-4), (in_air.airless(), 1e-12)):
+        flying = 0
+        for _ in range(40):
+            q0 = np.r_[0.1, 0.0, ball.radius, rng.uniform([3, -1, 1], [9, 1, 6]),
+                       rng.uniform(-30, 30, 3)]
+            t = rng.uniform(0.05, 2.0)
+            found = path_state(q0, t, ball)
+            path = ball_path(q0[None], ball)
+            state = path.state_at(np.array([t]))[0]
+            if found is None:
+                assert state[2] == pytest.approx(ball.radius) and state[5] == 0.0
+                continue
+            flying += 1
+            position, velocity, arc = found
+            assert arc == int(path.arc_index(np.array([t]))[0])
+            np.testing.assert_allclose(position, state[0:3], rtol=0, atol=tolerance)
+            np.testing.assert_allclose(velocity, state[3:6], rtol=0, atol=10 * tolerance)
+        assert flying > 20
 
 
 def test_air_range_point_refuses_a_ball_below_the_floor():

@@ -343,6 +343,34 @@ def test_the_standing_plan_misses_from_a_moving_robot(airless, motion):
     assert max(m for m in misses if m is not None) > 0.15
 
 
+@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 2e-4)])
+def test_the_drifts_fast_path_after_bounces_equals_flying_both_paths(ball_file, tolerance):
+    """
+    After bounces: both paths flown in floats through them (path_state) as the batch path.
+
+    The positions within 0.2 mm and the velocities within 2 mm/s of the flown paths in air,
+    the arc the same; the paper's parabolas to 1e-12.
+    """
+    robot = load_checked_map(ball_file=ball_file)[1]
+    rng = np.random.default_rng(6)
+    arcs = set()
+    for _ in range(20):
+        kick_state = np.r_[0.2, 0.01, robot.ball.radius, rng.uniform([5, -1, 2], [10, 1, 5]),
+                           rng.uniform(-30, 30, 3)]
+        twist = rng.uniform([-3, -3, -2], [3, 3, 2])
+        launched = launch_state(kick_state, np.zeros(3), twist[:2], twist[2])
+        t = rng.uniform(1.05, 2.2) * 2 * kick_state[5] / robot.ball.gravity   # after bounce 1
+        fast = drift_at(kick_state, launched, t, 1, robot.ball)
+        flown = drift_at(kick_state, launched, t, 1, robot.ball, fast=False)
+        assert fast.arc == flown.arc
+        arcs.add(fast.arc)
+        for ours, theirs in zip(fast[:2], flown[:2]):                   # S(t), D(t) [m]
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance)
+        for ours, theirs in zip(fast[2:4], flown[2:4]):                 # dD/dt, v_h [m/s]
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=10 * tolerance)
+    assert 1 in arcs
+
+
 @pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 1e-4)])
 def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance):
     """

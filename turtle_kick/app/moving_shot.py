@@ -60,7 +60,7 @@ from turtle_kick.app.planner import (
     STALE_SENSORS,
     target_coordinates,
 )
-from turtle_kick.model.air.path_point import flight_point
+from turtle_kick.model.air.path_point import flight_point, path_state
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.robot.motion import launch_state_from_origin, predict_pose, \
     relative_pose, to_robot_frame
@@ -383,7 +383,10 @@ def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
     t. Both paths are flown (:func:`~turtle_kick.model.ball.path.ball_path`); with ``fast``,
     before the first bounce (k = 0) without air in closed form (both fall alike, eq. 15: D =
     (v_G - v_S) t) and in air by the one-arc flight in floats
-    (:func:`~turtle_kick.model.air.path_point.flight_point`, within 0.1 mm; tested equal).
+    (:func:`~turtle_kick.model.air.path_point.flight_point`, within 0.1 mm; tested equal);
+    after bounces by the flight in floats through them
+    (:func:`~turtle_kick.model.air.path_point.path_state`: tested equal), unless a ball
+    rolls by t.
     """
     kick, launched = tuple(map(float, kick)), tuple(map(float, launched))
     if fast and bounces == 0:
@@ -398,6 +401,12 @@ def drift_at(kick, launched, t: float, bounces: int, ball, fast: bool = True):
         standing = (kick[0] + kick[3] * t, kick[1] + kick[4] * t, kick[2] + kick[5] * t - fall)
         rate = (launched[3] - kick[3], launched[4] - kick[4], 0.0)
         return Drift(standing, (rate[0] * t, rate[1] * t, 0.0), rate, kick[3:5], 0)
+    if fast:
+        standing, ground = path_state(kick, t, ball), path_state(launched, t, ball)
+        if standing is not None and ground is not None:          # neither rolls yet
+            (position, velocity, _), (ground_position, ground_velocity, arc) = standing, ground
+            return Drift(position, _combine(1.0, ground_position, -1.0, position),
+                         _combine(1.0, ground_velocity, -1.0, velocity), velocity[0:2], arc)
     paths = ball_path(np.array([kick, launched]), ball)
     standing, ground = paths.state_at(t).tolist()
     return Drift(tuple(standing[0:3]), _combine(1.0, ground[0:3], -1.0, standing[0:3]),

@@ -219,6 +219,36 @@ def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcSt
     return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w, arc.law, arc.a), farthest)
 
 
+def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
+    """
+    Return one path's position, velocity (3 floats each) and arc (bounces before t) at t.
+
+    :func:`arc_start`'s flight in floats through the bounces (eq. 12-14 at each), then the
+    arc that holds t flown again from its start up to t; a ball without air falls in exact
+    parabolas (the scheme is exact for a constant force). None once the ball rolls before t
+    (the batch path, :func:`~turtle_kick.model.ball.path.ball_path`, answers that).
+    """
+    x, y, z, vx, vy, vz, wx, wy, wz = map(float, q0)
+    if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
+        raise ValueError('ball centre below the floor (z < R_b)')
+    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+    floor = _floor_residual(ball.radius)
+    bounces = 0
+    while True:
+        start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
+        arc.run(_time_to_floor(arc), max_step)
+        arc.settle(floor)
+        if t <= arc.t:                                      # t on this arc: fly it to t
+            arc = _Arc(*start)
+            arc.run(t - arc.t, max_step)
+            return arc.p, arc.v, bounces
+        v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
+        if v[2] < ball.rolling_speed:
+            return None
+        arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
+        bounces += 1
+
+
 def flight_point(q0, duration: float, ball: Ball, max_step: float = MAX_STEP):
     """
     Return one ball's position and velocity (3 floats each) ``duration`` [s] after q0 (9).
