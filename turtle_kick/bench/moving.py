@@ -25,7 +25,7 @@ OFFSET = (0.01, 0.0)          # m: the ball offset, as the planner bench's
 FIRE_DELAY, LATE = 0.2, 0.05  # s: the plan's expected time to the fire, and the fire's delay
 
 
-def _shots(moving: MovingPlanner, targets, twists):
+def _shots(moving: MovingPlanner, targets, twists, bounces: int = 0):
     """Return the CPU milliseconds of step 1 and of step 2 for each reachable target."""
     robot = moving.planner.robot
     volts = [float(v) for v in potentiometers_from_offset(robot.handler, robot.ball.radius,
@@ -36,7 +36,7 @@ def _shots(moving: MovingPlanner, targets, twists):
         moving.planner.set_potentiometers(*volts, start)
         moving.set_odometry(np.zeros(3), twist, start)
         clock = time.process_time()
-        plan = moving.plan(target, 0, start)
+        plan = moving.plan(target, bounces, start)
         first.append(time.process_time() - clock)
         if not plan.reachable:
             continue
@@ -65,6 +65,12 @@ def run(quick: bool) -> list[Measurement]:
     speed, heading = rng.uniform(1.0, 3.0, count), rng.uniform(-np.pi, np.pi, count)
     twists = np.column_stack([speed * np.cos(heading), speed * np.sin(heading),
                               rng.uniform(-2.0, 2.0, count)])
+    # After one bounce: fewer (a plan in air takes ~10 ms), further and lower (the planner
+    # bench's one-bounce targets).
+    bounce_count = 10 if quick else 60
+    bounce_targets = np.column_stack([rng.uniform(4.5, 7.0, bounce_count),
+                                      rng.uniform(-0.5, 0.5, bounce_count),
+                                      rng.uniform(0.2, 0.5, bounce_count)])
     results = []
     for ball_file, label in (('ball_paper.yaml', ''), ('ball.yaml', ' with air (ball.yaml)')):
         static_map, robot = load_checked_map(ball_file=ball_file)
@@ -74,4 +80,7 @@ def run(quick: bool) -> list[Measurement]:
             first, second = _shots(moving, targets, shown)
             results += _rows(f'step 1{label}, robot {name}, CPU time', first)
             results += _rows(f'step 2{label}, robot {name}, CPU time', second)
+        first, second = _shots(moving, bounce_targets, twists[:len(bounce_targets)], 1)
+        results += _rows(f'step 1{label}, robot moving, after 1 bounce, CPU time', first)
+        results += _rows(f'step 2{label}, robot moving, after 1 bounce, CPU time', second)
     return results
