@@ -343,53 +343,35 @@ def test_the_standing_plan_misses_from_a_moving_robot(airless, motion):
     assert max(m for m in misses if m is not None) > 0.15
 
 
-@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 2e-4)])
-def test_the_drifts_fast_path_after_bounces_equals_flying_both_paths(ball_file, tolerance):
+@pytest.mark.parametrize('bounces', [0, 1])
+@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 1e-4)])
+def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance, bounces):
     """
-    After bounces: both paths flown in floats through them (path_state) as the batch path.
+    The drift in floats as flying both paths with the batch code, before and after a bounce.
 
-    The positions within 0.2 mm and the velocities within 2 mm/s of the flown paths in air,
-    the arc the same; the paper's parabolas to 1e-12.
+    Before the first bounce D = (v_G - v_S) t without air, the one-arc flight in air; after
+    it both paths flown in floats through the bounce (path_state). The positions within
+    0.1 mm (0.2 mm after a bounce) and the velocities within ten times that per second of the
+    flown paths in air; the paper's parabolas to 1e-12.
     """
     robot = load_checked_map(ball_file=ball_file)[1]
-    rng = np.random.default_rng(6)
+    rng = np.random.default_rng(5 + bounces)
+    tolerance *= 1 + bounces * robot.ball.in_air
+    # t before bounce 1 (in shares of the airless time to it), or after it, on arc 1 or 2
+    window, lowest = ((0.05, 0.8), 1) if bounces == 0 else ((1.05, 2.2), 2)
     arcs = set()
     for _ in range(20):
-        kick_state = np.r_[0.2, 0.01, robot.ball.radius, rng.uniform([5, -1, 2], [10, 1, 5]),
+        kick_state = np.r_[0.2, 0.01, robot.ball.radius, rng.uniform([5, -1, lowest], [10, 1, 5]),
                            rng.uniform(-30, 30, 3)]
         twist = rng.uniform([-3, -3, -2], [3, 3, 2])
         launched = launch_state(kick_state, np.zeros(3), twist[:2], twist[2])
-        t = rng.uniform(1.05, 2.2) * 2 * kick_state[5] / robot.ball.gravity   # after bounce 1
-        fast = drift_at(kick_state, launched, t, 1, robot.ball)
-        flown = drift_at(kick_state, launched, t, 1, robot.ball, fast=False)
+        t = rng.uniform(*window) * 2 * kick_state[5] / robot.ball.gravity
+        fast = drift_at(kick_state, launched, t, bounces, robot.ball)
+        flown = drift_at(kick_state, launched, t, bounces, robot.ball, fast=False)
         assert fast.arc == flown.arc
         arcs.add(fast.arc)
         for ours, theirs in zip(fast[:2], flown[:2]):                   # S(t), D(t) [m]
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance)
         for ours, theirs in zip(fast[2:4], flown[2:4]):                 # dD/dt, v_h [m/s]
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=10 * tolerance)
-    assert 1 in arcs
-
-
-@pytest.mark.parametrize('ball_file, tolerance', [('ball_paper.yaml', 1e-12), ('ball.yaml', 1e-4)])
-def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance):
-    """
-    Before the first bounce: D = (v_G - v_S) t without air, the one-arc flight in air.
-
-    The positions within 0.1 mm and the velocities within 1 mm/s of the flown paths in air.
-    """
-    robot = load_checked_map(ball_file=ball_file)[1]
-    rng = np.random.default_rng(5)
-    for _ in range(20):
-        kick_state = np.r_[0.2, 0.01, robot.ball.radius, rng.uniform([5, -1, 1], [10, 1, 5]),
-                           rng.uniform(-30, 30, 3)]
-        twist = rng.uniform([-3, -3, -2], [3, 3, 2])
-        launched = launch_state(kick_state, np.zeros(3), twist[:2], twist[2])
-        t = rng.uniform(0.05, 0.8) * 2 * kick_state[5] / robot.ball.gravity   # before bounce 1
-        fast = drift_at(kick_state, launched, t, 0, robot.ball)
-        flown = drift_at(kick_state, launched, t, 0, robot.ball, fast=False)
-        assert fast.arc == flown.arc == 0
-        for ours, theirs in zip(fast[:2], flown[:2]):                   # S(t), D(t) [m]
-            np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance)
-        for ours, theirs in zip(fast[2:4], flown[2:4]):                 # dD/dt, v_h [m/s]
-            np.testing.assert_allclose(ours, theirs, rtol=0, atol=10 * tolerance)
+    assert arcs == {0} if bounces == 0 else bounces in arcs     # all before it, or some after

@@ -200,23 +200,42 @@ class ArcStart(NamedTuple):
     farthest: float
 
 
-def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcStart:
-    """Integrate one path (9 floats) through its first ``bounces`` bounces: eq. (12-14) each."""
+def _kicked(q0, ball: Ball) -> _Arc:
+    """Return the first arc of q0 (9 numbers); ValueError for a ball centre below the floor."""
     x, y, z, vx, vy, vz, wx, wy, wz = map(float, q0)
     if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
         raise ValueError('ball centre below the floor (z < R_b)')
-    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
-    floor = _floor_residual(ball.radius)
+    return _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
+
+
+def _landed(arc: _Arc, max_step: float) -> _Arc:
+    """Fly ``arc`` to the floor (its vacuum time, then Newton on the floor) and return it."""
+    arc.run(_time_to_floor(arc), max_step)
+    arc.settle(_floor_residual(arc.ball.radius))
+    return arc
+
+
+def _bounced(arc: _Arc) -> _Arc | None:
+    """Return the arc after ``arc``'s bounce (eq. 12-14), None if the ball rolls from there."""
+    ball = arc.ball
+    v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
+    if v[2] < ball.rolling_speed:
+        return None
+    return _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
+
+
+def arc_start(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ArcStart:
+    """Integrate one path (9 floats) through its first ``bounces`` bounces: eq. (12-14) each."""
+    arc = _kicked(q0, ball)
+    origin = (*arc.p, arc.v[2])
     farthest = 0.0
     for _ in range(bounces):
-        arc.run(_time_to_floor(arc), max_step)
-        arc.settle(floor)
+        _landed(arc, max_step)
         farthest = max(farthest, math.hypot(arc.p[0], arc.p[1]))
-        v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
-        if v[2] < ball.rolling_speed:
-            return ArcStart((x, y, z, vz), None, farthest)   # lands: rolls from here
-        arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
-    return ArcStart((x, y, z, vz), (arc.t, arc.p, arc.v, arc.w, arc.law, arc.a), farthest)
+        arc = _bounced(arc)
+        if arc is None:
+            return ArcStart(origin, None, farthest)         # lands: rolls from here
+    return ArcStart(origin, (arc.t, arc.p, arc.v, arc.w, arc.law, arc.a), farthest)
 
 
 def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
@@ -228,25 +247,15 @@ def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
     parabolas (the scheme is exact for a constant force). None once the ball rolls before t
     (the batch path, :func:`~turtle_kick.model.ball.path.ball_path`, answers that).
     """
-    x, y, z, vx, vy, vz, wx, wy, wz = map(float, q0)
-    if z < ball.radius - 1e-12 * max(ball.radius, 1.0):
-        raise ValueError('ball centre below the floor (z < R_b)')
-    arc = _Arc(0.0, (x, y, z), (vx, vy, vz), (wx, wy, wz), ball)
-    floor = _floor_residual(ball.radius)
-    bounces = 0
-    while True:
+    arc, bounces = _kicked(q0, ball), 0
+    while arc is not None:
         start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
-        arc.run(_time_to_floor(arc), max_step)
-        arc.settle(floor)
-        if t <= arc.t:                                      # t on this arc: fly it to t
+        if t <= _landed(arc, max_step).t:                   # t on this arc: fly it to t
             arc = _Arc(*start)
             arc.run(t - arc.t, max_step)
             return arc.p, arc.v, bounces
-        v, w = friction_bounce_velocity_and_spin(arc.v, arc.spin(), ball, math.sqrt, _if)
-        if v[2] < ball.rolling_speed:
-            return None
-        arc = _Arc(arc.t, (arc.p[0], arc.p[1], ball.radius), v, w, ball, arc.law)
-        bounces += 1
+        arc, bounces = _bounced(arc), bounces + 1
+    return None
 
 
 def flight_point(q0, duration: float, ball: Ball, max_step: float = MAX_STEP):
