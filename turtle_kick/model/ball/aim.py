@@ -126,7 +126,8 @@ def _after_bounces_one(ox, oy, h, k, spin, ball: Ball, vz0, rising):
     :func:`_after_bounces` for one target in floats: ((v_x, v_y), arrival time).
 
     The same operations in the same order (bit for bit), so that the lowest-speed search
-    in floats takes the batch's every decision. None where the batch divides by zero.
+    in floats takes the batch's every decision. v_z0 > 0 (the rolling speed is), so the
+    denominator is.
     """
     g, eps, a, r = ball.gravity, ball.restitution, ball.alpha, ball.radius
     u = eps ** k * vz0
@@ -136,8 +137,6 @@ def _after_bounces_one(ox, oy, h, k, spin, ball: Ball, vz0, rising):
     arc_start = t1 + bounce_spacing(eps ** k, eps, g) * vz0
     since_first = arc_start - t1 + tau
     lead, share = since_first / (1 + a), t1 + since_first / (1 + a)
-    if share == 0:
-        return None
     return (((ox - a * r * spin[1] * lead) / share, (oy - a * r * -spin[0] * lead) / share),
             arc_start + tau)
 
@@ -197,10 +196,9 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
 
 def _lowest_speed_one(ox, oy, h, k, spin, ball: Ball, limits: AimLimits):
     """
-    :func:`_lowest_speed` for one target in floats: (speed, v_z0, rising), or None.
+    :func:`_lowest_speed` for one target in floats: (speed, v_z0, rising).
 
-    The batch's grid, golden section and ties, operation for operation (tested equal); None
-    where a launch on its grid divides by zero (the batch code decides).
+    The batch's grid, golden section and ties, operation for operation (tested equal).
     """
     eps = ball.restitution
     lo = max(math.sqrt(2 * ball.gravity * max(h, 0.0)), ball.rolling_speed) / eps ** k
@@ -208,28 +206,22 @@ def _lowest_speed_one(ox, oy, h, k, spin, ball: Ball, limits: AimLimits):
     step = (hi - lo) / (len(_SEARCH_GRID) - 1)
 
     def speed(vz0, rising):
-        launch = _after_bounces_one(ox, oy, h, k, spin, ball, vz0, rising)
-        if launch is None:
-            raise ZeroDivisionError
-        return _speed_one(launch[0], vz0)
+        return _speed_one(_after_bounces_one(ox, oy, h, k, spin, ball, vz0, rising)[0], vz0)
 
     best = None
-    try:
-        for rising in (True, False):
-            vz = [lo + (hi - lo) * share for share in _SEARCH_GRID.tolist()]
-            speeds = [speed(v, rising) for v in vz]
-            middle = vz[speeds.index(min(speeds))]
-            a, b = max(middle - step, lo), min(middle + step, hi)
-            for _ in range(_GOLDEN_STEPS):
-                c = b - _GOLDEN * (b - a)
-                d = a + _GOLDEN * (b - a)
-                a, b = (a, d) if speed(c, rising) < speed(d, rising) else (c, b)
-            vz0 = 0.5 * (a + b)
-            found = (speed(vz0, rising), vz0, rising)
-            if best is None or found[0] < best[0]:
-                best = found
-    except ZeroDivisionError:
-        return None
+    for rising in (True, False):
+        vz = [lo + (hi - lo) * share for share in _SEARCH_GRID.tolist()]
+        speeds = [speed(v, rising) for v in vz]
+        middle = vz[speeds.index(min(speeds))]
+        a, b = max(middle - step, lo), min(middle + step, hi)
+        for _ in range(_GOLDEN_STEPS):
+            c = b - _GOLDEN * (b - a)
+            d = a + _GOLDEN * (b - a)
+            a, b = (a, d) if speed(c, rising) < speed(d, rising) else (c, b)
+        vz0 = 0.5 * (a + b)
+        found = (speed(vz0, rising), vz0, rising)
+        if best is None or found[0] < best[0]:
+            best = found
     return best
 
 
@@ -257,10 +249,8 @@ def aim(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 0,
         raise ValueError('bounces must be a whole number >= 0')
     bounces = int(bounces)
     if target.shape == (3,) and ball_position.shape == (2,) and spin.shape == (3,):
-        one = _aim_one(target.tolist(), ball, limits, bounces, ball_position.tolist(),
-                       spin.tolist())
-        if one is not None:
-            return one
+        return _aim_one(target.tolist(), ball, limits, bounces, ball_position.tolist(),
+                        spin.tolist())
     with np.errstate(over='ignore', invalid='ignore'):   # huge targets: inf, then refused
         return _aim_batch(target, ball, limits, bounces, ball_position, spin)
 
@@ -277,9 +267,7 @@ def aim_one(target, ball: Ball, limits: AimLimits = AimLimits(), bounces: int = 
     if (len(target) == 3 and len(ball_position) == 2 and len(values) == 8
             and type(bounces) is int and bounces >= 0 and not ball.in_air
             and all(map(math.isfinite, values))):
-        one = _aim_one(values[0:3], ball, limits, bounces, values[3:5], values[5:8])
-        if one is not None:
-            return one
+        return _aim_one(values[0:3], ball, limits, bounces, values[3:5], values[5:8])
     return aim(target, ball, limits, bounces, ball_position, spin)
 
 
@@ -338,8 +326,7 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
     Compute :func:`aim` for one target in plain floats: the planner's call (issue 11).
 
     The same rules and answers as the batch code (tested equal), the lowest-speed search
-    of k >= 1 included (:func:`_lowest_speed_one`). None where the batch code decides: a
-    launch on the search's grid that divides by zero or is not a number.
+    of k >= 1 included (:func:`_lowest_speed_one`).
     """
     g, radius = ball.gravity, ball.radius
     ox, oy = target[0] - ball_position[0], target[1] - ball_position[1]
@@ -374,10 +361,7 @@ def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position,
         if launch is not None and _speed_one(launch[0], vz) <= limits.max_speed:
             (v_h, arrival), strategy = launch, APEX
         else:
-            lowest = _lowest_speed_one(ox, oy, h, bounces, spin, ball, limits)
-            if lowest is None:
-                return None                                  # the batch code decides
-            speed, vz, rising = lowest
+            speed, vz, rising = _lowest_speed_one(ox, oy, h, bounces, spin, ball, limits)
             if not speed <= limits.max_speed * (1 + 1e-9):
                 return _unreachable(too_fast)
             v_h, arrival = _after_bounces_one(ox, oy, h, bounces, spin, ball, vz, rising)
