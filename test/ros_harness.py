@@ -343,15 +343,30 @@ def shoot(ros, namespace, xyz):
     Returns the impact point once the planner is ready again, or the reason of a shot that did
     not fire.
     """
-    impacts = ros.count(namespace, topics.IMPACT)
-    statuses = ros.count(namespace, topics.STATUS)
-    ros.publish(namespace, topics.TARGET, target(xyz))
-    outcome = decision_after(ros, namespace, statuses)
-    if status_of(outcome)['phase'] != 'fired':
-        return outcome.message
-    impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
-    ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses)
-    return np.array([impact.x, impact.y, impact.z])
+    return shoot_each(ros, {namespace: xyz})[namespace]
+
+
+def shoot_each(ros, targets: dict) -> dict:
+    """
+    Publish a target in each namespace of ``targets`` ({namespace: xyz}) at once.
+
+    Returns {namespace: outcome}, each as :func:`shoot`'s: robots side by side shoot in the
+    time of one.
+    """
+    marks = {namespace: (ros.count(namespace, topics.IMPACT), ros.count(namespace, topics.STATUS))
+             for namespace in targets}
+    for namespace, xyz in targets.items():
+        ros.publish(namespace, topics.TARGET, target(xyz))
+    outcomes = {}
+    for namespace, (impacts, statuses) in marks.items():
+        outcome = decision_after(ros, namespace, statuses)
+        if status_of(outcome)['phase'] != 'fired':
+            outcomes[namespace] = outcome.message
+            continue
+        impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
+        ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses)
+        outcomes[namespace] = np.array([impact.x, impact.y, impact.z])
+    return outcomes
 
 
 def closed_loop(ros, namespace, limit):

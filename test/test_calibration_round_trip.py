@@ -6,7 +6,8 @@ planner's model). kick_planner, with the model's map, logs 40 shots to bags; the
 back with rosbags and, independently, with the ``mcap`` reader; ``turtle-kick calibrate`` on 30
 of them must halve the initial-velocity error on the other 10 (against the sim's true q0,
 which the calibration never sees); and kick_planner with the calibrated map must hit the
-paper's 12 targets within 3 cm where the model's map misses by more.
+paper's 12 targets within 3 cm where the model's map misses by more. Two such robots (the same
+truth) shoot side by side, half of the shots each: the time of one.
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ import tempfile
 import numpy as np
 import pytest
 from ros_harness import (
-    FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot, start, stop_all, wait_ready,
+    FAST_PLANNER, FAST_SIM, PAPER_TARGETS, RosTestNode, shoot_each, start, stop_all,
+    wait_ready,
 )
 from turtle_kick.cli import main as cli_main
 from turtle_kick.files.config import config_dir
@@ -30,7 +32,8 @@ from turtle_kick.nodes import topics
 
 pytest.importorskip('mcap')
 TRUTH = config_dir() / 'robot_truth_example.yaml'
-NAMESPACE = '/calibration'
+#: The two robots; the first logs the first half of the shots, the second the rest.
+NAMESPACES = ('/calibration_a', '/calibration_b')
 SHOTS, TRAIN = 40, 30
 HIT = 0.03   # m
 # Generous timeouts: on a loaded machine (the whole suite beside other checkouts' suites) the
@@ -53,19 +56,22 @@ def _targets(seed: int = 12):
 
 
 def _log_shots(ros) -> dict:
-    """Shoot until SHOTS have fired; returns {target: impact} of the fired ones, in order."""
-    fired, refused = {}, {}
-    for target in _targets():
-        if len(fired) == SHOTS:
-            break
-        outcome = shoot(ros, NAMESPACE, target)
-        if isinstance(outcome, np.ndarray):
-            fired[target] = outcome
-        else:
-            refused[target] = outcome
+    """
+    Shoot until each robot has fired half of SHOTS, side by side.
+
+    Returns {namespace: {target: impact}} of the fired ones, each in firing order.
+    """
+    targets, refused = _targets(), {}
+    fired = {namespace: {} for namespace in NAMESPACES}
+    while wanting := [n for n in NAMESPACES if len(fired[n]) < SHOTS // 2]:
+        aimed = {namespace: next(targets) for namespace in wanting}
+        for namespace, outcome in shoot_each(ros, aimed).items():
+            if isinstance(outcome, np.ndarray):
+                fired[namespace][aimed[namespace]] = outcome
+            else:
+                refused[aimed[namespace]] = outcome
     print(f'not fired (model map): {refused}')
-    assert all(t in fired for t in PAPER_TARGETS), refused
-    assert len(fired) == SHOTS
+    assert all(any(t in shots for shots in fired.values()) for t in PAPER_TARGETS), refused
     return fired
 
 
@@ -74,12 +80,19 @@ def _misses(impacts: dict) -> dict:
             for t, r in impacts.items()}
 
 
-def _connect(ros) -> None:
+def _connect(ros, namespace) -> None:
     """Wait until both nodes take targets and the planner answers with fresh sensors."""
-    ros.handshake(NAMESPACE, sensors=True)
-    ros.wait_for_subscribers(NAMESPACE, topics.TARGET, 2)
-    ros.wait_for_publishers(NAMESPACE, topics.IMPACT)
-    ros.wait_for_publishers(NAMESPACE, topics.DUTY_CYCLE_CMD)
+    ros.handshake(namespace, sensors=True)
+    ros.wait_for_subscribers(namespace, topics.TARGET, 2)
+    ros.wait_for_publishers(namespace, topics.IMPACT)
+    ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
+
+
+def _true_launch(ros, namespace) -> list:
+    """Return the sim's true launch velocity and spin (6 each), in firing order."""
+    return [np.array([*(getattr(m.twist.linear, a) for a in 'xyz'),
+                      *(getattr(m.twist.angular, a) for a in 'xyz')])
+            for m in ros.received(namespace, topics.BALL_VELOCITY)]
 
 
 @pytest.fixture(scope='module')
@@ -89,43 +102,53 @@ def world():
         pytest.skip(f'no truth robot {TRUTH}')
     # Not tmp_path_factory: pytest sessions of other checkouts prune its numbered directories.
     scratch = Path(tempfile.mkdtemp(prefix='turtle_kick_calibration_'))
-    logs, output = scratch / 'shot_logs', scratch / 'calibration'
+    logs = {namespace: scratch / 'shot_logs' / namespace.strip('/') for namespace in NAMESPACES}
+    output = scratch / 'calibration'
     ros = RosTestNode('calibration_test')
-    processes = []
+    sims, planners = {}, {}
     try:
-        processes.append(start('kicker_sim', NAMESPACE, **FAST_SIM, robot_file=str(TRUTH)))
-        planner = start('kick_planner', NAMESPACE, **PLANNER, shot_log_dir=str(logs))
-        processes.append(planner)
-        wait_ready(processes, ros)
-        ros.record(NAMESPACE, topics.IMPACT, topics.BALL_VELOCITY)
-        _connect(ros)
+        for namespace in NAMESPACES:
+            sims[namespace] = start('kicker_sim', namespace, **FAST_SIM, robot_file=str(TRUTH))
+            planners[namespace] = start('kick_planner', namespace, **PLANNER,
+                                        shot_log_dir=str(logs[namespace]))
+        wait_ready([*sims.values(), *planners.values()], ros)
+        for namespace in NAMESPACES:
+            ros.record(namespace, topics.IMPACT, topics.BALL_VELOCITY)
+            _connect(ros, namespace)
         before = _log_shots(ros)
-        truth = [np.array([*(getattr(m.twist.linear, a) for a in 'xyz'),
-                           *(getattr(m.twist.angular, a) for a in 'xyz')])
-                 for m in ros.received(NAMESPACE, topics.BALL_VELOCITY)]
+        bags, truth = [], []
+        for namespace in NAMESPACES:
+            assert planners[namespace].stop() == 0
+            ros.wait_until(lambda n=namespace: len(find_shots([logs[n]])) == SHOTS // 2,
+                           f'{SHOTS // 2} shot bags in {namespace}', 30.0)
+            bags += find_shots([logs[namespace]])
+            truth += _true_launch(ros, namespace)
         assert len(truth) == SHOTS, 'every target must fire once'
-        assert planner.stop() == 0
-        ros.wait_until(lambda: len(find_shots([logs])) == SHOTS, f'{SHOTS} shot bags', 30.0)
-        bags = find_shots([logs])
         # The ball the world flies (FAST_SIM's ball_file) is the one the flights are fitted with.
         code = cli_main(['calibrate', *map(str, bags[:TRAIN]), '--fit', 'map',
                          '--ball-config', FAST_SIM['ball_file'], '--output', str(output),
                          '--json'])
         assert code == 0
         calibrated = output / 'static_map_calibrated.json'
-        heard = len(processes[0].log())
-        planner = start('kick_planner', NAMESPACE, **PLANNER, map_file=str(calibrated))
-        processes[1] = planner
-        planner.wait_ready()
-        processes[0].wait_commanded(after=heard)
-        _connect(ros)
-        after = {t: shoot(ros, NAMESPACE, t) for t in PAPER_TARGETS}
+        heard = {namespace: len(sim.log()) for namespace, sim in sims.items()}
+        for namespace in NAMESPACES:
+            planners[namespace] = start('kick_planner', namespace, **PLANNER,
+                                        map_file=str(calibrated))
+        for namespace in NAMESPACES:
+            planners[namespace].wait_ready()
+            sims[namespace].wait_commanded(after=heard[namespace])
+            _connect(ros, namespace)
+        after = {}
+        for pair in zip(PAPER_TARGETS[0::2], PAPER_TARGETS[1::2]):
+            aimed = dict(zip(NAMESPACES, pair))
+            after.update({aimed[n]: outcome for n, outcome in shoot_each(ros, aimed).items()})
+        fired = {t: r for shots in before.values() for t, r in shots.items()}
         yield {'bags': bags, 'truth': truth, 'output': output, 'calibrated': calibrated,
-               'before': _misses({t: before[t] for t in PAPER_TARGETS}),
+               'before': _misses({t: fired[t] for t in PAPER_TARGETS}),
                'after': _misses(after)}
     finally:
         ros.close()
-        stop_all(processes)
+        stop_all([*sims.values(), *planners.values()])
         shutil.rmtree(scratch, ignore_errors=True)
 
 
@@ -174,9 +197,10 @@ def test_bags_read_back_the_same_with_the_mcap_reader(world):
                     assert struct.unpack_from('<d', message.data, 4)[0] == record.duty_cycle
                 if channel.topic.endswith('kick/target'):
                     assert np.array_equal(_point_stamped(message.data)[2], record.target)
+        namespace = NAMESPACES[0]                      # the first bags are the first robot's
         assert {topic: kind.replace('/msg/', '/') for topic, kind in channels.items()} == {
-            f'{NAMESPACE}/{name}': kind.replace('/msg/', '/') for name, kind in TOPICS.items()}
-        assert counts[f'{NAMESPACE}/kick/ball_observations'] == record.observation_times.size
+            f'{namespace}/{name}': kind.replace('/msg/', '/') for name, kind in TOPICS.items()}
+        assert counts[f'{namespace}/kick/ball_observations'] == record.observation_times.size
         stamps = np.array([o[0] for o in sorted(observations, key=lambda o: o[0])])
         assert np.array_equal(stamps, record.observation_stamps)
         assert np.array_equal(np.array([o[2] for o in sorted(observations, key=lambda o: o[0])]),
