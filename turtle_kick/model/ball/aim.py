@@ -126,8 +126,8 @@ def _after_bounces_one(ox, oy, h, k, spin, ball: Ball, vz0, rising):
     :func:`_after_bounces` for one target in floats: ((v_x, v_y), arrival time).
 
     The same operations in the same order (bit for bit), so that the lowest-speed search
-    in floats takes the batch's every decision. v_z0 > 0 (the rolling speed is), so the
-    denominator is.
+    in floats takes the batch's every decision. Every v_z0 it is called with is positive (at
+    least the rolling speed), so the denominator is.
     """
     g, eps, a, r = ball.gravity, ball.restitution, ball.alpha, ball.radius
     u = eps ** k * vz0
@@ -208,9 +208,9 @@ def _lowest_speed_one(ox, oy, h, k, spin, ball: Ball, limits: AimLimits):
     def speed(vz0, rising):
         return _speed_one(_after_bounces_one(ox, oy, h, k, spin, ball, vz0, rising)[0], vz0)
 
+    vz = [lo + (hi - lo) * share for share in _SEARCH_GRID.tolist()]
     best = None
     for rising in (True, False):
-        vz = [lo + (hi - lo) * share for share in _SEARCH_GRID.tolist()]
         speeds = [speed(v, rising) for v in vz]
         middle = vz[speeds.index(min(speeds))]
         a, b = max(middle - step, lo), min(middle + step, hi)
