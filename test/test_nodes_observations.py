@@ -30,7 +30,8 @@ def shot():
     ros = RosTestNode('observation_test')
     arrivals = []
     for namespace in SIMS:
-        ros.record(namespace, topics.BALL_VELOCITY, topics.BALL_PATH, topics.BALL_OBSERVATIONS)
+        ros.record(namespace, topics.BALL_VELOCITY, topics.BALL_PATH, topics.BALL_OBSERVATIONS,
+                   topics.LEVER_ANGLE)
     topics.subscription(ros.node, topics.BALL_OBSERVATIONS, lambda m: arrivals.append(
         (ros.node.get_clock().now().nanoseconds, nanoseconds(m.header.stamp))), '/cam_a')
     processes = {ns: start('kicker_sim', ns, **params) for ns, params in SIMS.items()}
@@ -41,6 +42,9 @@ def shot():
             process.wait_commanded(commands=(topics.DUTY_CYCLE_CMD,))   # it hears this node
             for name in (topics.BALL_OBSERVATIONS, topics.BALL_VELOCITY, topics.BALL_PATH):
                 ros.wait_for_publishers(namespace, name)      # matched: none of them is lost
+            # A match seen from this side does not say the sim's writers know this node's
+            # readers yet (a shot published before that is lost): one of its messages has.
+            ros.wait_for(namespace, topics.LEVER_ANGLE)
             ros.publish(namespace, topics.DUTY_CYCLE_CMD, messages.float64(0.7))
         frames = int(RATE * DURATION) - 1
         observations = ros.wait_for('/cam_a', topics.BALL_OBSERVATIONS, count=frames)
