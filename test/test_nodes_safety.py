@@ -235,9 +235,12 @@ def test_a_stop_with_a_shot_pending_says_so_and_unknown_parameters_are_named(ros
     hardware = None
     try:
         process.wait_ready()
-        ros.wait_until(lambda: 'kick_planer' in process.log(), 'the start-up warnings')
+        unknown = 'unknown parameter(s) for kick_planner, ignored: max_sensor_agee'
+        # Both warnings, in whichever order the node writes them.
+        ros.wait_until(lambda: 'kick_planer' in process.log() and unknown in process.log(),
+                       'the start-up warnings')
         log = process.log()
-        assert 'unknown parameter(s) for kick_planner, ignored: max_sensor_agee' in log
+        assert unknown in log
         assert "node selector '/**/kick_planer' matches no node" in log
         hardware = FakeHardware(ros, STOPPING, BALL)
         hardware.lever_offset = 0.3                      # the shot stays pending
