@@ -15,6 +15,7 @@ from turtle_kick.model.air.forces import acceleration
 from turtle_kick.model.air.path_point import (
     _Arc,
     air_range_point,
+    arc_apex,
     arc_start,
     flight_point,
     path_state,
@@ -295,19 +296,125 @@ def test_the_air_grid_start_integrates_the_flights_to_arc_k_once(in_air, monkeyp
     assert len(calls) == 13 * 9                             # once, for both targets
 
 
-def test_newton_on_air_paths_differences_only_where_it_steps_from(in_air, monkeypatch):
-    """A converged input costs one air path: its slopes (two more) only serve a next step."""
+@pytest.mark.parametrize('target', [AIR_BOUNCE_TARGETS[1], (8.0, 0.0, 0.25)],
+                         ids=['apex', 'lowest-speed'])
+def test_newton_on_air_paths_differences_only_where_it_steps_from(in_air, target, monkeypatch):
+    """
+    A converged input costs one air path: its slopes (two more) only serve a next step.
+
+    Both Newtons on the air model's paths: on the apex of arc 1 (the apex rule,
+    AirLayer.apex) and on the path at the target's range (the lowest-speed rule, the fallback).
+    """
     differenced = []
 
-    def recorded(q0, *args):
+    def recorded(measure, q0, *args):
         differenced.append(tuple(q0))
-        return point_along(q0, *args)
+        return slopes_along(measure, q0, *args)
 
-    point_along = inversion.air_point_along
-    monkeypatch.setattr(inversion, 'air_point_along', recorded)
+    slopes_along = inversion._slopes_along
+    monkeypatch.setattr(inversion, '_slopes_along', recorded)
     planner = _planner(in_air)
-    plan = planner.plan(AIR_BOUNCE_TARGETS[1], 1, NOW)
+    plan = planner.plan(target, 1, NOW)
     assert plan.status == OK and differenced               # Newton stepped on the air paths
     inverter = next(iter(planner._inverters.values()))
     final = tuple(inverter.reduced.point(plan.duty_cycle, plan.lever_angle)[0].tolist())
     assert final not in differenced
+
+
+@settings(max_examples=60, deadline=None)
+@given(speed=st.floats(3.0, 12.0), elevation=st.floats(-0.2, 1.2), heading=st.floats(-0.3, 0.3),
+       spin=st.tuples(*[st.floats(-40.0, 40.0)] * 3), bounces=st.integers(0, 2),
+       turf=st.booleans())
+def test_the_scalar_apex_of_arc_k_is_the_batch_paths(speed, elevation, heading, spin, bounces,
+                                                     turf):
+    """
+    arc_apex (floats, RK4) is AirTrajectory.apex (8th order, its own event search) of arc k.
+
+    The time to 0.1 ms, the height to 0.2 mm and the range to 1 mm (v_h times the time: the
+    apex is flat in height, not in range); an arc that starts falling has its apex at its
+    start; None exactly where arc k does not exist (the ball rolls by bounce k).
+    """
+    ball = TURF if turf else CONCRETE
+    q0 = [0.3 * np.cos(heading), 0.3 * np.sin(heading), ball.radius + 0.05,
+          speed * np.cos(elevation) * np.cos(heading), speed * np.cos(elevation) *
+          np.sin(heading), speed * np.sin(elevation), *spin]
+    apex = arc_apex(q0, bounces, ball)
+    path = AirTrajectory(np.array(q0), ball)
+    if not np.isfinite(float(path.bounce_time(bounces + 1))) and bounces:
+        assert apex is None
+        return
+    assert apex is not None
+    t, height = (float(v) for v in path.apex(bounces))
+    state = path.state_at(np.array(t))
+    assert apex.time == pytest.approx(t, abs=1e-4)
+    assert apex.height == pytest.approx(height, abs=2e-4)
+    assert apex.distance == pytest.approx(float(np.hypot(*state[0:2])), abs=1e-3)
+    if bounces == 0 and q0[5] <= 0:
+        assert apex.time == 0.0
+
+
+@pytest.mark.parametrize('target', AIR_BOUNCE_TARGETS)
+def test_the_apex_newton_puts_arc_1s_apex_on_the_target_in_two_steps(
+        in_air, target, monkeypatch):
+    """
+    After a bounce the apex rule by Newton on the apex itself: six air paths at most.
+
+    Truth: AirTrajectory's apex of arc 1 (the 8th order path, not the scalar one Newton ran
+    on) within 1 mm of the target's height and 6 mm of its range (Newton stops within 5 mm:
+    the ball then arrives within ~1 cm/s of level). The Newton of the fallback (five steps of
+    three paths from the airless solution) never runs.
+    """
+    def refuse(*args):
+        raise AssertionError('the fallback ran')
+
+    paths = []
+    start = inversion.arc_start
+    monkeypatch.setattr(inversion, 'arc_start', lambda *args: paths.append(1) or start(*args))
+    monkeypatch.setattr(inversion.AirLayer, 'fallback', refuse)
+    plan = _planner(in_air).plan(target, 1, NOW)
+    assert plan.status == OK, plan.reason
+    assert len(paths) <= 6
+    path = AirTrajectory(plan.ball_state, in_air[1].ball)
+    t, height = (float(v) for v in path.apex(1))
+    assert height == pytest.approx(target[2], abs=1e-3)
+    apex_range = float(np.hypot(*path.state_at(np.array(t))[0:2]))
+    assert apex_range == pytest.approx(float(np.hypot(*target[:2])), abs=6e-3)
+
+
+def test_the_duty_cycles_point_is_the_points_first_slope(in_air):
+    """The second step's air point differences along the duty cycle alone: the same slope."""
+    static_map, robot = in_air
+    air = Inverter(static_map.reduce(0.01, 0.0, 400.0), robot.ball, reserve=(0.08, 0.05))._air
+    for u, target in (((0.47, -0.03), (4.8, -0.3, 0.3)), ((0.7, 0.15), (7.56, -0.3, 0.3))):
+        both, duty = air.point(u, target, 1), air.duty_point(u, target, 1)
+        assert both is not None and duty is not None
+        assert duty.gradient[0] == both.gradient[0] and np.isnan(duty.gradient[1])
+        assert duty.error == both.error
+
+
+def test_the_second_step_stops_at_the_closest_approach_where_no_duty_cycle_hits(in_air):
+    """
+    After a bounce the height at the target's range peaks in the duty cycle (at arc k's apex).
+
+    A lever settled 0.01 rad above the plan's and a lower capacitor: the peak lies 1.25 mm
+    below the target, so no duty cycle hits; the second step's Newton halves its steps until
+    |e| falls and ends on the peak (a scan of 3,001 duty cycles), where the undamped one
+    overshot off arc 1 and found no duty cycle.
+    """
+    static_map, robot = in_air
+    planner = _planner(in_air)
+    planner.set_capacitor_voltage(400.0, NOW)
+    target = (4.8, -0.3, 0.3)
+    plan = planner.plan(target, 1, NOW)
+    lever = plan.lever_angle + 0.01
+    for stamp in np.linspace(NOW - 0.1, NOW, 11):
+        planner.set_lever_angle(lever, stamp)
+    planner.set_capacitor_voltage(395.0, NOW)
+    fired = planner.refine(plan, NOW)
+    assert fired.status == OK, fired.reason
+    reduced = static_map.reduce(0.01, 0.0, 395.0)
+    peak = max(point.height_error for point in (
+        air_range_point(reduced.point(d, lever)[0], target, 1, robot.ball)
+        for d in np.linspace(0.47, 0.50, 3001)) if point.valid)
+    assert peak < -1e-3                                     # no duty cycle reaches it
+    assert fired.predicted_miss == pytest.approx(-peak, abs=5e-5)

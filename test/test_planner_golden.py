@@ -6,6 +6,15 @@ air, before and after a bounce, as the planner gave them before the speed work o
 loop (the grid start, the air path, the force law); a faster planner gives the same numbers
 to 1e-12. A regression pin of the model against its earlier self (consistency), not an
 accuracy test: test_planner and test_air_path_point check the answers against the world.
+
+Pinned again once, on purpose: the one-bounce plan in air, when its apex rule became Newton on
+the apex of arc 1 itself (:meth:`AirLayer.apex <turtle_kick.model.map.inversion.AirLayer.apex>`)
+and the second step's Newton on the duty cycle learned to stop at its closest approach. The plan
+moved by 1.8e-4 rad of lever and 8e-6 of duty: its ball arrives 0.19 cm/s off level (the new
+Newton's tolerance, 5 mm of the apex's range; it was 0.001 cm/s), and it misses by 0.05 mm.
+The refinement for the lever 0.01 rad off, which no duty cycle can put through the target (at
+the target's range the height peaks 1.25 mm below it), now stops at that closest approach
+(1.25 mm) instead of 1.85 mm.
 """
 import pytest
 from turtle_kick.app.planner import OK, Planner
@@ -31,10 +40,10 @@ PINNED = {
         (0.9346145266994161, 0.10314900231850263, 0.01816679259184184, 0.5346146021831117,
          3.37928289351197e-07)),
     ('ball.yaml', (4.8, -0.3, 0.3), 1): (
-        (0.47265801269549024, -0.033788680268624166, -0.06241007495352502, 0.8624733362475445,
-         7.5060355604339435e-06),
-        (0.48179756237707533, -0.023788680268624164, -0.06241283235898809, 0.8565243132139849,
-         0.0018544400522415017)),
+        (0.4726661646808849, -0.03397304532560862, -0.062410084021347956, 0.8624330186177153,
+         5.277598338948586e-05),
+        (0.48425449596978315, -0.023973045325608615, -0.06241257114022458, 0.8486988701873159,
+         0.0012532013250724505)),
 }
 
 

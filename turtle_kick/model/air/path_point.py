@@ -310,6 +310,39 @@ def range_point_from(start: ArcStart, target, bounces: int, ball: Ball,
     return RangePoint(pz - tz, _yaw(tx, ty, px, py), arc.t, True, arc.v[2])
 
 
+class ApexPoint(NamedTuple):
+    """The apex of one path's arc k (:func:`arc_apex`): where its vertical velocity is zero."""
+
+    distance: float      # horizontal distance of the ball centre from the robot centre [m]
+    height: float        # of the ball centre [m]
+    time: float          # since the kick [s]
+    position: tuple      # (x, y, z) of the ball centre [m]
+
+
+def arc_apex(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ApexPoint | None:
+    """Return the apex of arc ``bounces`` of one path (9 floats); None if the ball rolls first."""
+    return apex_from(arc_start(q0, bounces, ball, max_step), ball, max_step)
+
+
+def apex_from(start: ArcStart, ball: Ball, max_step: float = MAX_STEP) -> ApexPoint | None:
+    """
+    Finish :func:`arc_apex` from its :func:`arc_start`.
+
+    Arc k flown for the vacuum time to its apex (v_z / g: the air's drag and lift make it a
+    little shorter) and put on v_z = 0 by :meth:`_Arc.settle` (Newton, the rate the vertical
+    acceleration). An arc that starts falling (arc 0 of a downward kick) has its apex at its
+    start.
+    """
+    if start.arc is None:
+        return None
+    arc = _Arc(*start.arc[0:4], ball, *start.arc[4:6])
+    if arc.v[2] > 0:
+        arc.run(arc.v[2] / ball.gravity, max_step)
+        arc.settle(lambda p, v: (v[2], arc.a[2]))
+    (x, y, z), t = arc.p, arc.t
+    return ApexPoint(math.hypot(x, y), z, t, arc.p)
+
+
 def _yaw(tx, ty, px, py):
     """Return the turn that lines the crossing (px, py) up with the target, in [-pi, pi)."""
     return wrap_angle(math.atan2(ty, tx) - math.atan2(py, px))

@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 from turtle_kick.model.air.path_point import (
     air_range_point,
+    apex_from,
     arc_start,
     range_point_from,
     RangePoint,
@@ -63,6 +64,14 @@ _VZ_WEIGHT = 0.1
 _MAX_STEP = 0.1
 #: Most air evaluations of the defect correction per solve (the air, issue 10).
 _AIR_ITERATIONS = 8
+#: Most Newton steps of the apex of arc k >= 1 in air (:meth:`AirLayer.apex`).
+_APEX_ITERATIONS = 6
+#: That Newton's apex this close to the target's range [m] counts as on it: the ball then
+#: meets the target within ~1 cm/s of level and ~0.01 mm of the apex's height.
+_APEX_RANGE = 5e-3
+#: A step of that Newton that shrinks the residual by less than this factor gives up: the
+#: apex cannot be put on the target inside U (its Newton shrinks it a hundredfold a step).
+_APEX_STALL = 0.5
 #: A path in air this close to the target [m] by the air evaluation counts as through it
 #: (that evaluation is within 0.05 mm of AirTrajectory: the plan misses by < 0.6 mm).
 _AIR_HIT = 5e-4
@@ -147,15 +156,36 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     return height - target[2], wrap_angle(yaw), t, valid
 
 
+def _slopes_along(measure, q0, directions, base, ball: Ball) -> list:
+    """
+    Return the slopes of ``measure(q) -> tuple | None`` at q0 (9) along each of ``directions``.
+
+    ``directions`` are the map's dq0/du (one per input), ``base`` = measure(q0): one-sided
+    differences with steps of ``_U_STEP`` (a change of the error of about a millimetre: far
+    above the scheme's jumps of ~1e-7 m where its step count changes, far below the reach of
+    the curvature), backwards where the forward one is None (off the end of arc k), zero
+    where both are.
+    """
+    slopes = []
+    for direction in directions:
+        slope = (0.0,) * len(base)
+        for step in (_U_STEP, -_U_STEP):
+            moved = [a + step * b for a, b in zip(q0, direction)]
+            moved[2] = max(moved[2], ball.radius)
+            value = measure(moved)
+            if value is not None:
+                slope = tuple((v - b) / step for v, b in zip(value, base))
+                break
+        slopes.append(slope)
+    return slopes
+
+
 def air_point_along(q0, directions, target, bounces: int, ball: Ball, base=None):
     """
     Return the air model's path of q0 at the target's range and its slopes along ``directions``.
 
-    ``directions`` are the map's dq0/du (one per input): the slopes are those of the height
-    error and of the vertical velocity there in u, by one-sided differences of
-    :func:`~turtle_kick.model.air.path_point.air_range_point` with steps of ``_U_STEP``
-    (a change of the error of about a millimetre: far above the scheme's jumps of ~1e-7 m
-    where its step count changes, far below the reach of the curvature). Returns
+    The slopes (:func:`_slopes_along`) are those of the height error and of the vertical
+    velocity there in u, of :func:`~turtle_kick.model.air.path_point.air_range_point`. Returns
     (RangePoint, height error slopes, vertical velocity slopes), the slopes None if the path
     misses arc k. ``base``: the RangePoint of q0 itself, if known.
     """
@@ -163,19 +193,14 @@ def air_point_along(q0, directions, target, bounces: int, ball: Ball, base=None)
         base = air_range_point(q0, target, bounces, ball)
     if not base.valid:
         return base, None, None
-    slopes = []
-    for direction in directions:
-        slope = (0.0, 0.0)
-        for step in (_U_STEP, -_U_STEP):                   # backwards off the end of arc k
-            moved = [a + step * b for a, b in zip(q0, direction)]
-            moved[2] = max(moved[2], ball.radius)
-            point = air_range_point(moved, target, bounces, ball)
-            if point.valid:
-                slope = ((point.height_error - base.height_error) / step,
-                         (point.vertical_velocity - base.vertical_velocity) / step)
-                break
-        slopes.append(slope)
-    return base, (slopes[0][0], slopes[1][0]), (slopes[0][1], slopes[1][1])
+
+    def measure(q):
+        point = air_range_point(q, target, bounces, ball)
+        return (point.height_error, point.vertical_velocity) if point.valid else None
+
+    slopes = _slopes_along(measure, q0, directions,
+                           (base.height_error, base.vertical_velocity), ball)
+    return base, tuple(slope[0] for slope in slopes), tuple(slope[1] for slope in slopes)
 
 
 def _solve_2x2(rows, r):
@@ -185,6 +210,17 @@ def _solve_2x2(rows, r):
     if abs(det) > 1e-12 * max(abs(a), abs(b), abs(c), abs(d)) ** 2:
         return ((-r[0] * d + r[1] * b) / det, (r[0] * c - r[1] * a) / det)
     return tuple(np.linalg.lstsq(np.array(rows), -np.array(r), rcond=None)[0].tolist())
+
+
+def _broyden(rows, du, dr):
+    """Return the 2x2 Jacobian ``rows`` updated by Broyden's rank-one step: J du = dr after."""
+    norm_sq = du[0] * du[0] + du[1] * du[1]
+    if norm_sq == 0:
+        return rows
+    (a, b), (c, d) = rows
+    gap = (dr[0] - (a * du[0] + b * du[1]), dr[1] - (c * du[0] + d * du[1]))
+    return ((a + gap[0] * du[0] / norm_sq, b + gap[0] * du[1] / norm_sq),
+            (c + gap[1] * du[0] / norm_sq, d + gap[1] * du[1] / norm_sq))
 
 
 def _shortest_step(row, r):
@@ -507,12 +543,25 @@ class Inverter:
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
 
         def newton(u, points=self._point, exact=False):      # Newton on e(d)
+            # Each step halved (four times at most) until |e| falls: the closest approach
+            # where e has its extreme in d (after a bounce, at the apex of arc k).
             duty = u[0]
+            found = points((duty, lever), target, bounces)
             for _ in range(10):
-                found = points((duty, lever), target, bounces)
                 if found is None or abs(found.error) < _HIT or found.gradient[0] == 0:
                     break
-                duty = min(max(duty - found.error / found.gradient[0], lower[0]), upper[0])
+                step = -found.error / found.gradient[0]
+                for _ in range(5):
+                    trial = min(max(duty + step, lower[0]), upper[0])
+                    trial_found = points((trial, lever), target, bounces, False)
+                    if trial_found is not None and abs(trial_found.error) < abs(found.error):
+                        break
+                    step /= 2
+                else:
+                    break
+                duty = trial
+                found = (trial_found if abs(trial_found.error) < _HIT else
+                         points((duty, lever), target, bounces))
             return (duty, lever)
 
         air = self._air
@@ -522,7 +571,8 @@ class Inverter:
         if bounces == 0:
             u = air.corrected(newton, (duty, lever), target, bounces, (lower, upper), free=0)
             solution = self.evaluate(u, target, bounces, 'direct')
-        return air.fallback(solution, newton, (duty, lever), target, bounces, None)
+        return air.fallback(solution, newton, (duty, lever), target, bounces, None,
+                            lever_free=False)
 
     def evaluate(self, u, target, bounces: int, route: str, box=None,
                  exact: bool = False) -> Solution | None:
@@ -592,8 +642,16 @@ class Inverter:
             else:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
-                # 40 random targets). The airless solution is the start of the fallback.
+                # 40 random targets). The airless solution is the start: of Newton on the
+                # apex of arc k in air, for the apex rule, else of the fallback.
                 u = direct(start)
+                if real_apex and u is not None:
+                    found = air.apex(u, target, bounces, self._first_step_bounds)
+                    if found is not None:
+                        solution = self.evaluate(found, target, bounces, route, box,
+                                                 exact=True)
+                        if solution is not None and solution.miss < _AIR_HIT:
+                            return solution, ''
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
         if air is not None and route == 'direct':           # the fallback, and k >= 1
             solution = air.fallback(
@@ -639,7 +697,14 @@ class AirLayer:
         The fallback's point source; None if the path misses arc k. Without ``slopes`` the
         path alone (one air path instead of three), its slopes None.
         """
-        key = (u[0], u[1], bounces, *target)
+        return self._point_along(u, target, bounces, slopes, lever_free=True)
+
+    def duty_point(self, u, target, bounces, slopes=True) -> InputPoint | None:
+        """:meth:`point` with the slope in the duty cycle alone (two paths), the lever's NaN."""
+        return self._point_along(u, target, bounces, slopes, lever_free=False)
+
+    def _point_along(self, u, target, bounces, slopes, lever_free) -> InputPoint | None:
+        key = (u[0], u[1], bounces, *target, lever_free)
         if self._last_point[0] == key:
             return self._last_point[1]
         q, d_duty, d_lever = self.inverter._map_point(u)
@@ -650,8 +715,11 @@ class AirLayer:
             return InputPoint(base.height_error, None, q, (d_duty[5], d_lever[5]),
                               PathPoint(*base[:4], ()), base.vertical_velocity)
         else:
-            path, gradient, vz_slopes = air_point_along(q, (d_duty, d_lever), target, bounces,
-                                                        self.ball, base)
+            path, gradient, vz_slopes = air_point_along(
+                q, (d_duty, d_lever) if lever_free else (d_duty,), target, bounces, self.ball,
+                base)
+            if not lever_free:
+                gradient, vz_slopes = (gradient[0], math.nan), (vz_slopes[0], math.nan)
             found = InputPoint(path.height_error, gradient, q, (d_duty[5], d_lever[5]),
                                PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
         self._last_point = (key, found)
@@ -709,20 +777,23 @@ class AirLayer:
         self._last_correction[bounces] = points.value
         return u
 
-    def fallback(self, solution, solve, u, target, bounces, box, restart=None):
+    def fallback(self, solution, solve, u, target, bounces, box, restart=None,
+                 lever_free: bool = True):
         """
         Return ``solution``, or the fallback's where the defect correction did not hit.
 
         The fallback: ``solve(u, points, exact=True)`` with Newton on the air model's paths
-        (:meth:`point`: three air paths per step); where that does not hit either, ``solve``
-        again from ``restart()`` if given. The best of them.
+        (:meth:`point`: three air paths per step; :meth:`duty_point`, two, for a lever held,
+        not ``lever_free``); where that does not hit either, ``solve`` again from
+        ``restart()`` if given. The best of them.
         """
         if solution is not None and solution.miss < _AIR_HIT:
             return solution
+        points = self.point if lever_free else self.duty_point
         for start in (lambda: u, restart):
             if start is None:
                 break
-            found = solve(start(), self.point, exact=True)   # None: no input reaches it
+            found = solve(start(), points, exact=True)       # None: no input reaches it
             exact = None if found is None else self.inverter.evaluate(
                 found, target, bounces, 'direct', box, exact=True)
             if solution is None or (exact is not None and exact.miss < solution.miss):
@@ -730,6 +801,74 @@ class AirLayer:
             if solution is not None and solution.miss < _AIR_HIT:
                 break
         return solution
+
+    def apex(self, u, target, bounces: int, box):
+        """
+        Return the input whose arc k has its apex at the target, by the air model; or None.
+
+        Newton's method from u (the airless solution) on r(u) = (z_apex(u) - z_T,
+        rho_apex(u) - rho_T): the apex of arc k
+        (:func:`~turtle_kick.model.air.path_point.apex_from`) against the target's height and
+        its range from the robot centre. The apex moves with the kick's speed and angle alike,
+        where the ball's vertical velocity at the target's range (what :meth:`fallback`
+        zeroes) barely tells them apart: a step shrinks r about a hundredfold, and two steps
+        hit. The slopes by :func:`_slopes_along` (three air paths) at the start, then updated
+        by Broyden's rule (one path a step), measured again where a step by the updated ones
+        does not shrink r. Done when the apex is within ``_HIT`` of the target's height and
+        ``_APEX_RANGE`` of its range. Inside ``box``, a step halved until r shrinks (eight
+        times at most). None where r does not shrink by half on measured slopes (the apex
+        cannot reach the target inside U), where arc k does not exist, or after
+        ``_APEX_ITERATIONS`` steps.
+        """
+        (low_duty, low_lever), (high_duty, high_lever) = box
+        target_range, height, ball = math.hypot(target[0], target[1]), target[2], self.ball
+        map_point = self.inverter._map_point
+        last = {}                                            # the last path's arc k start
+
+        def residual(q):
+            last['start'] = start = arc_start(q, bounces, ball)
+            apex = apex_from(start, ball)
+            return None if apex is None else (apex.height - height, apex.distance - target_range)
+
+        def clip(u):
+            return (min(max(u[0], low_duty), high_duty), min(max(u[1], low_lever), high_lever))
+
+        u = clip(tuple(map(float, u)))
+        q, d_duty, d_lever = map_point(u)
+        r, start, rows, measured = residual(q), last.get('start'), None, False
+        for _ in range(_APEX_ITERATIONS):
+            if r is None:
+                return None
+            if abs(r[0]) < _HIT and abs(r[1]) < _APEX_RANGE:
+                # The plan's evaluation flies this path to the target's range: from its arc.
+                self._last_arrival = ((u[0], u[1], bounces, *target),
+                                      range_point_from(start, target, bounces, ball))
+                return u
+            if rows is None:
+                (height_duty, range_duty), (height_lever, range_lever) = _slopes_along(
+                    residual, q, (d_duty, d_lever), r, ball)
+                rows, measured = ((height_duty, height_lever), (range_duty, range_lever)), True
+            step, size = _solve_2x2(rows, r), math.hypot(*r)
+            for _ in range(8):                               # backtracking
+                trial = clip((u[0] + step[0], u[1] + step[1]))
+                trial_r = residual(map_point(trial)[0])
+                if trial_r is not None and math.hypot(*trial_r) < size:
+                    break
+                step = (step[0] / 2, step[1] / 2)
+            else:
+                trial_r = None
+            stalled = trial_r is None or math.hypot(*trial_r) > _APEX_STALL * size
+            if stalled and measured:
+                return None                                  # the apex cannot reach it in U
+            if trial_r is None:
+                rows = None                                  # measure the slopes again
+                continue
+            rows, measured = (None if stalled else _broyden(
+                rows, (trial[0] - u[0], trial[1] - u[1]),
+                (trial_r[0] - r[0], trial_r[1] - r[1]))), False
+            u, r, start = trial, trial_r, last['start']
+            q, d_duty, d_lever = map_point(u)
+        return None
 
     def grid_start(self, target, bounces: int, box, want_z: float, real_apex: bool):
         """
