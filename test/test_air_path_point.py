@@ -418,3 +418,28 @@ def test_the_second_step_stops_at_the_closest_approach_where_no_duty_cycle_hits(
         for d in np.linspace(0.47, 0.50, 3001)) if point.valid)
     assert peak < -1e-3                                     # no duty cycle reaches it
     assert fired.predicted_miss == pytest.approx(-peak, abs=5e-5)
+
+
+def test_the_apex_newton_starts_from_a_nearby_targets_answer_without_the_airless_solve(
+        in_air, monkeypatch):
+    """
+    A start given (the moving planner's last answer): Newton on the apex from there.
+
+    The airless solution it would start from otherwise is not solved for, and the plan is
+    the one a cold plan finds, within that Newton's tolerance (1e-3 of duty and lever).
+    """
+    planner = _planner(in_air)
+    planner.set_capacitor_voltage(400.0, NOW)
+    target, nearby = AIR_BOUNCE_TARGETS[2], (6.74, 0.02, 0.45)
+    last = planner.plan(target, 1, NOW)
+    cold = planner.plan(nearby, 1, NOW)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError('the airless solution was solved for')
+
+    monkeypatch.setattr(Inverter, '_direct_solve', refuse)
+    warm = planner.plan(nearby, 1, NOW, (last.duty_cycle, last.lever_angle))
+    assert warm.status == cold.status == OK
+    assert warm.duty_cycle == pytest.approx(cold.duty_cycle, abs=1e-3)
+    assert warm.lever_angle == pytest.approx(cold.lever_angle, abs=1e-3)
+    assert _true_miss(warm, in_air[1].ball) < 1e-3

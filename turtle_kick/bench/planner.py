@@ -1,6 +1,7 @@
 """Benchmark of the static map and the planner (issue: the static map and the shot planner)."""
 from __future__ import annotations
 
+import gc
 import math
 import statistics
 import time
@@ -11,6 +12,7 @@ from turtle_kick.bench import Measurement, per_call_times
 from turtle_kick.files.static_map_file import load_checked_map, load_map_box, map_fingerprint
 from turtle_kick.model.map.builder import build
 from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.nodes.heap import freeze_heap
 
 SECTION = 'planner'
 BENCH_OFFSET = (0.01, 0.0)     # m: the ball offset of the bench's plans
@@ -100,6 +102,27 @@ def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.nda
     return np.array(applied) * 1e3, np.array(planned) * 1e3
 
 
+def _collection_pauses(planner, volts, targets) -> tuple[float, float]:
+    """
+    Milliseconds of a full garbage collection of this process's heap, then of a frozen one.
+
+    The first after the rows before it (the planners, their maps and tables: what a node's
+    start leaves, and more); the second after :func:`~turtle_kick.nodes.heap.freeze_heap` (as
+    every node does before it spins) and a plan of each target. Unfrozen again afterwards.
+    """
+    gc.collect()                                      # the garbage first: the live heap alone
+    start = time.perf_counter()
+    gc.collect()
+    unfrozen = time.perf_counter() - start
+    freeze_heap()
+    _plan_times(planner, volts, targets, 0)
+    start = time.perf_counter()
+    gc.collect()
+    frozen = time.perf_counter() - start
+    gc.unfreeze()
+    return unfrozen * 1e3, frozen * 1e3
+
+
 def _targets(count: int, bounces: int, rng: np.random.Generator) -> np.ndarray:
     """
     Return ``count`` random targets for plans after ``bounces`` bounces.
@@ -144,6 +167,7 @@ def run(quick: bool) -> list[Measurement]:
     applied, after_correction = _after_corrections(planner, volts, targets[:CORRECTIONS], rng)
     air_applied, air_after = _after_corrections(air_planner, volts, air_targets[:CORRECTIONS],
                                                 rng)
+    unfrozen, frozen = _collection_pauses(air_planner, volts, air_targets[:100])
     reference = statistics.median(per_call_times(reference_workload, 50 if quick else 300)) * 1e3
     median = float(np.median(times))
     results = [
@@ -169,6 +193,10 @@ def run(quick: bool) -> list[Measurement]:
         *_rows('with air (ball.yaml): applying a new learned correction, CPU time', air_applied),
         *_rows('plan with air (ball.yaml), fresh target, first after a new learned correction, '
                'CPU time', air_after),
+        Measurement(SECTION, 'a full garbage collection of this process (the planners, '
+                    'their maps and tables), wall clock', unfrozen, 'ms'),
+        Measurement(SECTION, 'the same after freeze_heap() (every node, before it spins) and '
+                    '100 plans with air', frozen, 'ms'),
         Measurement(SECTION, 'CPU reference workload (2,000 Python flops + 100 numpy calls), '
                     'median', reference, 'ms'),
         Measurement(SECTION, 'plan, fresh target: median / CPU reference workload',

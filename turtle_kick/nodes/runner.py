@@ -15,7 +15,8 @@ stop then comes within the ~1 s a start takes), the executor loop, spinning in s
 each slice; then the node's ``on_stop()`` (if it has one) runs while the context is still up. A
 signal while the node's modules were imported counts too (:mod:`turtle_kick.nodes.entry`).
 Unknown parameters and misspelled node selectors are warned about once the node is up
-(:mod:`turtle_kick.nodes.params_files`).
+(:mod:`turtle_kick.nodes.params_files`). Before it spins, what the start left alive is kept out of
+the garbage collector's scans (:func:`~turtle_kick.nodes.heap.freeze_heap`).
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ from turtle_kick.files.config import ConfigError
 from turtle_kick.model.map.static_map import StaticMapError
 from turtle_kick.nodes import entry
 from turtle_kick.nodes.executors import make_executor, PARAMETER as EXECUTOR
+from turtle_kick.nodes.heap import freeze_heap
 from turtle_kick.nodes.parameters import NodeConfigError
 from turtle_kick.nodes.params_files import startup_warnings
 
@@ -86,6 +88,7 @@ def run_node(node_class, name: str, params, args: list[str] | None = None, tunab
             node.get_logger().warn(line)
         executor = make_executor(node.get_parameter(EXECUTOR.name).value, node.get_logger())
         executor.add_node(node)
+        freeze_heap()
         while rclpy.ok() and not stop.requested:
             executor.spin_once(timeout_sec=SPIN_SLICE)
         if stop.requested and hasattr(node, 'on_stop'):

@@ -643,15 +643,17 @@ class Inverter:
                 # After a bounce the airless aim's v_z0* (its apex rule in vacuum) asks for
                 # a rebound the air does not give: the correction stalls on it (every one of
                 # 40 random targets). The airless solution is the start: of Newton on the
-                # apex of arc k in air, for the apex rule, else of the fallback.
+                # apex of arc k in air, for the apex rule (first from ``start``, a nearby
+                # target's answer in air, if given), else of the fallback.
+                if real_apex and start is not None:
+                    solution = self._air_apex(start, target, bounces, box)
+                    if solution is not None:
+                        return solution, ''
                 u = direct(start)
                 if real_apex and u is not None:
-                    found = air.apex(u, target, bounces, self._first_step_bounds)
-                    if found is not None:
-                        solution = self.evaluate(found, target, bounces, route, box,
-                                                 exact=True)
-                        if solution is not None and solution.miss < _AIR_HIT:
-                            return solution, ''
+                    solution = self._air_apex(u, target, bounces, box)
+                    if solution is not None:
+                        return solution, ''
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
         if air is not None and route == 'direct':           # the fallback, and k >= 1
             solution = air.fallback(
@@ -660,6 +662,14 @@ class Inverter:
         if solution is None:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''
+
+    def _air_apex(self, u, target, bounces: int, box) -> Solution | None:
+        """Return the apex Newton's solution in air from u (:meth:`AirLayer.apex`) if it hits."""
+        found = self._air.apex(u, target, bounces, self._first_step_bounds)
+        if found is None:
+            return None
+        solution = self.evaluate(found, target, bounces, 'direct', box, exact=True)
+        return solution if solution is not None and solution.miss < _AIR_HIT else None
 
 
 class AirLayer:
