@@ -375,3 +375,33 @@ def test_the_drifts_fast_path_equals_flying_both_paths(ball_file, tolerance, bou
         for ours, theirs in zip(fast[2:4], flown[2:4]):                 # dD/dt, v_h [m/s]
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=10 * tolerance)
     assert arcs == {0} if bounces == 0 else bounces in arcs     # all before it, or some after
+
+
+def test_the_first_guess_is_the_aims_drift_by_hand_and_near_the_fixed_point(airless):
+    """
+    Step 1 starts from T' = T - D(t*): the airless aim's kick q0* for T, its time t*.
+
+    By hand before the first bounce without air (eq. 15): D = (v + omega z x r_b) t* with r_b
+    the aim's ball position (translation and rotation). For the paper's targets from a robot
+    driving at 2 m/s and turning at 2 rad/s that T' lies nearer to the fixed point step 1
+    converges to than T does: a median of 0.11 of T's distance (0.9-1.6 m), 0.48 at worst (the
+    aim's ball starts lower than the map's, and its apex comes earlier than the crossing the
+    planner picks).
+    """
+    moving = moving_planner(airless)
+    twist = (2.0, 0.5, 2.0)
+    moving.set_odometry((0.0, 0.0, 0.0), twist, 0.0)
+    fire_pose = predict_pose(np.zeros(3), np.array(twist), FIRE_DELAY)
+    ratios = []
+    for target in PAPER_TARGETS:
+        local = MovingPlanner._local(target, np.zeros(3), fire_pose)    # T in the fire's frame
+        desired = moving.planner.desired_state(local, 0)
+        t, (x, y) = float(desired.time_of_arrival), desired.ball_state[0:2].tolist()
+        expected = ((twist[0] - twist[2] * y) * t, (twist[1] + twist[2] * x) * t, 0.0)
+        assert moving._aim_drift(local, 0, list(twist)) == pytest.approx(expected, abs=1e-12)
+        plan = moving.plan(target, 0, 0.0)
+        assert plan.status == OK, plan.reason
+        guess = np.subtract(local, expected)
+        ratios.append(np.linalg.norm(guess - plan.shot.target)
+                      / np.linalg.norm(np.subtract(local, plan.shot.target)))
+    assert max(ratios) < 0.6 and np.median(ratios) < 0.2

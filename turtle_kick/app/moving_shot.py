@@ -23,7 +23,8 @@ predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the targ
    flown). The standing planner solved for a virtual target T' puts S(t') on T' at its time
    of arrival t'; the moving shot needs G(t') = T, that is the fixed point
    T' = T - D(t'(T')), solved by Broyden's method from the Jacobian I + a b^T (a = dD/dt at t',
-   b = the standing path's horizontal velocity there / its square: a farther T' takes longer).
+   b = the standing path's horizontal velocity there / its square: a farther T' takes longer),
+   in step 1 from the drift of the airless aim's kick for T (:meth:`MovingPlanner._aim_drift`).
    Where the standing rule's free variable jumps (the rising or the falling crossing, apex or
    fallback: t'(T') is discontinuous and the fixed point may lie in the jump), step 1 holds
    the lever angle of its best T' and solves for the duty cycle and heading alone
@@ -193,7 +194,7 @@ class MovingPlanner:
         loose = self.planner.settings.compensate and bounces == 0
         tolerance = s.first_step_tolerance if loose else s.tolerance
         return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
-                           hold_lever=held_lever)
+                           hold_lever=held_lever, estimate=True)
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
         """
@@ -235,12 +236,15 @@ class MovingPlanner:
 
     # -- the fixed point -----------------------------------------------------------------------
     def _solve(self, step, target, bounces, reference, fire_time, shot, tolerance,
-               allowance=None, hold_lever=None, start=None) -> MovingPlan:
+               allowance=None, hold_lever=None, start=None, estimate=False) -> MovingPlan:
         """
         Solve T' = T - D(t'(T')), ``step(T', last answer)`` the standing planner's answer for T'.
 
         From T' = ``start`` if given, else T - ``allowance`` (default: T), until |r| <
-        ``tolerance`` [m].
+        ``tolerance`` [m]. ``estimate``: the allowance is the drift of the aim's kick for T at
+        the aim's time of arrival (:meth:`_aim_drift`: without a plan, a median of 0.1 m off the
+        fixed point where T itself is 1-2 m off it), and from T where the standing planner does
+        not reach T - that.
 
         ``hold_lever(lever)``: the step with the lever held (Newton on the duty cycle from the
         last answer's), run from the best T' if ``step`` does not converge: the standing rule
@@ -251,9 +255,14 @@ class MovingPlanner:
         pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
         local = self._local(target, reference, pose)
         twist = odometry.twist.tolist()
+        if estimate and allowance is None and start is None and any(twist):
+            allowance = self._aim_drift(local, bounces, twist)
         virtual = (tuple(start) if start is not None else local if allowance is None
                    else _combine(1.0, local, -1.0, allowance))
         best, refusal = self._fixed_point(step, local, bounces, twist, virtual, shot, tolerance)
+        if best is None and virtual != local and start is None:
+            best, refusal = self._fixed_point(step, local, bounces, twist, local, shot,
+                                              tolerance)
         if hold_lever is not None and best is not None and best.size >= tolerance:
             held = best.answer.lever_angle
             again, refusal = self._fixed_point(lambda v, last: hold_lever(v, held, last), local,
@@ -330,6 +339,21 @@ class MovingPlanner:
             previous, shot = (virtual, residual), answer
             virtual = _combine(1.0, virtual, -1.0, _apply(inverse, residual))
         return best, refusal
+
+    def _aim_drift(self, local, bounces: int, twist) -> tuple | None:
+        """
+        Return D(t*) of the aim's kick for T (:meth:`Planner.desired_state`), None if none.
+
+        The airless aim's initial state q0* and its time of arrival t* (8 us), launched from the
+        moving robot (:func:`drift_at` in the planner's ball model): a first T' = T - D(t*) for
+        the fixed point, in place of a standing plan at T itself.
+        """
+        desired = self.planner.desired_state(local, bounces)
+        if desired is None or not desired.reachable:
+            return None
+        kick = desired.ball_state.tolist()
+        return drift_at(kick, launch_state_from_origin(kick, twist),
+                        float(desired.time_of_arrival), bounces, self.planner.robot.ball).drift
 
     # -- helpers -------------------------------------------------------------------------------
     def _pose_at(self, time: float) -> np.ndarray:

@@ -224,6 +224,18 @@ solve>`).
         return self._solve_duty(plan.target, plan.bounces, lever, plan.duty_cycle, offset,
                                 voltage, 'the measured lever angle')
 
+    def desired_state(self, target, bounces: int):
+        """
+        Return the paper's q0* for ``target`` by the measured sensors, None if they forbid a shot.
+
+        :meth:`Inverter.desired_state <turtle_kick.model.map.inversion.Inverter.desired_state>`:
+        the airless aim from the ball turned to face the target, with its time of arrival.
+        """
+        offset, voltage, problem = self.measured_state()
+        if problem is not None:
+            return None
+        return self._inverter(offset, voltage).desired_state(tuple(map(float, target)), bounces)
+
     def plan_at_lever(self, target, bounces: int, lever_angle: float, duty_cycle: float,
                       now: float) -> ShotPlan:
         """

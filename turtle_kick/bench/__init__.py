@@ -10,6 +10,8 @@ import importlib
 import time
 from typing import Callable
 
+from turtle_kick.nodes.heap import freeze_heap
+
 SECTIONS = ('free_ball', 'kicker', 'planner', 'moving', 'shooting', 'estimation', 'nodes')
 
 
@@ -50,8 +52,11 @@ def per_call_times(function: Callable[[], object], calls: int,
     With ``time.process_time`` the CPU time of this process: what the call costs, without the
     time other processes took the core (on a shared machine the wall clock's tail is theirs).
     ``pause``: seconds to sleep after each call, untimed (a node between two messages: the
-    call then finds the caches cold).
+    call then finds the caches cold). The heap is frozen first, as every node's is before it
+    spins (:func:`~turtle_kick.nodes.heap.freeze_heap`): a full garbage collection of the
+    bench's unfrozen heap (30-70 ms) would land in one call's time.
     """
+    freeze_heap()
     times = []
     for _ in range(calls):
         start = clock()

@@ -19,6 +19,7 @@ from turtle_kick.bench import Measurement
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.motion import predict_pose
+from turtle_kick.nodes.heap import freeze_heap
 
 SECTION = 'moving'
 OFFSET = (0.01, 0.0)          # m: the ball offset, as the planner bench's
@@ -27,6 +28,7 @@ FIRE_DELAY, LATE = 0.2, 0.05  # s: the plan's expected time to the fire, and the
 
 def _shots(moving: MovingPlanner, targets, twists, bounces: int = 0):
     """Return the CPU milliseconds of step 1 and of step 2 for each reachable target."""
+    freeze_heap()                                     # as the node's (per_call_times)
     robot = moving.planner.robot
     volts = [float(v) for v in potentiometers_from_offset(robot.handler, robot.ball.radius,
                                                           OFFSET)]

@@ -88,6 +88,7 @@ def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.nda
     """
     planner.set_potentiometers(float(volts[0]), float(volts[1]), 0.0)
     planner.plan(targets[0], 0, 0.0)                  # builds the air's defect table, once
+    freeze_heap()                                     # as the node's (per_call_times)
     applied, planned = [], []
     for target in targets:
         terms = np.zeros((3, 9))
@@ -110,6 +111,7 @@ def _collection_pauses(planner, volts, targets) -> tuple[float, float]:
     start leaves, and more); the second after :func:`~turtle_kick.nodes.heap.freeze_heap` (as
     every node does before it spins) and a plan of each target. Unfrozen again afterwards.
     """
+    gc.unfreeze()                                     # what the rows before froze
     gc.collect()                                      # the garbage first: the live heap alone
     start = time.perf_counter()
     gc.collect()
