@@ -386,7 +386,7 @@ def test_the_duty_cycles_point_is_the_points_first_slope(in_air):
     static_map, robot = in_air
     air = Inverter(static_map.reduce(0.01, 0.0, 400.0), robot.ball, reserve=(0.08, 0.05))._air
     for u, target in (((0.47, -0.03), (4.8, -0.3, 0.3)), ((0.7, 0.15), (7.56, -0.3, 0.3))):
-        both, duty = air.point(u, target, 1), air.duty_point(u, target, 1)
+        both, duty = air.point(u, target, 1), air.point(u, target, 1, inputs=(0,))
         assert both is not None and duty is not None
         assert duty.gradient[0] == both.gradient[0] and np.isnan(duty.gradient[1])
         assert duty.error == both.error
@@ -443,3 +443,59 @@ def test_the_apex_newton_starts_from_a_nearby_targets_answer_without_the_airless
     assert warm.duty_cycle == pytest.approx(cold.duty_cycle, abs=1e-3)
     assert warm.lever_angle == pytest.approx(cold.lever_angle, abs=1e-3)
     assert _true_miss(warm, in_air[1].ball) < 1e-3
+
+
+def test_the_parabola_step_goes_to_the_nearest_root_ahead_or_to_the_extreme():
+    """By hand: e(s) = -1 + 2 s - s^2 / 2 has roots 2 -+ sqrt 2; -1 + s - s^2 has none."""
+    def through(e0, slope, curve, x):
+        return e0, slope, x, e0 + slope * x + curve * x * x
+
+    assert inversion._parabola_step(*through(-1.0, 2.0, -0.5, 1.0)) == pytest.approx(
+        2.0 - np.sqrt(2.0), abs=1e-12)
+    assert inversion._parabola_step(*through(-1.0, 1.0, -1.0, 1.0)) == pytest.approx(0.5)
+    assert inversion._parabola_step(*through(1.0, -2.0, 0.0, 1.0)) == 0.5     # a line: x / 2
+
+
+@pytest.mark.parametrize('target', [(5.93, 0.0, 0.52), (5.3, -0.16, 0.47)])
+def test_an_apex_below_the_levers_reach_gets_the_closest_approach_at_its_bound(in_air, target,
+                                                                               monkeypatch):
+    """
+    After a bounce these apexes need a lever below its lowest angle: the apex Newton stalls.
+
+    The answer is then the closest approach along the duty cycle with the lever at that bound
+    (the same miss as a scan of 3,001 duty cycles there, to 0.1 mm), refused with the reason
+    naming the bound, and the fallback's Newton and grid restart never run.
+    """
+    def refuse(*args, **kwargs):
+        raise AssertionError('the fallback ran')
+
+    monkeypatch.setattr(inversion.AirLayer, 'fallback', refuse)
+    planner = _planner(in_air)
+    planner.set_capacitor_voltage(400.0, NOW)
+    plan = planner.plan(target, 1, NOW)
+    assert plan.status == 'out_of_reach' and 'lever_angle at its limit' in plan.reason
+    inverter = next(iter(planner._inverters.values()))
+    solution, _ = inverter.solve(target, 1)
+    (low_duty, low_lever), (high_duty, _) = inverter._first_step_bounds
+    assert solution.lever_angle == low_lever
+    closest = min(abs(point.height_error) for point in (
+        air_range_point(inverter.reduced.point(d, low_lever)[0], target, 1, in_air[1].ball)
+        for d in np.linspace(low_duty, high_duty, 3001)) if point.valid)
+    assert solution.miss == pytest.approx(closest, abs=1e-4)
+    assert solution.miss > planner.settings.max_predicted_miss
+
+
+def test_an_apex_beyond_the_duty_cycles_reach_is_hit_with_the_duty_cycle_at_its_bound(
+        in_air, monkeypatch):
+    """The apex would need more than the highest duty cycle; the target is hit on arc 1."""
+    def refuse(*args, **kwargs):
+        raise AssertionError('the fallback ran')
+
+    monkeypatch.setattr(inversion.AirLayer, 'fallback', refuse)
+    planner = _planner(in_air)
+    planner.set_capacitor_voltage(400.0, NOW)
+    plan = planner.plan((6.98, 0.01, 0.23), 1, NOW)
+    assert plan.status == OK, plan.reason
+    assert plan.on_bound == ('duty_cycle',)
+    monkeypatch.undo()
+    assert _true_miss(plan, in_air[1].ball) < 1e-3

@@ -13,8 +13,8 @@ and the second step's Newton on the duty cycle learned to stop at its closest ap
 moved by 1.8e-4 rad of lever and 8e-6 of duty: its ball arrives 0.19 cm/s off level (the new
 Newton's tolerance, 5 mm of the apex's range; it was 0.001 cm/s), and it misses by 0.05 mm.
 The refinement for the lever 0.01 rad off, which no duty cycle can put through the target (at
-the target's range the height peaks 1.25 mm below it), now stops at that closest approach
-(1.25 mm) instead of 1.85 mm.
+the target's range the height peaks 1.2508 mm below it), now stops at that closest approach
+(1.2508 mm, by the parabola of its Newton's rejected step) instead of 1.85 mm.
 """
 import pytest
 from turtle_kick.app.planner import OK, Planner
@@ -42,8 +42,8 @@ PINNED = {
     ('ball.yaml', (4.8, -0.3, 0.3), 1): (
         (0.4726661646808849, -0.03397304532560862, -0.062410084021347956, 0.8624330186177153,
          5.277598338948586e-05),
-        (0.48425449596978315, -0.023973045325608615, -0.06241257114022458, 0.8486988701873159,
-         0.0012532013250724505)),
+        (0.48408980311260175, -0.023973045325608615, -0.06241258965480467, 0.8492204367007906,
+         0.0012507678218595109)),
 }
 
 

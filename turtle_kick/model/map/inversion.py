@@ -64,6 +64,9 @@ _VZ_WEIGHT = 0.1
 _MAX_STEP = 0.1
 #: Most air evaluations of the defect correction per solve (the air, issue 10).
 _AIR_ITERATIONS = 8
+#: A step of the Newton along one input that brings the path closer by less than this [m]
+#: is its last: it creeps up on a closest approach that misses (:func:`_newton_along`).
+_CREEP = 1e-5
 #: Most Newton steps of the apex of arc k >= 1 in air (:meth:`AirLayer.apex`).
 _APEX_ITERATIONS = 6
 #: That Newton's apex this close to the target's range [m] counts as on it: the ball then
@@ -210,6 +213,72 @@ def _solve_2x2(rows, r):
     if abs(det) > 1e-12 * max(abs(a), abs(b), abs(c), abs(d)) ** 2:
         return ((-r[0] * d + r[1] * b) / det, (r[0] * c - r[1] * a) / det)
     return tuple(np.linalg.lstsq(np.array(rows), -np.array(r), rcond=None)[0].tolist())
+
+
+def _newton_along(points, u, index: int, target, bounces: int, box) -> tuple:
+    """
+    Zero e(u) along input ``index`` (0 duty cycle, 1 lever angle), the other held; return u.
+
+    Newton on e from u, in ``box`` (lower, upper); ``points(u, target, bounces, slopes)`` gives
+    each :class:`InputPoint` (its gradient's ``index`` read). A step that does not bring |e|
+    down is replaced by the step of the parabola through e, its slope and e at that step's
+    end (:func:`_parabola_step`: to its root, or to its extreme where it has none), then
+    halved (three times at most); where no u hits this ends at the closest approach, where e
+    has its extreme along the input (after a bounce, at the apex of arc k), to within
+    ``_CREEP``. Where a step leaves arc k or the slope is zero, where it stands.
+    """
+    low, high = box[0][index], box[1][index]
+
+    def moved(value):
+        return (value, u[1]) if index == 0 else (u[0], value)
+
+    value = u[index]
+    found = points(moved(value), target, bounces)
+    for _ in range(10):
+        if found is None or abs(found.error) < _HIT or found.gradient[index] == 0:
+            break
+        error, slope = found.error, found.gradient[index]
+        step = -error / slope
+        for attempt in range(5):
+            trial = min(max(value + step, low), high)
+            trial_found = points(moved(trial), target, bounces, False)
+            if trial_found is not None and abs(trial_found.error) < abs(error):
+                break
+            if attempt == 0 and trial_found is not None and trial != value:
+                step = _parabola_step(error, slope, trial - value, trial_found.error)
+            else:
+                step /= 2
+        else:
+            break
+        gain = abs(error) - abs(trial_found.error)
+        value = trial
+        if gain < _CREEP:
+            break                                   # at the closest approach, to _CREEP
+        found = (trial_found if abs(trial_found.error) < _HIT else
+                 points(moved(value), target, bounces))
+    return moved(value)
+
+
+def _parabola_step(error, slope, x, error_at_x) -> float:
+    """
+    Return the step to the root of e(s) = error + slope s + c s^2 through e(x), nearest ahead.
+
+    Ahead: the way Newton's step goes (-error / slope). Where the parabola has no root there
+    (the closest approach misses), the step to its extreme; where it is a line, half of x.
+    """
+    curve = (error_at_x - error - slope * x) / (x * x)
+    ahead = -error / slope
+    if curve == 0:
+        return x / 2
+    disc = slope * slope - 4.0 * curve * error
+    if disc >= 0:
+        root = math.sqrt(disc)
+        steps = [s for s in ((-slope + root) / (2 * curve), (-slope - root) / (2 * curve))
+                 if s * ahead > 0]
+        if steps:
+            return min(steps, key=abs)
+    extreme = -slope / (2 * curve)
+    return extreme if extreme * ahead > 0 else x / 2
 
 
 def _broyden(rows, du, dr):
@@ -543,26 +612,7 @@ class Inverter:
         duty = min(max(float(duty_cycle), lower[0]), upper[0])
 
         def newton(u, points=self._point, exact=False):      # Newton on e(d)
-            # Each step halved (four times at most) until |e| falls: the closest approach
-            # where e has its extreme in d (after a bounce, at the apex of arc k).
-            duty = u[0]
-            found = points((duty, lever), target, bounces)
-            for _ in range(10):
-                if found is None or abs(found.error) < _HIT or found.gradient[0] == 0:
-                    break
-                step = -found.error / found.gradient[0]
-                for _ in range(5):
-                    trial = min(max(duty + step, lower[0]), upper[0])
-                    trial_found = points((trial, lever), target, bounces, False)
-                    if trial_found is not None and abs(trial_found.error) < abs(found.error):
-                        break
-                    step /= 2
-                else:
-                    break
-                duty = trial
-                found = (trial_found if abs(trial_found.error) < _HIT else
-                         points((duty, lever), target, bounces))
-            return (duty, lever)
+            return _newton_along(points, (u[0], lever), 0, target, bounces, (lower, upper))
 
         air = self._air
         if air is None:
@@ -572,7 +622,7 @@ class Inverter:
             u = air.corrected(newton, (duty, lever), target, bounces, (lower, upper), free=0)
             solution = self.evaluate(u, target, bounces, 'direct')
         return air.fallback(solution, newton, (duty, lever), target, bounces, None,
-                            lever_free=False)
+                            free=(0,))
 
     def evaluate(self, u, target, bounces: int, route: str, box=None,
                  exact: bool = False) -> Solution | None:
@@ -644,14 +694,16 @@ class Inverter:
                 # a rebound the air does not give: the correction stalls on it (every one of
                 # 40 random targets). The airless solution is the start: of Newton on the
                 # apex of arc k in air, for the apex rule (first from ``start``, a nearby
-                # target's answer in air, if given), else of the fallback.
+                # target's answer in air, if given), else of the fallback; where the apex
+                # stalls on a bound of U, the closest approach with that input held is the
+                # answer (its reason then names the bound).
                 if real_apex and start is not None:
                     solution = self._air_apex(start, target, bounces, box)
                     if solution is not None:
                         return solution, ''
                 u = direct(start)
                 if real_apex and u is not None:
-                    solution = self._air_apex(u, target, bounces, box)
+                    solution = self._air_apex(u, target, bounces, box, held=True)
                     if solution is not None:
                         return solution, ''
         solution = None if u is None else self.evaluate(u, target, bounces, route, box)
@@ -663,10 +715,32 @@ class Inverter:
             return None, f'no input in U reaches the target after {bounces} bounce(s)'
         return solution, ''
 
-    def _air_apex(self, u, target, bounces: int, box) -> Solution | None:
-        """Return the apex Newton's solution in air from u (:meth:`AirLayer.apex`) if it hits."""
-        found = self._air.apex(u, target, bounces, self._first_step_bounds)
-        if found is None:
+    def _air_apex(self, u, target, bounces: int, box, held=False) -> Solution | None:
+        """
+        Return the apex Newton's solution in air from u (:meth:`AirLayer.apex`) if it hits.
+
+        ``held``: where it stalls with an input on a bound of the box (the apex would need a
+        lever or a duty cycle beyond it), the closest approach along the other input with that
+        one held (:func:`_newton_along` on the air model's paths, two air paths a step),
+        whether it hits or not: on 299 random one-bounce targets it planned 13 that the
+        fallback's Newton and grid restart did not (5 through the target, 8 within the
+        planner's 2 cm), came closer on 4 that both planned, lost none, and took 3 ms where
+        the fallback took 8 (the median of the targets not hit at the apex).
+        """
+        air, bounds = self._air, self._first_step_bounds
+        found, hit = air.apex(u, target, bounces, bounds)
+        if found is not None and not hit and held:
+            on_bound = self._on_bound(found, bounds)
+            if len(on_bound) != 1:
+                return None
+            free = 1 if on_bound == ('duty_cycle',) else 0
+
+            def points(u, target, bounces, slopes=True):
+                return air.point(u, target, bounces, slopes, (free,))
+
+            found = _newton_along(points, found, free, target, bounces, bounds)
+            return self.evaluate(found, target, bounces, 'direct', box, exact=True)
+        if not hit:
             return None
         solution = self.evaluate(found, target, bounces, 'direct', box, exact=True)
         return solution if solution is not None and solution.miss < _AIR_HIT else None
@@ -700,21 +774,16 @@ class AirLayer:
             self._last_arrival = (key, air_range_point(q, target, bounces, self.ball))
         return self._last_arrival[1]
 
-    def point(self, u, target, bounces, slopes=True) -> InputPoint | None:
+    def point(self, u, target, bounces, slopes=True, inputs=(0, 1)) -> InputPoint | None:
         """
         Return the air model's path of one input with its slopes in u (:func:`air_point_along`).
 
         The fallback's point source; None if the path misses arc k. Without ``slopes`` the
-        path alone (one air path instead of three), its slopes None.
+        path alone (one air path instead of three), its slopes None. ``inputs``: the slopes
+        along these inputs only (0 the duty cycle, 1 the lever angle; one air path each), the
+        others NaN.
         """
-        return self._point_along(u, target, bounces, slopes, lever_free=True)
-
-    def duty_point(self, u, target, bounces, slopes=True) -> InputPoint | None:
-        """:meth:`point` with the slope in the duty cycle alone (two paths), the lever's NaN."""
-        return self._point_along(u, target, bounces, slopes, lever_free=False)
-
-    def _point_along(self, u, target, bounces, slopes, lever_free) -> InputPoint | None:
-        key = (u[0], u[1], bounces, *target, lever_free)
+        key = (u[0], u[1], bounces, *target, inputs)
         if self._last_point[0] == key:
             return self._last_point[1]
         q, d_duty, d_lever = self.inverter._map_point(u)
@@ -725,13 +794,15 @@ class AirLayer:
             return InputPoint(base.height_error, None, q, (d_duty[5], d_lever[5]),
                               PathPoint(*base[:4], ()), base.vertical_velocity)
         else:
-            path, gradient, vz_slopes = air_point_along(
-                q, (d_duty, d_lever) if lever_free else (d_duty,), target, bounces, self.ball,
-                base)
-            if not lever_free:
-                gradient, vz_slopes = (gradient[0], math.nan), (vz_slopes[0], math.nan)
-            found = InputPoint(path.height_error, gradient, q, (d_duty[5], d_lever[5]),
-                               PathPoint(*path[:4], ()), path.vertical_velocity, vz_slopes)
+            directions = (d_duty, d_lever)
+            path, along, vz_along = air_point_along(q, [directions[i] for i in inputs], target,
+                                                    bounces, self.ball, base)
+            gradient, vz_slopes = [math.nan, math.nan], [math.nan, math.nan]
+            for i, slope, vz_slope in zip(inputs, along, vz_along):
+                gradient[i], vz_slopes[i] = slope, vz_slope
+            found = InputPoint(path.height_error, tuple(gradient), q, (d_duty[5], d_lever[5]),
+                               PathPoint(*path[:4], ()), path.vertical_velocity,
+                               tuple(vz_slopes))
         self._last_point = (key, found)
         return found
 
@@ -787,19 +858,21 @@ class AirLayer:
         self._last_correction[bounces] = points.value
         return u
 
-    def fallback(self, solution, solve, u, target, bounces, box, restart=None,
-                 lever_free: bool = True):
+    def fallback(self, solution, solve, u, target, bounces, box, restart=None, free=(0, 1)):
         """
         Return ``solution``, or the fallback's where the defect correction did not hit.
 
         The fallback: ``solve(u, points, exact=True)`` with Newton on the air model's paths
-        (:meth:`point`: three air paths per step; :meth:`duty_point`, two, for a lever held,
-        not ``lever_free``); where that does not hit either, ``solve`` again from
-        ``restart()`` if given. The best of them.
+        (:meth:`point`: three air paths per step, two where only one input is ``free``);
+        where that does not hit either, ``solve`` again from ``restart()`` if given. The best
+        of them.
         """
         if solution is not None and solution.miss < _AIR_HIT:
             return solution
-        points = self.point if lever_free else self.duty_point
+
+        def points(u, target, bounces, slopes=True):
+            return self.point(u, target, bounces, slopes, free)
+
         for start in (lambda: u, restart):
             if start is None:
                 break
@@ -812,9 +885,9 @@ class AirLayer:
                 break
         return solution
 
-    def apex(self, u, target, bounces: int, box):
+    def apex(self, u, target, bounces: int, box) -> tuple[tuple | None, bool]:
         """
-        Return the input whose arc k has its apex at the target, by the air model; or None.
+        Return (u, True): the input whose arc k has its apex at the target, by the air model.
 
         Newton's method from u (the airless solution) on r(u) = (z_apex(u) - z_T,
         rho_apex(u) - rho_T): the apex of arc k
@@ -825,10 +898,11 @@ class AirLayer:
         hit. The slopes by :func:`_slopes_along` (three air paths) at the start, then updated
         by Broyden's rule (one path a step), measured again where a step by the updated ones
         does not shrink r. Done when the apex is within ``_HIT`` of the target's height and
-        ``_APEX_RANGE`` of its range. Inside ``box``, a step halved until r shrinks (eight
-        times at most). None where r does not shrink by half on measured slopes (the apex
-        cannot reach the target inside U), where arc k does not exist, or after
-        ``_APEX_ITERATIONS`` steps.
+        ``_APEX_RANGE`` of its range. Inside ``box``; where the step does not shrink r, half of
+        it (a shorter one could not halve r, by the linear model). (u, False) where r does not
+        shrink by half on measured slopes (the apex cannot reach the target inside U: u is
+        where it stalled, or the bound of U the step ran into) or after ``_APEX_ITERATIONS``
+        steps; (None, False) where arc k does not exist.
         """
         (low_duty, low_lever), (high_duty, high_lever) = box
         target_range, height, ball = math.hypot(target[0], target[1]), target[2], self.ball
@@ -848,18 +922,19 @@ class AirLayer:
         r, start, rows, measured = residual(q), last.get('start'), None, False
         for _ in range(_APEX_ITERATIONS):
             if r is None:
-                return None
+                return None, False
             if abs(r[0]) < _HIT and abs(r[1]) < _APEX_RANGE:
                 # The plan's evaluation flies this path to the target's range: from its arc.
                 self._last_arrival = ((u[0], u[1], bounces, *target),
                                       range_point_from(start, target, bounces, ball))
-                return u
+                return u, True
             if rows is None:
                 (height_duty, range_duty), (height_lever, range_lever) = _slopes_along(
                     residual, q, (d_duty, d_lever), r, ball)
                 rows, measured = ((height_duty, height_lever), (range_duty, range_lever)), True
             step, size = _solve_2x2(rows, r), math.hypot(*r)
-            for _ in range(8):                               # backtracking
+            wanted = clip((u[0] + step[0], u[1] + step[1]))   # where the full step goes in U
+            for _ in range(2):              # the step, then half of it: less cannot halve r
                 trial = clip((u[0] + step[0], u[1] + step[1]))
                 trial_r = residual(map_point(trial)[0])
                 if trial_r is not None and math.hypot(*trial_r) < size:
@@ -868,8 +943,9 @@ class AirLayer:
             else:
                 trial_r = None
             stalled = trial_r is None or math.hypot(*trial_r) > _APEX_STALL * size
-            if stalled and measured:
-                return None                                  # the apex cannot reach it in U
+            if stalled and measured:                         # the apex cannot reach it in U:
+                # where the step would take it, if that is a bound of U, else where it stands
+                return (wanted if self.inverter._on_bound(wanted, box) else u), False
             if trial_r is None:
                 rows = None                                  # measure the slopes again
                 continue
@@ -878,7 +954,7 @@ class AirLayer:
                 (trial_r[0] - r[0], trial_r[1] - r[1]))), False
             u, r, start = trial, trial_r, last['start']
             q, d_duty, d_lever = map_point(u)
-        return None
+        return u, False
 
     def grid_start(self, target, bounces: int, box, want_z: float, real_apex: bool):
         """
