@@ -30,6 +30,7 @@ the air model's paths themselves from the airless solution (:meth:`AirLayer.fall
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import math
 import operator
 from typing import NamedTuple
@@ -734,11 +735,8 @@ class Inverter:
             if len(on_bound) != 1:
                 return None
             free = 1 if on_bound == ('duty_cycle',) else 0
-
-            def points(u, target, bounces, slopes=True):
-                return air.point(u, target, bounces, slopes, (free,))
-
-            found = _newton_along(points, found, free, target, bounces, bounds)
+            found = _newton_along(functools.partial(air.point, inputs=(free,)), found, free,
+                                  target, bounces, bounds)
             return self.evaluate(found, target, bounces, 'direct', box, exact=True)
         if not hit:
             return None
@@ -869,9 +867,7 @@ class AirLayer:
         """
         if solution is not None and solution.miss < _AIR_HIT:
             return solution
-
-        def points(u, target, bounces, slopes=True):
-            return self.point(u, target, bounces, slopes, free)
+        points = functools.partial(self.point, inputs=free)
 
         for start in (lambda: u, restart):
             if start is None:
@@ -907,19 +903,19 @@ class AirLayer:
         (low_duty, low_lever), (high_duty, high_lever) = box
         target_range, height, ball = math.hypot(target[0], target[1]), target[2], self.ball
         map_point = self.inverter._map_point
-        last = {}                                            # the last path's arc k start
 
-        def residual(q):
-            last['start'] = start = arc_start(q, bounces, ball)
+        def flown(q):                            # (arc k's start, r): the start is reused
+            start = arc_start(q, bounces, ball)
             apex = apex_from(start, ball)
-            return None if apex is None else (apex.height - height, apex.distance - target_range)
+            return start, (None if apex is None else
+                           (apex.height - height, apex.distance - target_range))
 
         def clip(u):
             return (min(max(u[0], low_duty), high_duty), min(max(u[1], low_lever), high_lever))
 
         u = clip(tuple(map(float, u)))
         q, d_duty, d_lever = map_point(u)
-        r, start, rows, measured = residual(q), last.get('start'), None, False
+        (start, r), rows, measured = flown(q), None, False
         for _ in range(_APEX_ITERATIONS):
             if r is None:
                 return None, False
@@ -930,13 +926,13 @@ class AirLayer:
                 return u, True
             if rows is None:
                 (height_duty, range_duty), (height_lever, range_lever) = _slopes_along(
-                    residual, q, (d_duty, d_lever), r, ball)
+                    lambda q: flown(q)[1], q, (d_duty, d_lever), r, ball)
                 rows, measured = ((height_duty, height_lever), (range_duty, range_lever)), True
             step, size = _solve_2x2(rows, r), math.hypot(*r)
             wanted = clip((u[0] + step[0], u[1] + step[1]))   # where the full step goes in U
             for _ in range(2):              # the step, then half of it: less cannot halve r
                 trial = clip((u[0] + step[0], u[1] + step[1]))
-                trial_r = residual(map_point(trial)[0])
+                trial_start, trial_r = flown(map_point(trial)[0])
                 if trial_r is not None and math.hypot(*trial_r) < size:
                     break
                 step = (step[0] / 2, step[1] / 2)
@@ -952,7 +948,7 @@ class AirLayer:
             rows, measured = (None if stalled else _broyden(
                 rows, (trial[0] - u[0], trial[1] - u[1]),
                 (trial_r[0] - r[0], trial_r[1] - r[1]))), False
-            u, r, start = trial, trial_r, last['start']
+            u, r, start = trial, trial_r, trial_start
             q, d_duty, d_lever = map_point(u)
         return u, False
 
