@@ -19,7 +19,7 @@
     cooldown: 2.0             # s: targets rejected after a fire while the capacitor recharges
     check_rate: 250.0         # Hz: lever-settled check while a shot is pending
     max_target_age: 1.0       # s: older target stamps are rejected (a zero stamp means now)
-    use_odometry: false       # plan and fire from the moving robot with odom (issue 21, doc/moving.md)
+    use_odometry: false       # plan and fire from the moving robot with odom (doc/moving.md)
     odom_frame_id: odom       # world-fixed frame of odom and of world targets (REP 105)
     max_odometry_age: 0.1     # s, [0.001, 10]: older odom rejects a shot and refuses the fire; assumed:
                               # odometry comes at 50-100 Hz, two periods and a margin

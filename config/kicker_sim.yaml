@@ -24,7 +24,7 @@
     coil_step_shot: 0               # the first shot (from 1) that sees coil_step; 0: none
     lever_drift: 0.0                # rad per shot added to lever_error
     lever_wander: 0.0               # rad: standard deviation per shot of a random walk
-    # The robot's motion (issue 21, doc/moving.md): with drive, odom, cmd_vel, the ball launched
+    # The robot's motion (doc/moving.md): with drive, odom, cmd_vel, the ball launched
     # from the moving robot and the world (plate, impact, camera) in odom_frame_id.
     drive: false                    # false: the robot stands, as in the paper
     odom_frame_id: odom             # REP 105

@@ -1,5 +1,5 @@
 """
-The ball in real air and on a real field (issue 10).
+The ball in real air and on a real field (doc/air.md).
 
 Limits, invariants and signs of the air model, the grip-slip bounce, the roll, and the
 integrated path against scipy's solve_ivp.

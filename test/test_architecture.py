@@ -1,5 +1,5 @@
 """
-The architecture contract (issue 19): imports only go down the layers, and the model is pure.
+The architecture contract (doc/design.md): imports only go down the layers, and the model is pure.
 
 Every module under ``turtle_kick/`` is parsed with :mod:`ast`; each of its ``turtle_kick``
 imports (absolute or relative, at module level or inside a function) must go to its own layer

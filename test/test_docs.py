@@ -105,14 +105,27 @@ def test_no_history_in_user_documentation(doc):
         f'{doc.name} names {issues + dates}: history belongs in CHANGELOG.md')
 
 
+def _code_lines():
+    """(path, line number, line) of every Python and YAML file of the package, tests and config."""
+    for folder in ('turtle_kick', 'test', 'config', 'launch'):
+        for path in sorted((REPO / folder).rglob('*')):
+            if path.suffix in ('.py', '.yaml') and path.name != 'test_docs.py':
+                for number, line in enumerate(path.read_text().splitlines(), 1):
+                    yield path, number, line
+
+
 def test_nothing_refers_to_a_design_file_outside_the_repository():
-    stale = [f'{path.relative_to(REPO)}:{number}'
-             for folder in ('turtle_kick', 'test', 'config', 'launch')
-             for path in sorted((REPO / folder).rglob('*')) if path.suffix in ('.py', '.yaml')
-             for number, line in enumerate(path.read_text().splitlines(), 1)
-             if 'DESIGN.md' in line and path.name != 'test_docs.py']
+    stale = [f'{path.relative_to(REPO)}:{number}' for path, number, line in _code_lines()
+             if 'DESIGN.md' in line]
     stale += ['README.md'] if 'DESIGN.md' in (REPO / 'README.md').read_text() else []
     assert not stale, f'DESIGN.md is not in the repository (see doc/design.md): {stale}'
+
+
+def test_the_code_points_to_doc_pages_not_to_issue_numbers():
+    """The issue tracker is not in the repository: docstrings and comments cite doc/ instead."""
+    stale = [f'{path.relative_to(REPO)}:{number}' for path, number, line in _code_lines()
+             if re.search(r'\bissues? #?\d+|\(issue[ :]', line, re.I)]
+    assert not stale, f'issue numbers (cite a doc/ page instead): {stale}'
 
 
 if __name__ == '__main__':

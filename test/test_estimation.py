@@ -1,9 +1,9 @@
 """
-Flight estimation (issue 12): the state at the first observation of synthetic tracks.
+Flight estimation (doc/estimation.md): the state at the first observation of synthetic tracks.
 
 World: the tracks are flown by the hybrid automaton stepped event by event
 (:mod:`turtle_kick.model.ball.automaton`), not by the closed form the estimator fits, plus
-seeded Gaussian noise, dropouts and misdetections. Goals (issue 12): velocity within 1 % and
+seeded Gaussian noise, dropouts and misdetections. Goals: velocity within 1 % and
 position within 1 cm from 0.3 s of track at 1.5 cm noise, launch spin where a bounce is seen.
 """
 import numpy as np

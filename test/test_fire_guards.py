@@ -1,5 +1,5 @@
 """
-The planner's last word before a fire: the same sensor checks in every mode (issue 9).
+The planner's last word before a fire: the same sensor checks in every mode.
 
 Pure planner tests (no ROS): a shot planned with fresh sensors must not be fired on readings
 that went stale or say "no ball" since, whether the duty cycle is re-solved (``compensate``)

@@ -1,5 +1,5 @@
 """
-Check that bad input meets one clear line, never a traceback (issue 9).
+Check that bad input meets one clear line, never a traceback.
 
 A map file with non-finite coefficients, negative numbers in exponent notation, an unwritable
 output, magnitudes beyond anything physical, and a ROS_LOG_DIR that does not exist yet.

@@ -1,5 +1,5 @@
 """
-Shooting on the move (app/moving_shot.py, issue 21): the guards, the limits and the accuracy.
+Shooting on the move (app/moving_shot.py, doc/moving.md): the guards, the limits and the accuracy.
 
 The accuracy check is a consistency check, world = model: the world fires the planner's commands
 through the full interaction model (:func:`~turtle_kick.model.robot.kicker.kick`, kicker_sim's

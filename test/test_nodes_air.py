@@ -1,5 +1,5 @@
 """
-Issue 10 over real DDS: kicker_sim's world is a ball in real air on FIFA turf (ball.yaml).
+Real air over DDS (doc/air.md): kicker_sim's world is a ball in real air on FIFA turf (ball.yaml).
 
 A planner that flies the air model hits the paper's 12 targets within 2 cm (accuracy against
 that world, which here is also the planner's model: consistency of the air path end to end);

@@ -1,5 +1,5 @@
 """
-Test shooting on the move over DDS (issue 21): kick_planner with odometry, a driving kicker_sim.
+Shooting on the move over DDS (doc/moving.md): kick_planner with odometry, a driving kicker_sim.
 
 World = model (consistency): kicker_sim's world is the planner's model (the paper's ball, no
 air, no errors), and its robot drives with the constant twist the planner predicts (after a

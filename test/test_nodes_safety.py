@@ -1,5 +1,5 @@
 """
-Check kick_planner as a real robot needs it (issue 9).
+Check kick_planner as a real robot needs it.
 
 No fire on stale data in any mode, none from a second planner or beside a second kicker
 driver, none while no kicker listens to the commands, old targets refused, long
@@ -79,7 +79,7 @@ def test_without_compensation_a_fire_still_needs_fresh_sensors_and_a_ball(
         ros, paper_planner, change, code):
     hardware, _ = paper_planner
     duty, statuses = counts(ros, SAFE)
-    hardware.lever_offset = 0.3                 # the lever arrives late, as in the issue
+    hardware.lever_offset = 0.3                 # the lever arrives late
     try:
         ros.publish(SAFE, topics.TARGET, target(VALID_TARGET))
         ros.wait_for(SAFE, topics.STATUS, phase_is('aiming'), statuses)

@@ -1,5 +1,5 @@
 """
-Check that starting and stopping a node executable never ends in a traceback (issue 9).
+Check that starting and stopping a node executable never ends in a traceback.
 
 Bad ROS arguments give one line and exit code 2; a SIGINT or SIGTERM at any moment of the
 start (importing, constructing, spinning) gives exit code 0.

@@ -1,4 +1,4 @@
-"""The robot's planar motion and the ground-frame launch (model/robot/motion.py, issue 21)."""
+"""The robot's planar motion and the ground-frame launch (model/robot/motion.py, doc/moving.md)."""
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from scipy.integrate import solve_ivp

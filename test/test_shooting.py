@@ -2,7 +2,7 @@
 The shot chooser (app/shooting.py): the chance of a goal and the choice of the shot.
 
 World = model here (the chooser's own ball model and map judge its shots): these are
-consistency tests of the search and of its approximations; the issue's accuracy goals need the
+consistency tests of the search and of its approximations; the accuracy goals need the
 simulated opponents of kicker_sim.
 """
 import dataclasses

@@ -213,7 +213,7 @@ def test_a_held_reading_counts_as_old_as_it_is(shipped):
     assert at - held_at > 0.2 >= at - held_at - STEP
 
 
-# -- the moving planner's hook (issue 21) ---------------------------------------------------------
+# -- the moving planner's hook (doc/moving.md) ----------------------------------------------------
 def moving_bench(shipped, twist, max_odometry_age=0.1):
     """Return a bench whose sequence plans and fires through a MovingPlanner (constant twist)."""
     bench = Bench(shipped)

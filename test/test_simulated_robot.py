@@ -101,7 +101,7 @@ def test_a_ball_offset_the_handler_cannot_hold_is_refused(robot):
         SimulatedRobot(robot, RobotErrors(ball_offset_x=1.0), 0.0)
 
 
-# -- the robot's motion (issue 21) ----------------------------------------------------------------
+# -- the robot's motion (doc/moving.md) -----------------------------------------------------------
 def test_a_constant_twist_moves_the_robot_as_the_planner_predicts_it():
     """Consistency: the simulated robot's pose is the planner's predict_pose, exactly."""
     twist = (2.0, -0.5, 1.5)

@@ -1,5 +1,5 @@
 """
-Shooting on the move (issue 21): the standing planner's two steps, from a robot that drives.
+Shooting on the move (doc/moving.md): the standing planner's two steps, from a robot that drives.
 
 :class:`MovingPlanner` wraps a :class:`~turtle_kick.app.planner.Planner` (which keeps the
 kicker's sensors) and adds the robot's odometry (:meth:`MovingPlanner.set_odometry`: the pose

@@ -16,7 +16,7 @@ to hand over the readings that have arrived but not been delivered yet (an execu
 behind or missed them), so a decision sees every reading that came, each as old as it is: a
 reading is too old only when its sensor fell silent, not when the node did.
 
-With a ``moving`` planner (:class:`~turtle_kick.app.moving_shot.MovingPlanner`, issue 21) the
+With a ``moving`` planner (:class:`~turtle_kick.app.moving_shot.MovingPlanner`, doc/moving.md) the
 plan and the refine at the fire go through it (the target in its frame and stamp, the robot's
 odometry); the pending shot is then its standing plan from the fire frame, and the fire is
 refined for the pose ``fire_latency`` after the decision (when the kicker will kick).

@@ -14,7 +14,7 @@ The simulated robot of kicker_sim: lever, capacitor, coil, ball handler and the 
 * the robot's heading controller, as a stand-in: the latest aim yaw turns the next kick (once);
 * the kick: :func:`turtle_kick.model.robot.kicker.kick` with the true lever angle and coil
   voltage of that instant;
-* the robot's planar motion (:class:`RobotMotion`, issue 21): a twist in ``base_link`` that
+* the robot's planar motion (:class:`RobotMotion`, doc/moving.md): a twist in ``base_link`` that
   follows its command within acceleration limits, the pose in ``odom``, and the ball launched
   from the moving robot (:func:`~turtle_kick.model.robot.motion.launch_state`).
 

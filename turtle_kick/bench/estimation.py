@@ -1,5 +1,5 @@
 """
-Benchmark of the flight estimator (issue 12): accuracy in two worlds, and time per estimate.
+Benchmark of the flight estimator (doc/estimation.md): accuracy in two worlds, time per estimate.
 
 *Model world*: the estimator's own assumptions (the default ball, isotropic Gaussian noise of
 1.5 cm per coordinate, 50 Hz), shots of 6-12 m/s at 14-46 degrees with random spin.

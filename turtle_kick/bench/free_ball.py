@@ -1,4 +1,4 @@
-"""Benchmark of the free-ball model: batch prediction and the inverse (issue: free-ball model)."""
+"""Benchmark of the free-ball model: batch prediction and the inverse."""
 from __future__ import annotations
 
 import statistics

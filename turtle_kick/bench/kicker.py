@@ -1,4 +1,4 @@
-"""Benchmark of the robot-ball interaction model: one shot and a batch (issue: kicker model)."""
+"""Benchmark of the robot-ball interaction model: one shot and a batch."""
 from __future__ import annotations
 
 import statistics

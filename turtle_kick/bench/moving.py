@@ -1,5 +1,5 @@
 """
-Benchmark of shooting on the move (issue 21): the two steps from a driving, turning robot.
+Benchmark of shooting on the move (doc/moving.md): the two steps from a driving, turning robot.
 
 CPU time of this process (the machine is shared): step 1 (:meth:`MovingPlanner.plan
 <turtle_kick.app.moving_shot.MovingPlanner.plan>`, the lever angle for the pose predicted at

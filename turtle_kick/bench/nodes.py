@@ -1,5 +1,5 @@
 """
-Benchmark of the nodes over real DDS (issue: the ROS 2 nodes).
+Benchmark of the nodes over real DDS.
 
 * Latency from a ``kick/target`` message to the ``kicker/lever_angle_cmd`` it causes, across
   processes: the benchmark publishes a target, spins until the command arrives, and repeats

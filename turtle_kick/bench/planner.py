@@ -1,4 +1,4 @@
-"""Benchmark of the static map and the planner (issue: the static map and the shot planner)."""
+"""Benchmark of the static map and the planner."""
 from __future__ import annotations
 
 import gc

@@ -1,4 +1,4 @@
-"""``turtle-kick estimate``: the ball state at the first observation of a seen track (issue 12)."""
+"""``turtle-kick estimate``: the ball state at a track's first observation (doc/estimation.md)."""
 from __future__ import annotations
 
 import csv

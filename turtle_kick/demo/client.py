@@ -16,7 +16,7 @@ plate, ``kick/impact``; the planner then reports ``ready`` after its cooldown. T
 publishes ``kick/predicted_path`` when it aims and again when it fires; the fired one is the
 last of them.
 
-With ``odometry`` (a robot that drives, issue 21) a target goes out in ``base_link`` stamped
+With ``odometry`` (a robot that drives, doc/moving.md) a target goes out in ``base_link`` stamped
 with its time; the client places it in ``odom`` by the latest odometry at that stamp, as
 kicker_sim places its plate, and the impact (in ``odom``) comes back in that ``base_link``, so
 that misses compare with a standing robot's.

@@ -86,8 +86,8 @@ SETTINGS = {
                      'voltage, as the paper did', PAPER_ERRORS, {'compensate': False}),
     'paper-compensated': Setting('the same errors; the planner re-solves the duty cycle for the '
                                  'measured lever angle and capacitor voltage', PAPER_ERRORS),
-    # Issue 10: the world is a ball in real air on FIFA turf (ball.yaml) in both; the planner
-    # flies the paper's model (no air, concrete) or the air model.
+    # In air (doc/air.md): the world is a ball in real air on FIFA turf (ball.yaml) in both; the
+    # planner flies the paper's model (no air, concrete) or the air model.
     'paper-model-on-turf': Setting('kicker_sim flies a ball in real air on FIFA turf '
                                    '(ball.yaml); the planner flies the model of the paper (no '
                                    'air, concrete: ball_paper.yaml)', {'ball_file': 'ball.yaml'},
@@ -123,7 +123,7 @@ SETTINGS['learning-step'] = Setting(
 SETTINGS['no-learning-step'] = Setting(
     'the same truth robot, drift and step; the planner keeps the shipped map', STEP_SIM,
     {**LEARNING_PLANNER, 'learn': False}, in_turn=True)
-#: Shooting on the move (issue 21): kicker_sim's robot drives with a constant twist (v_x, v_y
+#: Shooting on the move (doc/moving.md): kicker_sim's robot drives with a constant twist (v_x, v_y
 #: [m/s] in base_link, omega [rad/s]) the whole time; each target is given in base_link at its
 #: stamp. ``on-the-move-<motion>`` plans and fires with the odometry (use_odometry), and
 #: ``on-the-move-<motion>-standing`` as a standing robot would (the contrast). The planner stamps
@@ -150,7 +150,7 @@ GROUPS = {'on-the-move': ON_THE_MOVE}
 #: Table I of an in-turn setting is over its last shots.
 TABLE_LAST = 50
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
-#: The settings that compare the paper's model with the air model (issue 10).
+#: The settings that compare the paper's model with the air model (doc/air.md).
 AIR_SETTINGS = ('paper-model-on-turf', 'air-model-on-turf')
 DEFAULT_OUTPUT = Path('turtle_kick_demo')
 

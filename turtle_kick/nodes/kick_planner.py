@@ -36,7 +36,7 @@ status carries the keys ``phase`` (aiming, fired, rejected, aborted, ready, bloc
 ``status`` (the planner's code, ``cooldown`` or ``internal_error``): level WARN when the robot
 is not ready (try again), ERROR when the target cannot be shot or the shot failed.
 
-With ``use_odometry`` (issue 21, doc/moving.md) it subscribes to ``odom`` (nav_msgs/Odometry:
+With ``use_odometry`` (doc/moving.md) it subscribes to ``odom`` (nav_msgs/Odometry:
 the pose of ``frame_id`` in ``odom_frame_id``, the twist in ``frame_id``), takes targets in
 either frame and plans and fires them through
 :class:`~turtle_kick.app.moving_shot.MovingPlanner`: odometry older than

@@ -33,7 +33,7 @@ What it simulates (all in ``frame_id``, the base_link the target was given in):
 * the camera: ``kick/ball_observations`` of the true flight, stamped with the capture times
   (:mod:`turtle_kick.nodes.observation_publisher`: rate, noise, latency, dropouts, outliers).
 
-* the robot's motion (with ``drive``, issue 21; :class:`~turtle_kick.app.simulated_robot.\
+* the robot's motion (with ``drive``, doc/moving.md; :class:`~turtle_kick.app.simulated_robot.\
 RobotMotion`): a twist (``twist_x``, ``twist_y``, ``twist_yaw``) in ``frame_id`` until a
   ``cmd_vel`` replaces it, followed within ``max_linear_acceleration`` and
   ``max_angular_acceleration``; ``odom`` (the pose of ``frame_id`` in ``odom_frame_id``, the

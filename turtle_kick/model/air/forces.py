@@ -1,5 +1,5 @@
 """
-The ball in real air: drag with its drag crisis, Magnus lift and spin decay (issue 10).
+The ball in real air: drag with its drag crisis, Magnus lift and spin decay (doc/air.md).
 
 The paper leaves the air out (section II-A) and names drag and lift as future work (section VI).
 With k = rho A / (2 m) and A = pi R^2 the accelerations are

@@ -323,7 +323,7 @@ def _reasons(ball: Ball, too_fast: str) -> tuple[str, ...]:
 
 def _aim_one(target, ball: Ball, limits: AimLimits, bounces: int, ball_position, spin):
     """
-    Compute :func:`aim` for one target in plain floats: the planner's call (issue 11).
+    Compute :func:`aim` for one target in plain floats: the planner's call (doc/performance.md).
 
     The same rules and answers as the batch code (tested equal), the lowest-speed search
     of k >= 1 included (:func:`_lowest_speed_one`).

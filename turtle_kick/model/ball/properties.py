@@ -8,7 +8,7 @@ import math
 @dataclass(frozen=True)
 class Ball:
     """
-    Ball, air and field parameters of the free-ball model (section II, Table II, and issue 10).
+    Ball, air and field parameters of the free-ball model (section II, Table II, and doc/air.md).
 
     ``restitution`` is eps_z of eq. (2); ``alpha`` sets I_G = alpha m R_b^2 (eq. 4);
     ``spin_z_restitution`` is the factor eq. (9) applies to the spin about z at a bounce (the

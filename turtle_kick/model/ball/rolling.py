@@ -1,5 +1,5 @@
 """
-The rolling ball: constant rolling-resistance deceleration until it stops (issue 10).
+The rolling ball: constant rolling-resistance deceleration until it stops (doc/air.md).
 
 The paper's ball rolls on forever after its landing (Fig. 3). On a real field it slows at a
 roughly constant ``rolling_deceleration`` a (FIFA's ball-roll test; ``config/ball.yaml``): a ball

@@ -22,7 +22,7 @@ Two routes:
 Both start from the best point of a grid over (d, theta) evaluated once per reduced map, and
 flag a solution that sits on a bound of U.
 
-In air (issue 10) the direct route before the first bounce runs the same airless loop with a
+In air (doc/air.md) the direct route before the first bounce runs the same airless loop with a
 correction of the height error that one integrated path in air sets (defect correction,
 :meth:`AirLayer.corrected`); after a bounce, and where that does not hit, Newton runs on
 the air model's paths themselves from the airless solution (:meth:`AirLayer.fallback`).
@@ -63,7 +63,7 @@ _HIT = 2e-4
 _VZ_WEIGHT = 0.1
 #: A Newton step longer than this share of the box counts as ill-conditioned.
 _MAX_STEP = 0.1
-#: Most air evaluations of the defect correction per solve (the air, issue 10).
+#: Most air evaluations of the defect correction per solve (the air, doc/air.md).
 _AIR_ITERATIONS = 8
 #: A step of the Newton along one input that brings the path closer by less than this [m]
 #: is its last: it creeps up on a closest approach that misses (:func:`_newton_along`).
@@ -129,7 +129,7 @@ def path_at_range(q0, target, bounces: int, ball: Ball):
     components and only the arc asked for, with the closed form of
     :mod:`turtle_kick.model.ball.trajectory` (tested against it).
     """
-    if ball.in_air:                                   # no closed form: integrate (issue 10)
+    if ball.in_air:                                   # no closed form: integrate
         return air_path_at_range(q0, target, bounces, ball)
     q0 = np.asarray(q0, dtype=float)
     x, y, z, vx, vy, vz, wx, wy, _ = np.moveaxis(q0, -1, 0)
@@ -411,7 +411,7 @@ class Inverter:
         """Return q0* of the paper's route: :func:`aim` from the ball turned to face the target."""
         heading = math.atan2(target[1], target[0])
         start = (self._ball_range * math.cos(heading), self._ball_range * math.sin(heading))
-        # Without air: v_z0* only picks the arc, and the airless aim is cheap (issue 10).
+        # Without air: v_z0* only picks the arc, and the airless aim is cheap.
         return aim_one(target, self._airless_ball, self.limits, bounces, start, spin)
 
     def _paper_cost(self, desired):

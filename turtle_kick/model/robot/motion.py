@@ -1,5 +1,5 @@
 """
-The robot's own planar motion, and what it adds to the ball it kicks (issue 21).
+The robot's own planar motion, and what it adds to the ball it kicks (doc/moving.md).
 
 Frames (REP 103/105): ``base_link`` is the robot, x forward, y left, z up, its origin the
 robot's centre on the floor; ``odom`` is world-fixed with z up, its floor the field. A pose is
