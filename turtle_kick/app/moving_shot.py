@@ -275,8 +275,8 @@ class MovingPlanner:
         if best.miss > self.planner.settings.max_predicted_miss:
             why = f' ({refusal.reason})' if refusal is not None else ''
             return self._refused(target, bounces, OUT_OF_REACH,
-                                 'the shot from the moving robot misses by '
-                                 f'{100 * best.miss:.1f} cm at best{why}', reference)
+                                 'the best shot found from the moving robot misses by '
+                                 f'{100 * best.miss:.1f} cm{why}', reference)
         return MovingPlan(best.answer, tuple(target), reference, fire_time, pose,
                           odometry.twist.copy(), np.array(best.launched), best.time, best.miss,
                           best.iteration)
