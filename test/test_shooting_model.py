@@ -1,6 +1,7 @@
 """The shooting physics (model/shooting): goal-plane crossing, cylinder clearance, keeper reach."""
 import math
 
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 from turtle_kick.files.config import load_section
@@ -18,6 +19,7 @@ from turtle_kick.model.shooting.goal import (
     WIDE,
 )
 from turtle_kick.model.shooting.opponents import (
+    _samples_at,
     clearance,
     cylinder_distance,
     Keeper,
@@ -177,3 +179,16 @@ def test_keeper_clearance_by_hand():
     # Until 0.1 s it is still reacting: 0.5 - 0.3 - 0.1 = 0.1 clear (beyond its reach: inf).
     early = keeper_clearance(times, beside[None], np.array([9]), (0.0, 0.0), KEEPER, 0.1)
     assert early > 0.1 - 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 5), st.integers(1, 4), st.integers(2, 9), st.integers(0, 12),
+       st.sampled_from(['contiguous', 'a slice of states', 'transposed']), st.integers(0, 99))
+def test_the_record_gather_is_numpy_fancy_indexing(b, n, m, k, layout, seed):
+    """``_samples_at`` (points as 24-byte records) is ``points[batch, :, sample]``, any layout."""
+    rng = np.random.default_rng(seed)
+    points = {'contiguous': lambda: rng.normal(size=(b, n, m, 3)),
+              'a slice of states': lambda: rng.normal(size=(b, n, m, 9))[..., 3:6],
+              'transposed': lambda: np.swapaxes(rng.normal(size=(b, m, n, 3)), 1, 2)}[layout]()
+    batch, sample = rng.integers(0, b, k), rng.integers(0, m, k)
+    assert np.array_equal(_samples_at(points, batch, sample), points[batch, :, sample])

@@ -370,26 +370,27 @@ class ShotChooser:
             z, arc, apex = here[..., 2], _sample(arcs, index), _sample(grid.highs, index)
             t = times[index] + share * (times[1] - times[0])
             bearing = np.arctan2(here[..., 1], here[..., 0])
-            for i in range(targets.shape[0]):
-                found += self._roots(grid, targets[i, j], z, arc, t, bearing, apex, valid)
+            found += self._roots(grid, targets[:, j], z, arc, t, bearing, apex, valid)
         if not found:
             return []
         return self._screen(found, grid, pose, opponents)
 
-    def _roots(self, grid, target, z, arc, t, bearing, apex, valid):
+    def _roots(self, grid, targets, z, arc, t, bearing, apex, valid):
         """
-        Return the roots of the height at the target's range along the lever, per duty cycle.
+        Return the roots of the height at the targets' range along the lever, per duty cycle.
 
-        Each is (duty, lever, k, branch, time, yaw, (d, l), f): between grid inputs (d, l) and
+        ``targets`` (I, 3): one range and bearing, I heights. Each root is (duty, lever, k,
+        branch, time, yaw, (d, l), f), target by target: between grid inputs (d, l) and
         (d, l + 1) at share f; ``lob`` where the apex of the arc it crosses on (before the
         crossing) is above the bar's lower edge less a ball radius, else ``flat``.
         """
-        h = z - target[2]
+        target = targets[0]
+        h = z - targets[:, 2, None, None]                                   # (I, D, L)
         both = (valid[:, :-1] & valid[:, 1:] & (arc[:, :-1] == arc[:, 1:])
                 & (arc[:, :-1] <= self.settings.max_bounces))
-        crossing = both & (np.sign(h[:, :-1]) != np.sign(h[:, 1:]))
-        d, lv = np.nonzero(crossing)
-        f = h[d, lv] / (h[d, lv] - h[d, lv + 1])
+        crossing = both & (np.sign(h[..., :-1]) != np.sign(h[..., 1:]))
+        i, d, lv = np.nonzero(crossing)
+        f = h[i, d, lv] / (h[i, d, lv] - h[i, d, lv + 1])
 
         def across(a):                                    # (R,): between (d, l) and (d, l + 1)
             return (1 - f) * a[d, lv] + f * a[d, lv + 1]

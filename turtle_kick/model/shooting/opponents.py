@@ -84,6 +84,19 @@ def _segment_shares(start, step, centre, radius):
     return np.clip(np.stack(shares), 0.0, 1.0)
 
 
+def _samples_at(points, batch, sample) -> np.ndarray:
+    """
+    Return ``points[batch, :, sample]`` (K, N, 3) of points (B, N, M, 3).
+
+    Each point is taken as one 24-byte record: numpy copies a gathered record whole, where it
+    copies three floats one at a time (a few times faster for thousands of paths).
+    """
+    if points.strides[-1] != points.itemsize:
+        points = np.ascontiguousarray(points)
+    records = points.view(np.dtype((np.void, 3 * points.itemsize)))[..., 0]   # (B, N, M)
+    return records[batch, :, sample].view(points.dtype).reshape(len(batch), points.shape[1], 3)
+
+
 def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, within):
     """
     Return the segments of the samples where a batch of paths may come within ``within``.
@@ -104,8 +117,8 @@ def _boxed_segments(times, points, last, centre, radius, ball_radius, grow, with
     box = ((np.hypot(outside[0], outside[1]) <= grown + ball_radius + within.max(axis=1)[:, None])
            & (np.arange(m - 1) <= last.max(axis=1)[:, None]))                # (B, S)
     batch, segment = np.nonzero(box)                                         # (K,)
-    start = points[batch, :, segment]                                        # (K, N, 3)
-    step = points[batch, :, segment + 1] - start
+    start = _samples_at(points, batch, segment)                              # (K, N, 3)
+    step = _samples_at(points, batch, segment + 1) - start
     grown = grown if grow is None else grown[segment, None]
     return batch, segment, start, step, grown, segment[:, None] <= last[batch]
 
