@@ -40,6 +40,11 @@ FAR_LEVER = 1.05
 GAP = 0.02
 #: The executors of the echo: the nodes' own first (the ratio's reference), then rclpy.spin's.
 ECHO_EXECUTORS = ('events', 'single')
+#: The benchmark's planners: no learning, and a sensor age [s] that a loaded machine does not
+#: exceed. The bench times the command path, not the sensor guard (0.2 s by default): its
+#: sensors come from its own 100 Hz timer, which a busy machine can hold for 0.2-0.3 s, and a
+#: target the planner refuses as stale gets no lever command at all.
+PLANNER = {'learn': False, 'max_sensor_age': 1.0}
 
 
 def _isolate() -> None:
@@ -80,7 +85,7 @@ def run(quick: bool) -> list[Measurement]:
 
     # The paper's ball (no air) first, then the shipped ball (real air on turf).
     planners = [start_node('kick_planner', NAMESPACE,
-                           parameters={'ball_file': 'ball_paper.yaml', 'learn': False})]
+                           parameters={**PLANNER, 'ball_file': 'ball_paper.yaml'})]
     planner = planners[0]
     # One echo per executor, each in a namespace of its own below the benchmark's.
     echoes = {kind: NodeProcess(sys.executable, ['-m', 'turtle_kick.bench.echo', *ros_arguments(
@@ -98,6 +103,8 @@ def run(quick: bool) -> list[Measurement]:
         received, echoed = [], {kind: [] for kind in ECHO_EXECUTORS}
         topics.subscription(node, topics.LEVER_ANGLE_CMD,
                             lambda _: received.append(time.perf_counter()))
+        statuses = []                                      # what a silent planner said last
+        topics.subscription(node, topics.STATUS, statuses.append)
         # The bench is the kicker: without a duty-cycle listener the planner refuses (no_kicker).
         topics.subscription(node, topics.DUTY_CYCLE_CMD, lambda _: None)
         pings = {kind: node.create_publisher(Float64, f'{kind}/{PING}', topics.COMMAND)
@@ -117,7 +124,9 @@ def run(quick: bool) -> list[Measurement]:
             deadline = time.monotonic() + timeout
             while not condition():
                 if time.monotonic() > deadline:
-                    raise RuntimeError(f'kick_planner did not answer:\n{planner.log()[-2000:]}')
+                    said = f' (its last status: {statuses[-1].message})' if statuses else ''
+                    raise RuntimeError(f'kick_planner did not answer{said}:\n'
+                                       f'{planner.log()[-2000:]}')
                 executor.spin_once(timeout_sec=0.05)       # returns as soon as a message is in
 
         def round_trip(publisher, message, answers) -> float:
@@ -157,7 +166,7 @@ def run(quick: bool) -> list[Measurement]:
         cpu = (_cpu_seconds(planner.pid) - start_cpu) / (time.monotonic() - start_wall) * 100
         planner.stop()                                     # then the shipped ball, in air
         spin_until(lambda: target_publisher.get_subscription_count() == 0, 30.0)
-        planner = start_node('kick_planner', NAMESPACE, parameters={'learn': False})
+        planner = start_node('kick_planner', NAMESPACE, parameters=PLANNER)
         planners.append(planner)
         planner.wait_ready()
         spin_until(lambda: target_publisher.get_subscription_count() > 0, 30.0)
