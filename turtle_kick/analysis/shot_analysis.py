@@ -25,6 +25,12 @@ def plate_coordinates(points, target) -> np.ndarray:
     return np.stack([points[..., :2] @ right, points[..., 2]], axis=-1)
 
 
+def _bounce_samples(z, floor: float) -> np.ndarray:
+    """Return the indices of the lowest samples of heights z (N,) within ``floor``: bounces."""
+    inner = np.arange(1, len(z) - 1)
+    return inner[(z[inner] < z[inner - 1]) & (z[inner] <= z[inner + 1]) & (z[inner] <= floor)]
+
+
 def sampled_bounces(points, floor: float) -> np.ndarray:
     """
     Return the lowest sample of each arc of a path that comes within ``floor`` of the ground.
@@ -32,10 +38,20 @@ def sampled_bounces(points, floor: float) -> np.ndarray:
     The path is sampled (N, 3); ``floor`` is a ball centre height (pass about the ball radius
     plus a sample's drop). The result is (B, 3).
     """
-    z = np.asarray(points, dtype=float)[:, 2]
-    inner = np.arange(1, len(z) - 1)
-    lowest = inner[(z[inner] < z[inner - 1]) & (z[inner] <= z[inner + 1]) & (z[inner] <= floor)]
-    return np.asarray(points, dtype=float)[lowest].reshape(-1, 3)
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    return points[_bounce_samples(points[:, 2], floor)]
+
+
+def bounces_before(points, point, floor: float) -> int:
+    """
+    Count the bounces of a sampled path (N, 3) before its sample nearest ``point`` (3,).
+
+    The bounces as :func:`sampled_bounces` finds them: the arc on which the path passes a
+    point, such as its impact on a plate (0: before the first bounce).
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    nearest = int(np.argmin(np.linalg.norm(points - np.asarray(point, dtype=float), axis=1)))
+    return int(np.sum(_bounce_samples(points[:, 2], floor) < nearest))
 
 
 def distance_to_path(points, path) -> np.ndarray:

@@ -118,7 +118,9 @@ def summary_text(summary: dict) -> str:
         lines.append(f"{name}: {result['description']}\n  mean miss "
                      + (f'{miss:.1f} cm' if miss is not None else '-')
                      + f", {100 * result['hit_rate']:.0f} % hits"
-                     + (f", {len(result['not_fired'])} not fired" if result['not_fired'] else ''))
+                     + (f", {len(result['not_fired'])} not fired" if result['not_fired'] else '')
+                     + (f", {len(result['wrong_arc'])} on another arc" if result['wrong_arc']
+                        else ''))
     lines += ['', 'wrote:'] + [f'  {path}' for path in summary['files'].values()]
     lines.append(f"in {summary['seconds']:.1f} s")
     return '\n'.join(lines)

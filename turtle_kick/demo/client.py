@@ -64,6 +64,7 @@ class ShotRecord:
     impact: np.ndarray | None = None            # (3,) base_link
     ball_path: np.ndarray | None = None         # (N, 3) the simulated path
     predicted_path: np.ndarray | None = None    # (M, 3) the planner's path for the fired shot
+    arc: int | None = None                      # bounces before the plate (the experiment's)
 
 
 def _phase(message) -> str:

@@ -14,7 +14,7 @@ style statistics (:mod:`turtle_kick.analysis.shot_analysis`) and the Fig. 10/12 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import json
 import math
 import os
@@ -27,7 +27,9 @@ import numpy as np
 from tqdm import tqdm
 from turtle_kick.analysis import plots
 from turtle_kick.analysis.learning_plot import learning_curve_figure
-from turtle_kick.analysis.shot_analysis import sampled_bounces, table, target_stats, TargetStats
+from turtle_kick.analysis.shot_analysis import (
+    bounces_before, sampled_bounces, table, target_stats, TargetStats,
+)
 from turtle_kick.files.config import config_dir, load_section
 from turtle_kick.files.jsonable import to_jsonable
 from turtle_kick.model.ball import Ball
@@ -149,6 +151,9 @@ ON_THE_MOVE = tuple(name for name in SETTINGS if name.startswith('on-the-move-')
 GROUPS = {'on-the-move': ON_THE_MOVE}
 #: Table I of an in-turn setting is over its last shots.
 TABLE_LAST = 50
+#: Height [m] above the ball's radius within which the lowest sample of a sampled path is a
+#: bounce: kicker_sim's 100 samples of a path drop up to a few centimetres near the floor.
+BOUNCE_FLOOR = 0.1
 DEFAULT_SETTINGS = ('paper', 'paper-compensated')
 #: The settings that compare the paper's model with the air model (doc/air.md).
 AIR_SETTINGS = ('paper-model-on-turf', 'air-model-on-turf')
@@ -269,6 +274,24 @@ def _impacts(shots) -> list:
     return [s.impact for s in shots if s.impact is not None]
 
 
+def _on_the_arc(order: list, bounces: int, floor: float) -> list:
+    """
+    Return the shots, those that reach the plate on another arc than ``bounces`` as misses.
+
+    A ball that meets the plate before its bounce (or after one bounce too many) is not the
+    shot asked for: its impact does not count, and its reason says on which arc it came.
+    """
+    out = []
+    for shot in order:
+        if shot.impact is not None and shot.ball_path is not None:
+            arc = bounces_before(shot.ball_path, shot.impact, floor)
+            shot = replace(shot, arc=arc) if arc == bounces else replace(
+                shot, arc=arc, impact=None,
+                reason=f'the ball reached the plate after {arc} bounce(s), not {bounces}')
+        out.append(shot)
+    return out
+
+
 def _stats(records, hit_radius: float) -> list[TargetStats]:
     return [target_stats(shots[0].target, len(shots), _impacts(shots), hit_radius)
             for shots in records]
@@ -297,7 +320,10 @@ def _setting_summary(name: str, records, stats: list[TargetStats], options: Opti
         'max_miss_cm': 100 * float(np.max(misses)) if misses else None,
         'hit_rate': sum(s.hits for s in stats) / shots,
         'not_fired': [s.reason for shots_ in records for s in shots_ if not s.fired],
-        'shots': [{'target': list(s.target), 'fired': s.fired, 'miss': _miss(s)} for s in order],
+        'wrong_arc': [s.reason for shots_ in records for s in shots_
+                      if s.arc is not None and s.arc != options.bounces],
+        'shots': [{'target': list(s.target), 'fired': s.fired, 'miss': _miss(s), 'arc': s.arc}
+                  for s in order],
         'targets': [{**st.to_dict(), 'duty_cycles': [s.duty_cycle for s in shots_],
                      'impact_points': [None if s.impact is None else s.impact.tolist()
                                        for s in shots_]}
@@ -311,7 +337,7 @@ def _trajectory_plot(name: str, records, stats, ball: Ball, path: Path) -> Path 
     shot = next((s for s in records[worst] if s.fired), None)
     if shot is None:
         return None
-    floor = ball.radius + 0.1     # a sampled bounce is up to a sample's drop above the floor
+    floor = ball.radius + BOUNCE_FLOOR
     x, _, z = shot.target
     return plots.trajectory_figure(
         path, shot.predicted_path, shot.ball_path, sampled_bounces(shot.predicted_path, floor),
@@ -346,6 +372,7 @@ def run(options: Options) -> dict:
             Path(node_parameters(name, options)['kick_planner'].get(
                 'correction_file', output / '.none')).unlink(missing_ok=True)
             _, order = _shoot_setting(name, options, bar)
+            order = _on_the_arc(order, options.bounces, ball.radius + BOUNCE_FLOOR)
             records = _table_records(name, order, targets)
             stats[name] = _stats(records, hit_radius)
             results[name] = _setting_summary(name, records, stats[name], options, order)
