@@ -66,6 +66,7 @@ from turtle_kick.nodes.diagnostics import Diagnostics, monitored, ShotCounter, s
 from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
+from turtle_kick.nodes.timers import OneShotTimer
 
 PARAMETERS = (
     Param('robot_file', 'robot.yaml', 'robot parameter file (a path, or a name in the config '
@@ -158,7 +159,7 @@ class KickerSim(Node):
         self.shots, self.robot_fingerprint = ShotCounter(), fingerprint(self.robot)
         self.diagnostics = Diagnostics(self, lambda now: sim_parts(self, now))
         self.fire_time = None      # (the instant to kick [ns], its receipt [s]), used once
-        self._held = None          # the timer of a duty-cycle command held for its fire time
+        self._held = None          # a duty-cycle command held for its fire time (OneShotTimer)
         self._commanders = {}      # command topic -> its matched publishers, as last told
         # aim_yaw and fire_time before duty_cycle_cmd: if they wait in one spin, they come first.
         for topic, callback in ((topics.LEVER_ANGLE_CMD, self.on_lever_command),
@@ -272,7 +273,7 @@ class KickerSim(Node):
             self.get_logger().warn(f'ignoring duty cycle {duty!r} (must be in [0, 1])')
             self.shots.count('rejected', 'invalid_duty_cycle')
             return
-        if self._held is not None:
+        if self._held is not None and self._held.pending:
             self.get_logger().warn(f'ignoring duty cycle {duty:.4f}: a kick is already held for '
                                    'its fire time')
             self.shots.count('rejected', 'kick_held')
@@ -291,11 +292,7 @@ class KickerSim(Node):
             return
         at = Time(nanoseconds=fire_time[0], clock_type=now.clock_type)
 
-        def kick_at_fire_time():
-            self.destroy_timer(self._held)
-            self._held = None
-            self._kick(duty, at)
-        self._held = self.create_timer(wait, kick_at_fire_time)
+        self._held = OneShotTimer(self, wait, lambda: self._kick(duty, at))
 
     def _kick(self, duty: float, kicked) -> None:
         """Kick with ``duty`` at the instant ``kicked`` (rclpy Time) and publish the shot."""

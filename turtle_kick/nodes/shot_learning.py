@@ -41,6 +41,7 @@ from turtle_kick.model.map.online_correction import (
 )
 from turtle_kick.nodes import messages, topics
 from turtle_kick.nodes.parameters import Param
+from turtle_kick.nodes.timers import OneShotTimer
 
 PARAMETERS = (
     Param('learn', True, 'learn a correction of the map from the observed flight of each fired '
@@ -172,7 +173,7 @@ class ShotLearning:
             self._learn_safely(until=now)
         self.pending = FiredShot((plan.duty_cycle, plan.lever_angle, *plan.ball_offset,
                                   plan.capacitor_voltage), now, plan.aim_yaw)
-        self.timer = self.node.create_timer(self.p['learn_window'] + LATENCY, self._on_timer)
+        self.timer = OneShotTimer(self.node, self.p['learn_window'] + LATENCY, self._on_timer)
 
     def _on_timer(self) -> None:
         self._learn_safely(until=math.inf)
@@ -187,7 +188,7 @@ class ShotLearning:
 
     def _learn(self, until: float) -> None:
         if self.timer is not None:
-            self.node.destroy_timer(self.timer)
+            self.timer.cancel()
             self.timer = None
         shot, self.pending = self.pending, None
         if shot is None:
