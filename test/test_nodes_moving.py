@@ -92,9 +92,15 @@ def shoot_world(ros, xyz, then=None, ns=NS):
 
 @pytest.fixture(scope='module')
 def stamped_robot():
-    """Start the same pair in /stamped, the planner stamping its fire 20 ms ahead (stamp_fire)."""
+    """
+    Start the same pair in /stamped, the planner stamping its fire 50 ms ahead (stamp_fire).
+
+    The test checks that the kick comes at the stamped instant: 20 ms (the demo's) was once too
+    short for the duty-cycle command on this loaded 2-core machine (kicker_sim then kicks on its
+    arrival, and says so).
+    """
     with moving_pair(STAMPED, RECORDED + (topics.FIRE_TIME, topics.BALL_VELOCITY),
-                     stamp_fire=True, fire_latency=0.02) as (ros, _):
+                     stamp_fire=True, fire_latency=0.05) as (ros, _):
         yield ros
 
 
