@@ -34,6 +34,7 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import predict_pose, to_robot_frame
 from turtle_kick.nodes import messages, topics
@@ -197,6 +198,7 @@ class DemoClient:
         deadline = time.monotonic() + TIMEOUT
         while True:
             marks = self._marks()
+            sent = self.node.get_clock().now().nanoseconds
             self.publish_target(target)
             decision = self._wait(topics.STATUS, marks[topics.STATUS], 'decision',
                                   lambda m: _phase(m) in DECISIONS)
@@ -208,15 +210,24 @@ class DemoClient:
                 raise NoAnswer(f'kick_planner stayed not ready for {target}: {decision.message}')
             with self.condition:
                 self.condition.wait(RETRY_PAUSE)
-        return self._outcome(target, marks)
+        return self._outcome(target, marks, sent)
 
-    def _outcome(self, target, marks) -> ShotRecord:
+    def _outcome(self, target, marks, sent: int) -> ShotRecord:
+        """
+        Return what came of the shot fired at ``target`` (sent at ``sent``, ns).
+
+        The ball path and the impact are stamped with the kick: one stamped before the target
+        went out belongs to an earlier shot (a message late on a loaded machine) and is skipped.
+        """
+        def kicked_since(message):
+            return Time.from_msg(message.header.stamp).nanoseconds >= sent
         duty = self._wait(topics.DUTY_CYCLE_CMD, marks[topics.DUTY_CYCLE_CMD], 'duty cycle')
-        path = self._wait(topics.BALL_PATH, marks[topics.BALL_PATH], 'ball path after the fire')
+        path = self._wait(topics.BALL_PATH, marks[topics.BALL_PATH], 'ball path after the fire',
+                          kicked_since)
         self._wait(topics.STATUS, marks[topics.STATUS], "'ready' after the cooldown",
                    lambda m: _phase(m) == 'ready')
-        impact = self._wait(topics.IMPACT, marks[topics.IMPACT], 'impact', timeout=GRACE,
-                            required=False)
+        impact = self._wait(topics.IMPACT, marks[topics.IMPACT], 'impact', kicked_since,
+                            timeout=GRACE, required=False)
         # Aiming and fired paths; if the aiming one was overtaken, the fired one is alone.
         predicted = (self._wait(topics.PREDICTED_PATH, marks[topics.PREDICTED_PATH],
                                 'fired plan', count=2, timeout=GRACE, required=False)
