@@ -19,6 +19,7 @@ DDS stays on this machine and on a domain of its own, set before rclpy starts.
 """
 from __future__ import annotations
 
+from collections import deque
 import os
 import statistics
 import sys
@@ -103,8 +104,8 @@ def run(quick: bool) -> list[Measurement]:
         received, echoed = [], {kind: [] for kind in ECHO_EXECUTORS}
         topics.subscription(node, topics.LEVER_ANGLE_CMD,
                             lambda _: received.append(time.perf_counter()))
-        statuses = []                                      # what a silent planner said last
-        topics.subscription(node, topics.STATUS, statuses.append)
+        said = deque(maxlen=1)                             # what a silent planner said last
+        topics.subscription(node, topics.STATUS, lambda message: said.append(message))
         # The bench is the kicker: without a duty-cycle listener the planner refuses (no_kicker).
         topics.subscription(node, topics.DUTY_CYCLE_CMD, lambda _: None)
         pings = {kind: node.create_publisher(Float64, f'{kind}/{PING}', topics.COMMAND)
@@ -124,8 +125,8 @@ def run(quick: bool) -> list[Measurement]:
             deadline = time.monotonic() + timeout
             while not condition():
                 if time.monotonic() > deadline:
-                    said = f' (its last status: {statuses[-1].message})' if statuses else ''
-                    raise RuntimeError(f'kick_planner did not answer{said}:\n'
+                    last = f' (its last status: {said[-1].message})' if said else ''
+                    raise RuntimeError(f'kick_planner did not answer{last}:\n'
                                        f'{planner.log()[-2000:]}')
                 executor.spin_once(timeout_sec=0.05)       # returns as soon as a message is in
 
@@ -166,6 +167,7 @@ def run(quick: bool) -> list[Measurement]:
         cpu = (_cpu_seconds(planner.pid) - start_cpu) / (time.monotonic() - start_wall) * 100
         planner.stop()                                     # then the shipped ball, in air
         spin_until(lambda: target_publisher.get_subscription_count() == 0, 30.0)
+        said.clear()
         planner = start_node('kick_planner', NAMESPACE, parameters=PLANNER)
         planners.append(planner)
         planner.wait_ready()

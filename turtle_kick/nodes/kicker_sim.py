@@ -291,7 +291,6 @@ class KickerSim(Node):
             self._kick(duty, now)
             return
         at = Time(nanoseconds=fire_time[0], clock_type=now.clock_type)
-
         self._held = OneShotTimer(self, wait, lambda: self._kick(duty, at))
 
     def _kick(self, duty: float, kicked) -> None:
