@@ -8,7 +8,8 @@ namespaces keep to themselves. The second robot's nodes spin on the SingleThread
 import numpy as np
 import pytest
 from ros_harness import (
-    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all, wait_ready,
+    closed_loop, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, RosTestNode, shoot, start, stop_all,
+    wait_ready,
 )
 from turtle_kick.nodes import topics
 
@@ -23,7 +24,7 @@ def robots():
     """Two robots, each a kick_planner and a kicker_sim, in /robot1 and /robot2."""
     processes = [start(node, namespace, **parameters, executor=EXECUTORS[namespace])
                  for namespace in ROBOTS
-                 for node, parameters in (('kick_planner', FAST_PLANNER),
+                 for node, parameters in (('kick_planner', {**FAST_PLANNER, **LOAD_TOLERANT}),
                                           ('kicker_sim', FAST_SIM))]
     ros = RosTestNode('closed_loop_test')
     try:

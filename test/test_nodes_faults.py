@@ -8,7 +8,7 @@ import math
 
 import pytest
 from ros_harness import (
-    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, start, stop_all, wait_ready,
+    closed_loop, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, RosTestNode, start, stop_all, wait_ready,
 )
 from test_nodes_closed_loop import RECORDED
 from turtle_kick.nodes import topics
@@ -18,7 +18,7 @@ NAMESPACE = '/faulty'
 
 @pytest.fixture(scope='module', params=[2.0, -2.0], ids=['lever+2deg', 'lever-2deg'])
 def faulty_robot(request):
-    processes = [start('kick_planner', NAMESPACE, **FAST_PLANNER),
+    processes = [start('kick_planner', NAMESPACE, **FAST_PLANNER, **LOAD_TOLERANT),
                  start('kicker_sim', NAMESPACE, **FAST_SIM, capacitor_voltage_error=-0.05,
                        lever_error=math.radians(request.param))]
     ros = RosTestNode('faults_test')

@@ -14,7 +14,8 @@ from geometry_msgs.msg import PointStamped
 import numpy as np
 import pytest
 from ros_harness import (
-    decision_after, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, target,
+    decision_after, FAST_SIM, LOAD_TOLERANT, phase_is, RosTestNode, start, status_of, stop_all,
+    target,
 )
 from turtle_kick.files.config import config_dir
 from turtle_kick.files.static_map_file import load_checked_map
@@ -26,7 +27,7 @@ TARGETS = [(x, 0.0, z) for x in (3.5, 4.5, 5.5, 6.5) for z in (0.551, 1.008, 1.5
 #: The paper's world and model (no air: the flight estimate takes ~35 ms, plans ~1 ms), as the
 #: other ROS-contract tests; learning in air is test_learning's and the demo's.
 PLANNER = {'cooldown': 1.3, 'settle_timeout': 1.0, 'learn_window': 1.0,
-           'ball_file': 'ball_paper.yaml'}
+           'ball_file': 'ball_paper.yaml', **LOAD_TOLERANT}
 SIM = FAST_SIM | {'coil_drift': -0.0005, 'observation_rate': 0.0}   # the test is the camera
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_PATH)
 

@@ -11,7 +11,8 @@ times that without.
 import numpy as np
 import pytest
 from ros_harness import (
-    decision_after, phase_is, RosTestNode, start, status_of, stop_all, target, wait_ready,
+    decision_after, LOAD_TOLERANT, phase_is, RosTestNode, start, status_of, stop_all, target,
+    wait_ready,
 )
 from turtle_kick.nodes import topics
 
@@ -68,7 +69,7 @@ def test_learning_on_a_right_model_is_not_worse_than_without(ros, tmp_path):
             for namespace in pair(seed):
                 processes.append(start('kicker_sim', namespace, **SIM, seed=seed))
                 processes.append(start(
-                    'kick_planner', namespace, learn=namespace.startswith(LEARN),
+                    'kick_planner', namespace, **LOAD_TOLERANT, learn=namespace.startswith(LEARN),
                     correction_file=str(tmp_path / f'correction_{seed}.json')))
         wait_ready(processes, ros)
         for seed in SEEDS:

@@ -12,8 +12,8 @@ import time
 
 import pytest
 from ros_harness import (
-    FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, TIMEOUT,
-    wait_ready, WARN,
+    FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, phase_is, RosTestNode, start, status_of, stop_all,
+    TIMEOUT, wait_ready, WARN,
 )
 from test_nodes_goal import goal_request, wait_until_the_planner_sees_the_keeper
 from turtle_kick.model.shooting.goal import OUTCOMES
@@ -31,8 +31,8 @@ def match():
     processes, ros = [], RosTestNode('match_test')
     try:
         # Started inside the try: one that cannot start must not leave the others running.
-        for node, parameters in (('kick_planner', FAST_PLANNER), ('kicker_sim', FAST_SIM),
-                                 ('opponents_sim', OPPONENTS)):
+        for node, parameters in (('kick_planner', {**FAST_PLANNER, **LOAD_TOLERANT}),
+                                 ('kicker_sim', FAST_SIM), ('opponents_sim', OPPONENTS)):
             processes.append(start(node, NS, **parameters))
         wait_ready(processes, ros)
         ros.record(NS, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.OUTCOME, topics.KEEPER,

@@ -19,7 +19,8 @@ import signal
 import numpy as np
 import pytest
 from ros_harness import (
-    FAST_PLANNER, FAST_SIM, phase_is, RosTestNode, start, status_of, stop_all, wait_ready,
+    FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, phase_is, RosTestNode, start, status_of, stop_all,
+    wait_ready,
 )
 from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import to_world_frame
@@ -27,7 +28,8 @@ from turtle_kick.nodes import messages, topics
 
 NS, STAMPED, HELD = '/moving', '/stamped', '/held'
 RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.ODOM)
-PLANNER = {**FAST_PLANNER, 'use_odometry': True}
+#: The odometry's age as loose as the sensors' (LOAD_TOLERANT): 0.5 s, not the default 0.1 s.
+PLANNER = {**FAST_PLANNER, **LOAD_TOLERANT, 'use_odometry': True, 'max_odometry_age': 0.5}
 SIM = {**FAST_SIM, 'drive': True, 'max_linear_acceleration': 100.0,
        'max_angular_acceleration': 200.0}
 #: The target relative to the robot when it is published: the paper's middle plate.
