@@ -330,9 +330,9 @@ def test_the_scalar_apex_of_arc_k_is_the_batch_paths(speed, elevation, heading, 
     """
     arc_apex (floats, RK4) is AirTrajectory.apex (8th order, its own event search) of arc k.
 
-    The time to 0.1 ms, the height to 0.2 mm and the range to 1 mm (v_h times the time: the
-    apex is flat in height, not in range); an arc that starts falling has its apex at its
-    start; None exactly where arc k does not exist (the ball rolls by bounce k).
+    The time to 0.1 ms, the height to 0.2 mm, the range and the position to 1 mm (v_h times
+    the time: the apex is flat in height, not in range); an arc that starts falling has its
+    apex at its start; None exactly where arc k does not exist (the ball rolls by bounce k).
     """
     ball = TURF if turf else CONCRETE
     q0 = [0.3 * np.cos(heading), 0.3 * np.sin(heading), ball.radius + 0.05,
@@ -349,6 +349,7 @@ def test_the_scalar_apex_of_arc_k_is_the_batch_paths(speed, elevation, heading, 
     assert apex.time == pytest.approx(t, abs=1e-4)
     assert apex.height == pytest.approx(height, abs=2e-4)
     assert apex.distance == pytest.approx(float(np.hypot(*state[0:2])), abs=1e-3)
+    np.testing.assert_allclose((apex.x, apex.y), state[0:2], rtol=0, atol=1e-3)
     if bounces == 0 and q0[5] <= 0:
         assert apex.time == 0.0
 

@@ -48,6 +48,7 @@ target stamped further than ``max_extrapolation`` from the odometry.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+import functools
 import math
 from typing import NamedTuple
 
@@ -187,21 +188,29 @@ class MovingPlanner:
 
         def held_lever(virtual, lever, last):
             return self.planner.plan_at_lever(virtual, bounces, lever, last.duty_cycle, now)
+
+        def apex(local, launch, near, tolerance):
+            return self.planner.plan_apex_from_motion(local, bounces, now, launch, near,
+                                                      tolerance)
         # Step 1 sets the lever angle only, if step 2 re-solves the rest for T at the fire;
         # after a bounce step 2 has little room (the duty cycle barely moves the height at
         # the apex of arc k), so there step 1 solves as closely as step 2.
         s = self.settings
         loose = self.planner.settings.compensate and bounces == 0
         tolerance = s.first_step_tolerance if loose else s.tolerance
+        in_air = self.planner.robot.ball.in_air
         return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
-                           hold_lever=held_lever, estimate=True)
+                           hold_lever=held_lever, estimate=True,
+                           apex=apex if bounces > 0 and in_air else None)
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
         """
         Step 2, at the fire: the duty cycle and heading for the measured pose and twist.
 
         The kick comes ``latency`` [s] after ``now`` (the command's way to the kicker): the pose
-        is predicted for then; the readings are checked at ``now``.
+        is predicted for then; the readings are checked at ``now``. After a bounce, Newton
+        through T at the measured lever angle (:meth:`_pass_shot`), the fixed point where that
+        does not hit.
         """
         if not plan.reachable:
             return plan
@@ -215,7 +224,19 @@ class MovingPlanner:
         problem = self._odometry_problem(now)
         if problem is not None:
             return self._refused(plan.target, plan.shot.bounces, *problem)
+        passed = (self._pass_shot(plan, now, latency)
+                  if plan.shot.bounces > 0 and any(self._odometry.twist.tolist()) else None)
+        if passed is not None and (not passed.reachable
+                                   or passed.predicted_miss < self.settings.tolerance):
+            return passed
+        fired = self._fixed_point_refine(plan, now, latency)
+        if passed is not None and not (fired.reachable
+                                       and fired.predicted_miss <= passed.predicted_miss):
+            return passed                    # the nearest pass, where no path hits
+        return fired
 
+    def _fixed_point_refine(self, plan: MovingPlan, now: float, latency: float) -> MovingPlan:
+        """Step 2 by the fixed point with the standing planner's second step for T'."""
         def second_step(virtual, shot):
             return self.planner.refine(replace(shot, target=tuple(virtual)), now)
 
@@ -234,9 +255,41 @@ class MovingPlanner:
                            now + latency, plan.shot, self.settings.tolerance,
                            start=plan.shot.target)
 
+    def _pass_shot(self, plan: MovingPlan, now: float, latency: float) -> MovingPlan | None:
+        """
+        Return step 2 after a bounce by Newton through T, None where the fixed point must.
+
+        :meth:`Planner.refine_from_motion <turtle_kick.app.planner.Planner.refine_from_motion>`
+        from step 1's answer and time, to ``tolerance``: a rejection of its checks is the
+        answer; where it finds no pass (out of reach), or the standing path of its kick rolls
+        before its time (its T' = S(t) unknown), the fixed point of :meth:`refine` decides;
+        where its pass misses by ``tolerance`` or more (r stopped falling: at the held lever
+        no path may hit), :meth:`refine` takes the nearer of it and the fixed point's.
+        """
+        odometry = self._odometry
+        fire_time = now + latency
+        pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
+        local = self._local(plan.target, plan.reference, pose)
+        twist = odometry.twist.tolist()
+        launch = functools.partial(launch_state_from_origin, twist=twist)
+        answer = self.planner.refine_from_motion(plan.shot, now, local, launch,
+                                                 plan.time_of_arrival, self.settings.tolerance)
+        if answer.status == OUT_OF_REACH:
+            return None
+        if not answer.reachable:
+            return self._wrap(answer, plan.target, plan.reference)
+        kick, t = answer.ball_state.tolist(), answer.time_of_arrival
+        standing = path_state(kick, t, self.planner.robot.ball)
+        if standing is None:
+            return None
+        return MovingPlan(replace(answer, target=standing[0]), plan.target, plan.reference,
+                          fire_time, pose, odometry.twist.copy(), np.array(launch(kick)), t,
+                          answer.predicted_miss, 1)
+
     # -- the fixed point -----------------------------------------------------------------------
     def _solve(self, step, target, bounces, reference, fire_time, shot, tolerance,
-               allowance=None, hold_lever=None, start=None, estimate=False) -> MovingPlan:
+               allowance=None, hold_lever=None, start=None, estimate=False,
+               apex=None) -> MovingPlan:
         """
         Solve T' = T - D(t'(T')), ``step(T', last answer)`` the standing planner's answer for T'.
 
@@ -250,11 +303,36 @@ class MovingPlanner:
         last answer's), run from the best T' if ``step`` does not converge: the standing rule
         for the free variable may jump between the rising and the falling crossing of the
         target, or between its two strategies, and the fixed point then lies in the jump.
+
+        ``apex(T, launch, T', tolerance)``: after a bounce in air, the apex shot from the
+        moving robot (:meth:`Planner.plan_apex_from_motion
+        <turtle_kick.app.planner.Planner.plan_apex_from_motion>`, :meth:`_apex_shot`), tried
+        first; the fixed point where it does not hit.
         """
         odometry = self._odometry
         pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
         local = self._local(target, reference, pose)
         twist = odometry.twist.tolist()
+        best = (self._apex_shot(apex, local, bounces, twist, tolerance)
+                if apex is not None and any(twist) else None)
+        refusal = None
+        if best is None:
+            best, refusal = self._fixed_points(step, local, bounces, twist, shot, tolerance,
+                                               allowance, hold_lever, start, estimate)
+        if best is None:
+            return self._wrap(refusal, target, reference)
+        if best.miss > self.planner.settings.max_predicted_miss:
+            why = f' ({refusal.reason})' if refusal is not None else ''
+            return self._refused(target, bounces, OUT_OF_REACH,
+                                 'the best shot found from the moving robot misses by '
+                                 f'{100 * best.miss:.1f} cm{why}', reference)
+        return MovingPlan(best.answer, tuple(target), reference, fire_time, pose,
+                          odometry.twist.copy(), np.array(best.launched), best.time, best.miss,
+                          best.iteration)
+
+    def _fixed_points(self, step, local, bounces, twist, shot, tolerance, allowance,
+                      hold_lever, start, estimate) -> tuple['_Iterate | None', ShotPlan | None]:
+        """Return (best, refusal) of the fixed point from each start :meth:`_solve` names."""
         if estimate and allowance is None and start is None and any(twist):
             allowance = self._aim_drift(local, bounces, twist)
         virtual = (tuple(start) if start is not None else local if allowance is None
@@ -270,16 +348,39 @@ class MovingPlanner:
                                                tolerance)
             if again is not None and again.size < best.size:
                 best = again
-        if best is None:
-            return self._wrap(refusal, target, reference)
-        if best.miss > self.planner.settings.max_predicted_miss:
-            why = f' ({refusal.reason})' if refusal is not None else ''
-            return self._refused(target, bounces, OUT_OF_REACH,
-                                 'the best shot found from the moving robot misses by '
-                                 f'{100 * best.miss:.1f} cm{why}', reference)
-        return MovingPlan(best.answer, tuple(target), reference, fire_time, pose,
-                          odometry.twist.copy(), np.array(best.launched), best.time, best.miss,
-                          best.iteration)
+        return best, refusal
+
+    def _apex_shot(self, apex, local, bounces: int, twist,
+                   tolerance: float) -> '_Iterate | None':
+        """
+        Return the apex shot at T from the moving robot as an iterate, None where it misses.
+
+        Newton on the inputs and the turn (``apex``, to ``tolerance``) from the grid start for
+        T' = T - (v + omega z x r) t*, the drift of the airless aim's kick for T at its time of
+        arrival as before a bounce without air (eq. 15: 8 us; the grid start is coarse), where
+        the standing rule for that T' is the apex shot. G(t) is then on arc ``bounces`` at its
+        apex, |G(t) - T| < ``tolerance``. The iterate's T' is S(t), where the standing path of
+        the same kick is then (the second step's start); None where that path rolls before t.
+        """
+        desired = self.planner.desired_state(local, bounces)
+        if desired is None or not desired.reachable:
+            return None
+        aimed = desired.ball_state.tolist()
+        drift = _combine(1.0, launch_state_from_origin(aimed, twist)[3:6], -1.0, aimed[3:6])
+        arrival = float(desired.time_of_arrival)
+        virtual = (local[0] - drift[0] * arrival, local[1] - drift[1] * arrival, local[2])
+        answer = apex(local, functools.partial(launch_state_from_origin, twist=twist), virtual,
+                      tolerance)
+        if not answer.reachable:
+            return None
+        kick = answer.ball_state.tolist()
+        t = answer.time_of_arrival
+        standing = path_state(kick, t, self.planner.robot.ball)
+        if standing is None:
+            return None
+        miss, virtual = answer.predicted_miss, standing[0]
+        return _Iterate(miss, miss, replace(answer, target=virtual),
+                        launch_state_from_origin(kick, twist), t, 1, virtual)
 
     def _fixed_point(self, step, local, bounces, twist, virtual, shot,
                      tolerance) -> tuple['_Iterate | None', ShotPlan | None]:

@@ -204,6 +204,44 @@ solve>`).
         lever within the map); with ``compensate`` the duty cycle is then re-solved for the
         lever angle and capacitor voltage measured now, without it the plan is fired as it is.
         """
+        state = self._fire_state(plan, now)
+        if isinstance(state, ShotPlan):
+            return state
+        offset, voltage, lever = state
+        return self._solve_duty(plan.target, plan.bounces, lever, plan.duty_cycle, offset,
+                                voltage, 'the measured lever angle')
+
+    def refine_from_motion(self, plan: ShotPlan, now: float, target, launch, time: float,
+                           tolerance: float) -> ShotPlan:
+        """
+        Step 2 of a shot after a bounce from a moving robot: through ``target`` at the fire.
+
+        Every check of :meth:`refine`, then the duty cycle, turn and time at which the path
+        launched by ``launch`` (:meth:`plan_apex_from_motion`) passes through ``target`` (the
+        frame of the fire) at the measured lever angle, from ``plan``'s and ``time``
+        (:meth:`Inverter.pass_from_motion <turtle_kick.model.map.inversion.Inverter.\
+pass_from_motion>`). The answer's time of arrival is the pass's.
+        """
+        state = self._fire_state(plan, now)
+        if isinstance(state, ShotPlan):
+            return state
+        offset, voltage, lever = state
+        reason = 'no duty cycle reaches the target from the moving robot at the measured lever'
+        try:
+            solution = self._inverter(offset, voltage).pass_from_motion(
+                lever, target, plan.bounces, launch, plan.duty_cycle, plan.aim_yaw, time,
+                tolerance)
+        except ValueError as error:
+            solution, reason = None, f'the map gives no valid ball state: {error}'
+        return self._answer(target, plan.bounces, solution, reason, offset, voltage)
+
+    def _fire_state(self, plan: ShotPlan, now: float):
+        """
+        Return (ball offset, voltage, lever angle) for a fire now, or the ShotPlan instead.
+
+        ``plan`` itself where it is not reachable or without ``compensate`` (fired as it is),
+        a rejection where a check of :meth:`refine` fails.
+        """
         if not plan.reachable:
             return plan
         problem = self.sensor_problem(plan.target, plan.bounces, now)
@@ -221,8 +259,7 @@ solve>`).
                              f'[{low:g}, {high:g}]')
         if not self.settings.compensate:
             return plan
-        return self._solve_duty(plan.target, plan.bounces, lever, plan.duty_cycle, offset,
-                                voltage, 'the measured lever angle')
+        return offset, voltage, lever
 
     def desired_state(self, target, bounces: int):
         """
@@ -249,6 +286,29 @@ solve>`).
             return checked
         return self._solve_duty(checked[0], bounces, lever_angle, duty_cycle, *checked[1:],
                                 f'lever angle {lever_angle:.3f} rad')
+
+    def plan_apex_from_motion(self, target, bounces: int, now: float, launch, near,
+                              tolerance: float) -> ShotPlan:
+        """
+        Step 1 of an apex shot from a moving robot: the arc-k apex of the launched path on target.
+
+        ``launch(kick) -> state`` adds the robot's motion to the kick (9 floats, after the
+        turn); Newton starts from the grid start for ``near`` (the standing target the drift
+        carries to ``target``) and stops within ``tolerance`` [m]
+        (:meth:`Inverter.apex_from_motion <turtle_kick.model.map.inversion.Inverter.\
+apex_from_motion>`). The answer's time of arrival is the apex's.
+        """
+        checked = self._target_and_sensors(target, bounces, now)
+        if isinstance(checked, ShotPlan):
+            return checked
+        target, offset, voltage = checked
+        reason = f'no apex of arc {bounces} reaches the target from the moving robot'
+        try:
+            solution = self._inverter(offset, voltage).apex_from_motion(
+                target, bounces, launch, tolerance, near)
+        except ValueError as error:
+            solution, reason = None, f'the map gives no valid ball state: {error}'
+        return self._answer(target, bounces, solution, reason, offset, voltage)
 
     def _target_and_sensors(self, target, bounces: int, now: float):
         """Return (the checked target, ball offset, voltage), or the ShotPlan that rejects."""

@@ -316,6 +316,8 @@ class ApexPoint(NamedTuple):
     distance: float      # horizontal distance of the ball centre from the robot centre [m]
     height: float        # of the ball centre [m]
     time: float          # since the kick [s]
+    x: float             # the ball centre's horizontal position [m]
+    y: float
 
 
 def arc_apex(q0, bounces: int, ball: Ball, max_step: float = MAX_STEP) -> ApexPoint | None:
@@ -339,7 +341,7 @@ def apex_from(start: ArcStart, ball: Ball, max_step: float = MAX_STEP) -> ApexPo
         arc.run(arc.v[2] / ball.gravity, max_step)
         arc.settle(lambda p, v: (v[2], arc.a[2]))
     (x, y, z), t = arc.p, arc.t
-    return ApexPoint(math.hypot(x, y), z, t)
+    return ApexPoint(math.hypot(x, y), z, t, x, y)
 
 
 def _yaw(tx, ty, px, py):

@@ -48,9 +48,11 @@ from turtle_kick.model.ball.aim import aim_one, AimLimits, APEX
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after, wrap_angle
+from turtle_kick.model.ball.state import turned
 from turtle_kick.model.map.air_defects import AirDefects
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
+from turtle_kick.model.map.moving_inverse import moving_apex, moving_pass, MovingShot
 from turtle_kick.model.map.path_gradient import path_point, PathPoint
 from turtle_kick.model.map.static_map import ReducedMap
 
@@ -109,14 +111,6 @@ def rotate(q, yaw):
     x, y = q[..., 0::3], q[..., 1::3]                    # (x, vx, wx) and (y, vy, wy)
     out[..., 0::3], out[..., 1::3] = c * x - s * y, s * x + c * y
     return out
-
-
-def _rotated(q, yaw: float) -> np.ndarray:
-    """Return one state (9 floats) turned by ``yaw``: :func:`rotate` in floats."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    x, y, z, vx, vy, vz, wx, wy, wz = q
-    return np.array([c * x - s * y, s * x + c * y, z, c * vx - s * vy, s * vx + c * vy, vz,
-                     c * wx - s * wy, s * wx + c * wy, wz])
 
 
 def path_at_range(q0, target, bounces: int, ball: Ball):
@@ -601,6 +595,54 @@ class Inverter:
         found = points(u, target, bounces)
         return u if found is not None and abs(found.error) < _HIT else None
 
+    def apex_from_motion(self, target, bounces: int, launch, tolerance: float,
+                         near) -> Solution | None:
+        """
+        Return the apex shot of arc k >= 1 at ``target`` from a moving robot, None if none.
+
+        :func:`~turtle_kick.model.map.moving_inverse.moving_apex` in the first step's box,
+        ``launch`` adding the robot's motion to the kick, from the grid start for ``near``
+        (the standing target that the robot's drift carries to ``target``) turned to face it,
+        where the standing rule for ``near`` is the apex shot (None where it is not). The
+        ball state is the kick after the turn, the time that of the apex, the miss the apex's
+        distance from the target.
+        """
+        near = tuple(map(float, near))
+        desired = self.desired_state(near, bounces)
+        if not desired.reachable or desired.strategy != APEX:
+            return None
+        u = self._start(desired.ball_state, near, bounces)
+        if u is None:
+            return None
+        q = self._map_point(u)[0]
+        yaw = math.atan2(near[1], near[0]) - math.atan2(q[4], q[3])
+        return self._moving_solution(moving_apex(
+            self._map_point, self._first_step_bounds, u, yaw, target, bounces, launch,
+            self.ball, tolerance), self._first_step_bounds)
+
+    def pass_from_motion(self, lever_angle: float, target, bounces: int, launch, duty: float,
+                         yaw: float, time: float, tolerance: float) -> Solution | None:
+        """
+        Return step 2 of a shot from a moving robot after a bounce: through ``target``, or None.
+
+        :func:`~turtle_kick.model.map.moving_inverse.moving_pass` at the lever angle held,
+        over the whole box, from step 1's duty cycle, turn and time. The ball state is the
+        kick after the turn, the time when the path passes the target, the miss its distance
+        there.
+        """
+        lower, upper = self._full_bounds
+        lever = min(max(float(lever_angle), lower[1]), upper[1])
+        return self._moving_solution(moving_pass(
+            self._map_point, self._full_bounds, lever, duty, yaw, time, target, bounces, launch,
+            self.ball, tolerance), self._full_bounds)
+
+    def _moving_solution(self, found: MovingShot | None, bounds) -> Solution | None:
+        if found is None:
+            return None
+        inputs = (found.duty_cycle, found.lever_angle)
+        return Solution(*inputs, found.yaw, np.array(found.kick), found.time, found.miss,
+                        self._on_bound(inputs, bounds), 'direct')
+
     def solve_duty(self, lever_angle: float, target, bounces: int, duty_cycle: float):
         """
         Solve the second step of a shot: the duty cycle for a lever angle now fixed.
@@ -647,7 +689,7 @@ class Inverter:
             error, yaw, t, valid, _ = self._air.arrival(u, q, target, bounces)
             if not valid:
                 return None
-        return Solution(u[0], u[1], yaw, _rotated(q, yaw), t, abs(error),
+        return Solution(u[0], u[1], yaw, np.array(turned(q, yaw)), t, abs(error),
                         self._on_bound(u, self._full_bounds if box is None else
                                        self._first_step_bounds if box is self._first_step_box
                                        else box), route)

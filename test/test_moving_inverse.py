@@ -1,0 +1,194 @@
+"""
+The map's inverse for a shot from a moving robot after a bounce (model/map/moving_inverse.py).
+
+Truth: the launched state flown by :class:`~turtle_kick.model.air.trajectory.AirTrajectory`
+(8th order, its own event search; tested against scipy's solve_ivp in test_air.py), not the
+floats the solver flies (RK4); and, for the planner, the fixed point the solver stands in for
+(doc/moving.md) and the full interaction model (kicker_sim's chain, world = model).
+"""
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+from test_moving_shot import closed_loop, MOTIONS, OFFSET
+from turtle_kick.app.planner import OK, OUT_OF_REACH, Planner, rejection
+from turtle_kick.files.static_map_file import load_checked_map
+from turtle_kick.model.air.trajectory import AirTrajectory
+from turtle_kick.model.ball.state import turned
+from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.robot.handling import potentiometers_from_offset
+from turtle_kick.model.robot.motion import launch_state_from_origin
+
+#: One-bounce targets in the frame of the fire, and twists (v_x, v_y [m/s], omega [rad/s]).
+TARGETS = [(5.0, 0.0, 0.4), (6.0, 0.0, 0.4), (6.5, 0.3, 0.5), (5.5, -0.4, 0.3)]
+TWISTS = [(0.0, 3.0, 0.0), (0.0, 0.0, 2.0), (2.12, 2.12, 2.0), (-1.5, 0.5, -1.0)]
+NOW = 10.0
+
+
+@pytest.fixture(scope='module')
+def in_air():
+    """Load the shipped map with the shipped ball: real air on FIFA turf."""
+    return load_checked_map()
+
+
+def planner_with_sensors(shipped, lever=None) -> Planner:
+    static_map, robot = shipped
+    planner = Planner(static_map, robot)
+    volts = potentiometers_from_offset(robot.handler, robot.ball.radius, OFFSET)
+    planner.set_potentiometers(float(volts[0]), float(volts[1]), NOW)
+    if lever is not None:
+        for stamp in np.linspace(NOW - 0.1, NOW, 11):
+            planner.set_lever_angle(lever, stamp)
+    return planner
+
+
+def launcher(twist):
+    def launch(kick):
+        return launch_state_from_origin(kick, twist)
+    return launch
+
+
+def flown(shot, twist, ball) -> AirTrajectory:
+    """Return the batch integrator's path of ``shot``'s kick launched from the moving robot."""
+    return AirTrajectory(np.array(launch_state_from_origin(shot.ball_state.tolist(), twist)),
+                         ball)
+
+
+@settings(max_examples=30, deadline=None)
+@given(q=st.tuples(*[st.floats(-20.0, 20.0)] * 9), yaw=st.floats(-7.0, 7.0))
+def test_turned_is_rotate_in_floats(q, yaw):
+    """One state turned in floats is the batch turn, bit for bit."""
+    assert np.array_equal(np.array(turned(q, yaw)), rotate(np.array(q), yaw))
+
+
+@pytest.mark.parametrize('twist', TWISTS)
+@pytest.mark.parametrize('target', TARGETS)
+def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air, target,
+                                                                          twist):
+    """
+    The apex of arc 1 of the ball launched from the moving robot is on the target.
+
+    By the batch integrator (its apex of arc 1: the time to 0.1 ms, the position to 1 mm, as
+    test_air_path_point holds the floats to it), not the solver's own floats; where the
+    solver gives no answer (the apex out of the box's reach), nothing is claimed.
+    """
+    planner = planner_with_sensors(in_air)
+    shot = planner.plan_apex_from_motion(target, 1, NOW, launcher(twist), target, 2.5e-4)
+    if not shot.reachable:
+        assert shot.status == OUT_OF_REACH
+        return
+    path = flown(shot, twist, in_air[1].ball)
+    t, height = (float(v) for v in path.apex(1))
+    state = path.state_at(np.array(t))
+    assert t == pytest.approx(shot.time_of_arrival, abs=1e-4)
+    np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
+    assert shot.predicted_miss < 2.5e-4
+
+
+@pytest.mark.parametrize('target', TARGETS)
+def test_at_rest_step_1_is_the_standing_apex_shot(in_air, target):
+    """
+    Without motion the three-unknown Newton finds the standing planner's apex shot.
+
+    The standing one holds the apex to 0.2 mm in height and 5 mm in range, this one to
+    0.25 mm in all three: the same inputs to 0.01 and turn to 0.01 rad.
+    """
+    planner = planner_with_sensors(in_air)
+    standing = planner.plan(target, 1, NOW)
+    ours = planner.plan_apex_from_motion(target, 1, NOW, launcher((0.0, 0.0, 0.0)), target,
+                                         2.5e-4)
+    assert standing.status == ours.status == OK, (standing.reason, ours.reason)
+    for name in ('duty_cycle', 'lever_angle', 'aim_yaw'):
+        assert getattr(ours, name) == pytest.approx(getattr(standing, name), abs=0.01), name
+
+
+@pytest.mark.parametrize('twist', TWISTS)
+@pytest.mark.parametrize('target', TARGETS)
+def test_step_2_passes_through_the_target_or_says_how_near(in_air, target, twist):
+    """
+    At a held lever the launched path passes through the target, or its miss is measured.
+
+    Step 1 for the target, then the robot's pose at the fire 5 cm and 0.05 rad off (the
+    target moves in the frame of the fire) and the lever 0.01 rad off its command: the batch
+    integrator's path at the answer's time is within 1 mm of the moved target plus the miss
+    the answer predicts (where the lever leaves the target above every arc, the nearest pass;
+    0 where it passes through).
+    """
+    first = planner_with_sensors(in_air).plan_apex_from_motion(target, 1, NOW, launcher(twist),
+                                                               target, 2.5e-4)
+    if not first.reachable:
+        return
+    planner = planner_with_sensors(in_air, first.lever_angle + 0.01)
+    c, s = np.cos(0.05), np.sin(0.05)
+    moved = (c * target[0] - s * target[1] + 0.05, s * target[0] + c * target[1], target[2])
+    fired = planner.refine_from_motion(first, NOW, moved, launcher(twist),
+                                       first.time_of_arrival, 5e-4)
+    assert fired.status in (OK, OUT_OF_REACH), fired.reason
+    if not fired.reachable:
+        return
+    assert fired.lever_angle == pytest.approx(first.lever_angle + 0.01, abs=1e-12)
+    state = flown(fired, twist, in_air[1].ball).state_at(np.array(fired.time_of_arrival))
+    distance = float(np.linalg.norm(state[0:3] - moved))
+    assert distance == pytest.approx(fired.predicted_miss, abs=1e-3)
+    assert fired.predicted_miss <= planner.settings.max_predicted_miss
+
+
+@pytest.fixture(scope='module')
+def airless():
+    """Load the shipped map with the paper's ball (no air, concrete)."""
+    return load_checked_map(ball_file='ball_paper.yaml')
+
+
+@pytest.mark.parametrize('ball', ['in_air', 'airless'])
+@pytest.mark.parametrize('motion', MOTIONS)
+def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request, ball, motion,
+                                                                         monkeypatch):
+    """
+    World = model: the shots taken land within 3 cm, fired on time and 50 ms late.
+
+    And the Newton takes the same targets as the fixed point alone (the Newton made to
+    refuse), each within 3 cm: in air on turf in both steps; without air in step 2 (step 1
+    keeps the standing rule's fixed point there: the airless rule after a bounce is not the
+    apex shot).
+    """
+    shipped = request.getfixturevalue(ball)
+    twist = np.asarray(MOTIONS[motion])
+    targets = TARGETS + [(4.0, 0.0, 0.3)]
+    ours = [closed_loop(shipped, target, 1, twist, late=late)
+            for target in targets for late in (0.0, 0.05)]
+
+    def no_apex(self, target, bounces, *args):
+        return rejection(target, bounces, OUT_OF_REACH, 'made to refuse')
+
+    def no_pass(self, plan, *args):
+        return rejection(plan.target, plan.bounces, OUT_OF_REACH, 'made to refuse')
+    monkeypatch.setattr(Planner, 'plan_apex_from_motion', no_apex)
+    monkeypatch.setattr(Planner, 'refine_from_motion', no_pass)
+    theirs = [closed_loop(shipped, target, 1, twist, late=late)
+              for target in targets for late in (0.0, 0.05)]
+    assert [miss is None for miss, _ in ours] == [miss is None for miss, _ in theirs]
+    for miss, fired in ours:
+        if miss is None:
+            assert fired.status == OUT_OF_REACH, fired.reason
+        else:
+            assert miss < 0.03
+    assert all(miss < 0.03 for miss, _ in theirs if miss is not None)
+
+
+def test_the_apex_shot_takes_no_standing_plan(in_air, monkeypatch):
+    """
+    Where the Newton hits, step 1 and step 2 after a bounce in air plan no standing shot.
+
+    The fixed point plans one standing shot per iterate (doc/moving.md, Time).
+    """
+    standing = []
+    for name in ('plan', 'plan_at_lever', 'refine'):
+        original = getattr(Planner, name)
+
+        def counted(self, *args, _original=original, **kwargs):
+            standing.append(1)
+            return _original(self, *args, **kwargs)
+        monkeypatch.setattr(Planner, name, counted)
+    miss, fired = closed_loop(in_air, (6.0, 0.0, 0.4), 1, np.array([0.0, 3.0, 0.0]), late=0.05)
+    assert miss is not None and miss < 0.03, fired.reason
+    assert fired.iterations == 1
+    assert not standing

@@ -1,0 +1,251 @@
+"""
+The map's inverse for a shot from a moving robot after a bounce, in floats (doc/moving.md).
+
+A robot that drives and turns adds its own velocity and yaw rate to the kick (``launch``, e.g.
+:func:`~turtle_kick.model.robot.motion.launch_state_from_origin`): its kick turns with the
+robot, its velocity does not. That breaks the symmetry that lets the standing planner solve
+for the inputs alone and turn the whole path onto the target afterwards, so the turn psi is an
+unknown beside the inputs. With q0(d, theta) the reduced static map (eq. 25), R(psi) the turn
+and T the target in the frame of the fire:
+
+* step 1, :func:`moving_apex`: after a bounce the planner in air aims the apex of arc k at the
+  target (the real apex, as :meth:`AirLayer.apex
+  <turtle_kick.model.map.inversion.AirLayer.apex>` for a standing robot: there the height
+  barely changes along the path), r(d, theta, psi) = A_k(launch(R(psi) q0(d, theta))) - T,
+  A_k the apex of arc k (:func:`~turtle_kick.model.air.path_point.arc_apex`);
+* step 2, :func:`moving_pass`: at the fire the lever angle theta is measured, and the path
+  passes through the target at some time t, r(d, psi, t) = G(t) - T, G(t) the launched path
+  on arc k (:func:`~turtle_kick.model.air.path_point.path_state`).
+
+Both by Newton's method (:func:`_newton`): the slopes by one-sided differences (along the map's
+dq0/du, as :func:`~turtle_kick.model.map.inversion._slopes_along`, and the turn; dG/dt is the
+ball's velocity), then Broyden's rank-one updates (one path a step), measured again where an
+updated step gains less than half; each step limited in size and halved (twice at most) until
+|r| falls. Each path is flown in floats through the bounces (eq. 12-14 at each).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+from turtle_kick.model.air.path_point import arc_apex, path_state
+from turtle_kick.model.ball import Ball
+from turtle_kick.model.ball.geometry import wrap_angle
+from turtle_kick.model.ball.state import turned
+
+#: Step of the one-sided differences [duty cycle and rad along the map's dq0/du; rad of the
+#: turn]: ~1 mm at the target, far above the scheme's jumps where its step count changes.
+_STEP = 1e-4
+#: The longest step: a share of the box's span of each input, of the turn [rad] and of the
+#: time [s].
+_SPAN_SHARE, _MAX_TURN, _MAX_TIME = 0.2, 0.3, 0.2
+_ITERATIONS = 8
+
+
+class MovingShot(NamedTuple):
+    """The inputs and the turn of a shot from a moving robot, and the path they make."""
+
+    duty_cycle: float
+    lever_angle: float
+    yaw: float           # the robot's turn [rad], in [-pi, pi)
+    kick: tuple          # q0 (9) in base_link at the fire, after the turn
+    launched: tuple      # the ball's initial state (9) in the frame of the fire
+    time: float          # when the ball is nearest the target [s], since the kick
+    miss: float          # |r| there [m]
+
+
+class _Point(NamedTuple):
+    x: tuple             # the unknowns
+    r: tuple             # the residual (3)
+    size: float          # |r|
+    kick: tuple
+    launched: tuple
+    time: float
+    velocity: tuple      # of the ball at ``time``
+
+
+def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int,
+                launch: Callable, ball: Ball, tolerance: float) -> MovingShot | None:
+    """
+    Return the inputs and turn whose launched path has its arc-k apex at ``target``, or None.
+
+    Step 1. ``map_point(u) -> [q0, dq0/d duty, dq0/d lever]`` (9 floats each) is the reduced
+    map at u = (duty cycle, lever angle), inside ``bounds`` ((low duty, low lever), (high duty,
+    high lever)); Newton starts from ``u`` and ``yaw`` and stops at |r| < ``tolerance`` [m].
+    ``launch(kick) -> state``: the ball's initial state (9 floats) in the target's frame from
+    the kick after the turn. None where arc k does not exist, the slopes are singular, r stops
+    falling on measured slopes (the apex cannot reach the target inside the box) or after
+    eight steps.
+    """
+    (low_duty, low_lever), (high_duty, high_lever) = bounds
+    tx, ty, tz = map(float, target)
+
+    def flown(x, q) -> _Point | None:
+        kick = turned(q, x[2])
+        launched = launch(kick)
+        apex = arc_apex(launched, bounces, ball)
+        if apex is None:
+            return None
+        return _point(x, (apex.x - tx, apex.y - ty, apex.height - tz), kick, launched,
+                      apex.time, (0.0, 0.0, 0.0))
+
+    def at(x) -> _Point | None:
+        x = (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever), x[2])
+        return flown(x, map_point(x[0:2])[0])
+
+    def slopes(point: _Point):
+        q, d_duty, d_lever = map_point(point.x[0:2])
+        return [_slope(lambda step: flown(point.x, _along(q, d_duty, step, ball)), point),
+                _slope(lambda step: flown(point.x, _along(q, d_lever, step, ball)), point),
+                _slope(lambda step: flown((*point.x[0:2], point.x[2] + step), q), point)]
+
+    longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
+               _MAX_TURN)
+    found, converged = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest,
+                               tolerance)
+    if not converged:
+        return None
+    duty, lever, psi = found.x
+    return MovingShot(duty, lever, wrap_angle(psi), found.kick, found.launched, found.time,
+                      found.size)
+
+
+def moving_pass(map_point: Callable, bounds, lever: float, duty: float, yaw: float, time: float,
+                target, bounces: int, launch: Callable, ball: Ball,
+                tolerance: float) -> MovingShot | None:
+    """
+    Return the duty cycle, turn and time at which the launched path passes through ``target``.
+
+    Step 2, the lever angle held at ``lever``: Newton on (d, psi, t) from ``duty``, ``yaw``
+    and ``time`` (step 1's answer), the duty cycle inside ``bounds`` (as :func:`moving_apex`),
+    until |G(t) - T| < ``tolerance`` [m] with t on arc ``bounces``. Where r stops falling on
+    measured slopes, the point there: at a held lever the target may be above every path's
+    arc k, and the highest pass is nearest it (as the standing second step's closest
+    approach); its miss says how near. None where arc k is lost or the slopes are singular.
+    """
+    (low_duty, _), (high_duty, _) = bounds
+    tx, ty, tz = map(float, target)
+
+    def flown(x, q) -> _Point | None:
+        kick = turned(q, x[1])
+        launched = launch(kick)
+        state = path_state(launched, x[2], ball) if x[2] > 0 else None
+        if state is None or state[2] != bounces:
+            return None
+        (px, py, pz), velocity, _ = state
+        return _point(x, (px - tx, py - ty, pz - tz), kick, launched, x[2], velocity)
+
+    def at(x) -> _Point | None:
+        x = (min(max(x[0], low_duty), high_duty), x[1], x[2])
+        return flown(x, map_point((x[0], lever))[0])
+
+    def slopes(point: _Point):
+        q, d_duty, _ = map_point((point.x[0], lever))
+        return [_slope(lambda step: flown(point.x, _along(q, d_duty, step, ball)), point),
+                _slope(lambda step: flown((point.x[0], point.x[1] + step, point.x[2]), q),
+                       point),
+                point.velocity]
+
+    longest = (_SPAN_SHARE * (high_duty - low_duty), _MAX_TURN, _MAX_TIME)
+    found, _ = _newton(at, slopes, (float(duty), float(yaw), float(time)), longest, tolerance)
+    if found is None:
+        return None
+    duty, psi, t = found.x
+    return MovingShot(duty, float(lever), wrap_angle(psi), found.kick, found.launched, t,
+                      found.size)
+
+
+def _point(x, r, kick, launched, time, velocity) -> _Point:
+    return _Point(x, r, math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), kick, launched,
+                  time, velocity)
+
+
+def _along(q, direction, step: float, ball: Ball) -> list:
+    """Return q moved by ``step`` along the map's ``direction`` (dq0/du), not below the floor."""
+    moved = [a + step * b for a, b in zip(q, direction)]
+    moved[2] = max(moved[2], ball.radius)
+    return moved
+
+
+def _slope(moved: Callable, point: _Point):
+    """Return dr/dx of one unknown by a one-sided difference (backwards where forward fails)."""
+    for step in (_STEP, -_STEP):
+        other = moved(step)
+        if other is not None:
+            return tuple((a - b) / step for a, b in zip(other.r, point.r))
+    return None
+
+
+def _newton(at: Callable, slopes: Callable, x, longest,
+            tolerance: float) -> tuple[_Point | None, bool]:
+    """
+    Zero r(x) (three unknowns) by Newton's method from x: return (point, converged).
+
+    ``at(x) -> _Point | None`` (the box applied), ``slopes(point)`` the Jacobian's columns
+    (None in one where no difference exists). Each step at most ``longest`` per unknown (the
+    whole step scaled down), then halved until |r| falls; measured slopes first, then
+    Broyden's updates while a step gains at least half. Not converged: the point where r
+    stopped falling on measured slopes or after the last step, None where a path or the
+    slopes fail.
+    """
+    point = at(x)
+    columns, measured = None, False
+    for _ in range(_ITERATIONS):
+        if point is None:
+            return None, False
+        if point.size < tolerance:
+            return point, True
+        if columns is None:
+            columns, measured = slopes(point), True
+            if any(column is None for column in columns):
+                return None, False
+        step = _newton_step(columns, point.r)
+        if step is None:
+            return None, False
+        scale = min([1.0] + [limit / abs(s) for s, limit in zip(step, longest) if abs(s) > limit])
+        step = tuple(scale * s for s in step)
+        trial = None
+        for _ in range(3):                         # the step, then half, then a quarter
+            candidate = at(tuple(a + s for a, s in zip(point.x, step)))
+            if candidate is not None and candidate.size < point.size:
+                trial = candidate
+                break
+            step = tuple(s / 2 for s in step)
+        if trial is None:
+            if measured:
+                return point, False                # stalls on measured slopes
+            columns = None
+            continue
+        if not measured and trial.size > 0.5 * point.size:
+            columns = None                         # the updated slopes gain too little
+        else:
+            columns = _broyden(columns, tuple(a - b for a, b in zip(trial.x, point.x)),
+                               tuple(a - b for a, b in zip(trial.r, point.r)))
+            measured = False
+        point = trial
+    return point, point is not None and point.size < tolerance
+
+
+def _newton_step(columns, r):
+    """Return -J^-1 r of the 3x3 Jacobian J of ``columns`` (Cramer's rule), None if singular."""
+    a, b, c = columns
+
+    def det(p, q, s):
+        return (p[0] * (q[1] * s[2] - q[2] * s[1]) - q[0] * (p[1] * s[2] - p[2] * s[1])
+                + s[0] * (p[1] * q[2] - p[2] * q[1]))
+
+    whole = det(a, b, c)
+    scale = max(abs(v) for column in columns for v in column)
+    if not abs(whole) > 1e-12 * scale ** 3:
+        return None
+    minus = tuple(-v for v in r)
+    return (det(minus, b, c) / whole, det(a, minus, c) / whole, det(a, b, minus) / whole)
+
+
+def _broyden(columns, dx, dr):
+    """Return the columns of J + (dr - J dx) dx^T / |dx|^2: Broyden's rank-one update."""
+    norm_sq = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]
+    if norm_sq == 0:
+        return columns
+    gap = tuple(dr[i] - sum(columns[j][i] * dx[j] for j in range(3)) for i in range(3))
+    return [tuple(columns[j][i] + gap[i] * dx[j] / norm_sq for i in range(3)) for j in range(3)]
