@@ -68,20 +68,29 @@ def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air
     The apex of arc 1 of the ball launched from the moving robot is on the target.
 
     By the batch integrator (its apex of arc 1: the time to 0.1 ms, the position to 1 mm, as
-    test_air_path_point holds the floats to it), not the solver's own floats; where the
-    solver gives no answer (the apex out of the box's reach), nothing is claimed.
+    test_air_path_point holds the floats to it), not the solver's own floats. Where the apex
+    needs a lever below the box's, the answer is the pass at the lever's bound: the path is
+    then as near the target at the answer's time as it predicts (to 1 mm), and a shot is
+    taken only within the planner's largest predicted miss.
     """
     planner = planner_with_sensors(in_air)
     shot = planner.plan_apex_from_motion(target, 1, NOW, launcher(twist), target, 2.5e-4)
-    if not shot.reachable:
+    assert shot is not None
+    path = flown(shot, twist, in_air[1].ball) if shot.reachable else None
+    if shot.reachable and shot.on_bound != ('lever_angle',):
+        t, height = (float(v) for v in path.apex(1))
+        state = path.state_at(np.array(t))
+        assert t == pytest.approx(shot.time_of_arrival, abs=1e-4)
+        np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
+        assert shot.predicted_miss < 2.5e-4
+    elif shot.reachable:
+        state = path.state_at(np.array(shot.time_of_arrival))
+        distance = float(np.linalg.norm(state[0:3] - target))
+        assert distance == pytest.approx(shot.predicted_miss, abs=1e-3)
+        assert shot.predicted_miss <= planner.settings.max_predicted_miss
+    else:
         assert shot.status == OUT_OF_REACH
-        return
-    path = flown(shot, twist, in_air[1].ball)
-    t, height = (float(v) for v in path.apex(1))
-    state = path.state_at(np.array(t))
-    assert t == pytest.approx(shot.time_of_arrival, abs=1e-4)
-    np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
-    assert shot.predicted_miss < 2.5e-4
+        assert 'lever_angle at its limit' in shot.reason
 
 
 @pytest.mark.parametrize('target', TARGETS)
@@ -156,8 +165,8 @@ def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request
     ours = [closed_loop(shipped, target, 1, twist, late=late)
             for target in targets for late in (0.0, 0.05)]
 
-    def no_apex(self, target, bounces, *args):
-        return rejection(target, bounces, OUT_OF_REACH, 'made to refuse')
+    def no_apex(self, *args):
+        return None                                      # no answer: the fixed point decides
 
     def no_pass(self, plan, *args):
         return rejection(plan.target, plan.bounces, OUT_OF_REACH, 'made to refuse')

@@ -315,6 +315,10 @@ class MovingPlanner:
         twist = odometry.twist.tolist()
         best = (self._apex_shot(apex, local, bounces, twist, tolerance)
                 if apex is not None and any(twist) else None)
+        if isinstance(best, ShotPlan):           # refused: at the lever's bound, or a sensor
+            if best.status == OUT_OF_REACH:
+                best = replace(best, reason=f'{best.reason}, from the moving robot')
+            return self._wrap(best, target, reference)
         refusal = None
         if best is None:
             best, refusal = self._fixed_points(step, local, bounces, twist, shot, tolerance,
@@ -351,16 +355,20 @@ class MovingPlanner:
         return best, refusal
 
     def _apex_shot(self, apex, local, bounces: int, twist,
-                   tolerance: float) -> '_Iterate | None':
+                   tolerance: float) -> '_Iterate | ShotPlan | None':
         """
-        Return the apex shot at T from the moving robot as an iterate, None where it misses.
+        Return the apex shot at T from the moving robot as an iterate, or its refusal, or None.
 
         Newton on the inputs and the turn (``apex``, to ``tolerance``) from the grid start for
         T' = T - (v + omega z x r) t*, the drift of the airless aim's kick for T at its time of
         arrival as before a bounce without air (eq. 15: 8 us; the grid start is coarse), where
         the standing rule for that T' is the apex shot. G(t) is then on arc ``bounces`` at its
         apex, |G(t) - T| < ``tolerance``. The iterate's T' is S(t), where the standing path of
-        the same kick is then (the second step's start); None where that path rolls before t.
+        the same kick is then (the second step's start). Where the apex needs the lever beyond
+        its bound, the pass at that bound decides (:meth:`Planner.plan_apex_from_motion
+        <turtle_kick.app.planner.Planner.plan_apex_from_motion>`): a refusal (a ShotPlan)
+        where it misses. None where the Newton has no answer or the standing path rolls
+        before t: the fixed point decides.
         """
         desired = self.planner.desired_state(local, bounces)
         if desired is None or not desired.reachable:
@@ -371,8 +379,8 @@ class MovingPlanner:
         virtual = (local[0] - drift[0] * arrival, local[1] - drift[1] * arrival, local[2])
         answer = apex(local, functools.partial(launch_state_from_origin, twist=twist), virtual,
                       tolerance)
-        if not answer.reachable:
-            return None
+        if answer is None or not answer.reachable:
+            return answer
         kick = answer.ball_state.tolist()
         t = answer.time_of_arrival
         standing = path_state(kick, t, self.planner.robot.ball)

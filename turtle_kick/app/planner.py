@@ -288,7 +288,7 @@ pass_from_motion>`). The answer's time of arrival is the pass's.
                                 f'lever angle {lever_angle:.3f} rad')
 
     def plan_apex_from_motion(self, target, bounces: int, now: float, launch, near,
-                              tolerance: float) -> ShotPlan:
+                              tolerance: float) -> ShotPlan | None:
         """
         Step 1 of an apex shot from a moving robot: the arc-k apex of the launched path on target.
 
@@ -296,19 +296,22 @@ pass_from_motion>`). The answer's time of arrival is the pass's.
         turn); Newton starts from the grid start for ``near`` (the standing target the drift
         carries to ``target``) and stops within ``tolerance`` [m]
         (:meth:`Inverter.apex_from_motion <turtle_kick.model.map.inversion.Inverter.\
-apex_from_motion>`). The answer's time of arrival is the apex's.
+apex_from_motion>`). The answer's time of arrival is the apex's. None where it gives no
+        answer (the caller's own solver decides).
         """
         checked = self._target_and_sensors(target, bounces, now)
         if isinstance(checked, ShotPlan):
             return checked
         target, offset, voltage = checked
-        reason = f'no apex of arc {bounces} reaches the target from the moving robot'
         try:
             solution = self._inverter(offset, voltage).apex_from_motion(
                 target, bounces, launch, tolerance, near)
         except ValueError as error:
-            solution, reason = None, f'the map gives no valid ball state: {error}'
-        return self._answer(target, bounces, solution, reason, offset, voltage)
+            return self._answer(target, bounces, None,
+                                f'the map gives no valid ball state: {error}', offset, voltage)
+        if solution is None:
+            return None
+        return self._answer(target, bounces, solution, '', offset, voltage)
 
     def _target_and_sensors(self, target, bounces: int, now: float):
         """Return (the checked target, ball offset, voltage), or the ShotPlan that rejects."""

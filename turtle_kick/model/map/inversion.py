@@ -603,9 +603,13 @@ class Inverter:
         :func:`~turtle_kick.model.map.moving_inverse.moving_apex` in the first step's box,
         ``launch`` adding the robot's motion to the kick, from the grid start for ``near``
         (the standing target that the robot's drift carries to ``target``) turned to face it,
-        where the standing rule for ``near`` is the apex shot (None where it is not). The
-        ball state is the kick after the turn, the time that of the apex, the miss the apex's
-        distance from the target.
+        where the standing rule for ``near`` is the apex shot (None where it is not). Where
+        the apex stalls with the lever angle on its bound of the box, the path through the
+        target with that lever angle held, or the nearest
+        (:func:`~turtle_kick.model.map.moving_inverse.moving_pass`), as the standing apex
+        Newton does (:meth:`_air_apex`): the answer then, whether it hits or not. None where
+        it stalls elsewhere. The ball state is the kick after the turn, the time that of the
+        apex (or the pass), the miss its distance from the target.
         """
         near = tuple(map(float, near))
         desired = self.desired_state(near, bounces)
@@ -616,9 +620,16 @@ class Inverter:
             return None
         q = self._map_point(u)[0]
         yaw = math.atan2(near[1], near[0]) - math.atan2(q[4], q[3])
-        return self._moving_solution(moving_apex(
-            self._map_point, self._first_step_bounds, u, yaw, target, bounces, launch,
-            self.ball, tolerance), self._first_step_bounds)
+        bounds = self._first_step_bounds
+        found = moving_apex(self._map_point, bounds, u, yaw, target, bounces, launch, self.ball,
+                            tolerance)
+        if found is not None and found.miss >= tolerance:
+            if self._on_bound((found.duty_cycle, found.lever_angle), bounds) != ('lever_angle',):
+                return None
+            found = moving_pass(self._map_point, bounds, found.lever_angle, found.duty_cycle,
+                                found.yaw, found.time, target, bounces, launch, self.ball,
+                                tolerance)
+        return self._moving_solution(found, bounds)
 
     def pass_from_motion(self, lever_angle: float, target, bounces: int, launch, duty: float,
                          yaw: float, time: float, tolerance: float) -> Solution | None:

@@ -40,6 +40,9 @@ _STEP = 1e-4
 #: time [s].
 _SPAN_SHARE, _MAX_TURN, _MAX_TIME = 0.2, 0.3, 0.2
 _ITERATIONS = 8
+#: A step that brings |r| down by less than this [m] ends Newton where it stands: the nearest
+#: it gets where no input hits (as the standing second step's closest approach).
+_CREEP = 1e-5
 
 
 class MovingShot(NamedTuple):
@@ -73,9 +76,10 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
     map at u = (duty cycle, lever angle), inside ``bounds`` ((low duty, low lever), (high duty,
     high lever)); Newton starts from ``u`` and ``yaw`` and stops at |r| < ``tolerance`` [m].
     ``launch(kick) -> state``: the ball's initial state (9 floats) in the target's frame from
-    the kick after the turn. None where arc k does not exist, the slopes are singular, r stops
-    falling on measured slopes (the apex cannot reach the target inside the box) or after
-    eight steps.
+    the kick after the turn. Where r stops falling on measured slopes (the apex cannot reach
+    the target inside the box: an input then often sits on its bound) or after eight steps,
+    the point there, its miss ``tolerance`` or more; None where arc k does not exist or the
+    slopes are singular.
     """
     (low_duty, low_lever), (high_duty, high_lever) = bounds
     tx, ty, tz = map(float, target)
@@ -101,9 +105,8 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
 
     longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
                _MAX_TURN)
-    found, converged = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest,
-                               tolerance)
-    if not converged:
+    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest, tolerance)
+    if found is None:
         return None
     duty, lever, psi = found.x
     return MovingShot(duty, lever, wrap_angle(psi), found.kick, found.launched, found.time,
@@ -185,8 +188,8 @@ def _newton(at: Callable, slopes: Callable, x, longest,
     (None in one where no difference exists). Each step at most ``longest`` per unknown (the
     whole step scaled down), then halved until |r| falls; measured slopes first, then
     Broyden's updates while a step gains at least half. Not converged: the point where r
-    stopped falling on measured slopes or after the last step, None where a path or the
-    slopes fail.
+    stopped falling on measured slopes, fell by less than ``_CREEP`` in a step, or after the
+    last step; None where a path or the slopes fail.
     """
     point = at(x)
     columns, measured = None, False
@@ -216,6 +219,8 @@ def _newton(at: Callable, slopes: Callable, x, longest,
                 return point, False                # stalls on measured slopes
             columns = None
             continue
+        if point.size - trial.size < _CREEP:
+            return trial, trial.size < tolerance             # the nearest it gets
         if not measured and trial.size > 0.5 * point.size:
             columns = None                         # the updated slopes gain too little
         else:
