@@ -128,6 +128,25 @@ def test_the_code_points_to_doc_pages_not_to_issue_numbers():
     assert not stale, f'issue numbers (cite a doc/ page instead): {stale}'
 
 
+def test_the_design_tree_names_every_module():
+    """doc/design.md's tree of the package names each module in its folder's entry."""
+    text = (REPO / 'doc' / 'design.md').read_text()
+    tree = text[text.index('```\nturtle_kick/'):]
+    tree = tree[:tree.index('```', 4)]
+    entries = re.split(r'\n(?=\s*[\w/, ]+/\s)', tree)       # one entry per folder line
+    package = REPO / 'turtle_kick'
+    whole = ('bench', 'cli', 'nodes')                # folders the tree names as a whole
+    missing = []
+    for module in sorted(package.rglob('*.py')):
+        folder = module.parent.name
+        if module.parent == package or module.name == '__init__.py' or folder in whole:
+            continue
+        entry = next((e for e in entries if re.search(rf'\b{folder}/', e)), '')
+        if not re.search(rf'\b{module.stem}\b', entry):
+            missing.append(str(module.relative_to(REPO)))
+    assert not missing, f'not in the tree of doc/design.md: {missing}'
+
+
 if __name__ == '__main__':
     ROS_DOC.write_text(generated(ROS_DOC.read_text()))
     sys.exit(0)
