@@ -97,9 +97,10 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'linter: a ROS code-style check (ament_flake8, pep257)')
     config.addinivalue_line('markers', 'ros: starts nodes or talks over DDS (the DDS tier; '
                             '-m "not ros" runs everything else)')
-    config.addinivalue_line('markers', 'slow: takes seconds (every ros test, and the calibration '
-                            'and learning runs over many estimated flights); the fast tier is '
-                            '-m "not slow", the whole suite runs them all')
+    config.addinivalue_line('markers', 'slow: takes seconds (every ros test, the calibration '
+                            'and learning runs over many estimated flights, the integrated plane '
+                            'crossing, the moving solvers against the fixed point); the fast '
+                            'tier is -m "not slow", the whole suite runs them all')
 
 
 def pytest_collection_modifyitems(config, items):

@@ -25,6 +25,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_check_compatible, QoSCompatibility
 from std_msgs.msg import Header
+from turtle_kick.app.planner import CAPACITOR_CHARGING
 from turtle_kick.files.config import config_dir
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.model.robot.handling import potentiometers_from_offset, volts_from_angles
@@ -356,22 +357,45 @@ def shoot_each(ros, targets: dict) -> dict:
     Publish a target in each namespace of ``targets`` ({namespace: xyz}) at once.
 
     Returns {namespace: outcome}, each as :func:`shoot`'s: robots side by side shoot in the
-    time of one.
+    time of one. A target refused while the capacitor recharges is sent once more when a
+    reading at the map's lowest voltage has come (:func:`wait_charged`): the planner's refusal
+    is right, the pacing of the test's shots is the test's (under the host's CPU steal the
+    readings of a recharge reached a planner 0.3 s late, after its cooldown).
     """
-    marks = {namespace: (ros.count(namespace, topics.IMPACT), ros.count(namespace, topics.STATUS))
-             for namespace in targets}
-    for namespace, xyz in targets.items():
-        ros.publish(namespace, topics.TARGET, target(xyz))
     outcomes = {}
-    for namespace, (impacts, statuses) in marks.items():
-        outcome = decision_after(ros, namespace, statuses)
-        if status_of(outcome)['phase'] != 'fired':
-            outcomes[namespace] = outcome.message
-            continue
-        impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
-        ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses)
-        outcomes[namespace] = np.array([impact.x, impact.y, impact.z])
+    for attempt in range(2):
+        marks = {namespace: (ros.count(namespace, topics.IMPACT),
+                             ros.count(namespace, topics.STATUS)) for namespace in targets}
+        for namespace, xyz in targets.items():
+            ros.publish(namespace, topics.TARGET, target(xyz))
+        charging = {}
+        for namespace, (impacts, statuses) in marks.items():
+            outcome = decision_after(ros, namespace, statuses)
+            values = status_of(outcome)
+            if values['phase'] != 'fired':
+                if attempt == 0 and values['status'] == CAPACITOR_CHARGING:
+                    charging[namespace] = targets[namespace]
+                else:
+                    outcomes[namespace] = outcome.message
+                continue
+            impact = ros.wait_for(namespace, topics.IMPACT, start=impacts)[0].point
+            ros.wait_for(namespace, topics.STATUS, phase_is('ready'), start=statuses)
+            outcomes[namespace] = np.array([impact.x, impact.y, impact.z])
+        for namespace in charging:
+            wait_charged(ros, namespace)
+        targets = charging
+        if not targets:
+            break
     return outcomes
+
+
+def wait_charged(ros, namespace, volts: float = 340.0) -> None:
+    """Wait for a capacitor reading of at least ``volts`` (the shipped map's lowest)."""
+    if f'{namespace}/{topics.CAPACITOR_VOLTAGE}' not in ros.recorders:
+        ros.record(namespace, topics.CAPACITOR_VOLTAGE)
+        ros.wait_for_publishers(namespace, topics.CAPACITOR_VOLTAGE)
+    start = max(ros.count(namespace, topics.CAPACITOR_VOLTAGE) - 1, 0)
+    ros.wait_for(namespace, topics.CAPACITOR_VOLTAGE, lambda m: m.data >= volts, start)
 
 
 def closed_loop(ros, namespace, limit):

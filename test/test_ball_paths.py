@@ -114,6 +114,7 @@ def _batch(rng, n, ball):
     return q
 
 
+@pytest.mark.slow                                       # 5-8 s for an integrated path
 @pytest.mark.parametrize('ball, closed', [(PAPER, True), (PAPER, False), (TURF, False),
                                           (TURF.airless(), True)],
                          ids=['closed form', 'integrated, no air', 'air', 'closed form, roll'])

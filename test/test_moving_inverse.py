@@ -147,6 +147,7 @@ def airless():
     return load_checked_map(ball_file='ball_paper.yaml')
 
 
+@pytest.mark.slow                                       # 8 s: 280 shots, two solvers each
 @pytest.mark.parametrize('ball', ['in_air', 'airless'])
 @pytest.mark.parametrize('motion', MOTIONS)
 def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request, ball, motion,

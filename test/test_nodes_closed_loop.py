@@ -8,8 +8,8 @@ namespaces keep to themselves. The second robot's nodes spin on the SingleThread
 import numpy as np
 import pytest
 from ros_harness import (
-    closed_loop, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, RosTestNode, shoot, start, stop_all,
-    wait_ready,
+    closed_loop, counts, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, RosTestNode, shoot, start,
+    status_of, stop_all, wait_ready,
 )
 from turtle_kick.nodes import topics
 
@@ -68,3 +68,36 @@ def test_every_publisher_subscriber_pair_is_qos_compatible(robots):
             nodes = {info.node_name for info in ros.node.get_subscriptions_info_by_topic(
                 f'{namespace}/{name}')}
             assert nodes & {'kick_planner', 'kicker_sim'}, (namespace, name)
+
+
+def test_a_target_refused_while_the_capacitor_recharges_is_shot_once_it_is_charged():
+    """
+    The harness's pacing: a recharge slower than the cooldown refuses the next target at once.
+
+    kicker_sim recharging with a 2 s time constant (400 V -> 340 V takes 3.8 s) and a planner
+    cooling down for 0.5 s: the second target is refused as ``capacitor_charging`` (the
+    planner's right answer), and :func:`~ros_harness.shoot` sends it again once a charged
+    reading has come: both shots land within 2 cm, with one duty-cycle command each.
+    """
+    namespace = '/slow_recharge'
+    processes = [start('kick_planner', namespace, **FAST_PLANNER, **LOAD_TOLERANT),
+                 start('kicker_sim', namespace, **{**FAST_SIM, 'recharge_time_constant': 2.0})]
+    ros = RosTestNode('slow_recharge_test')
+    try:
+        wait_ready(processes, ros)
+        ros.record(namespace, *RECORDED)
+        ros.handshake(namespace, sensors=True)
+        ros.wait_for_publishers(namespace, topics.IMPACT)
+        duty_before, statuses = counts(ros, namespace)
+        hits = [shoot(ros, namespace, xyz) for xyz in ((4.5, 0.0, 1.008), (5.5, 0.0, 0.551))]
+        refusals = [status_of(m)['status'] for m in ros.received(namespace, topics.STATUS)
+                    [statuses:] if status_of(m)['phase'] == 'rejected']
+    finally:
+        ros.close()
+        codes = stop_all(processes)
+    assert set(codes.values()) == {0}, codes
+    assert 'capacitor_charging' in refusals
+    for hit, xyz in zip(hits, ((4.5, 0.0, 1.008), (5.5, 0.0, 0.551))):
+        assert isinstance(hit, np.ndarray), hit
+        assert np.linalg.norm(hit - xyz) < 0.02
+    assert ros.count(namespace, topics.DUTY_CYCLE_CMD) - duty_before == 2
