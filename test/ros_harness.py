@@ -9,6 +9,7 @@ timeouts, since a late-joining endpoint can take seconds to be discovered.
 """
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 from pathlib import Path
@@ -87,6 +88,33 @@ def wait_ready(processes, ros: RosTestNode | None = None) -> None:
             if ros is not None:
                 ros.publisher(process.namespace, topics.TARGET)
                 process.wait_commanded(commands=(topics.TARGET,))
+
+
+@contextlib.contextmanager
+def robots_running(test_node: str, robots: dict, recorded):
+    """
+    Run a kick_planner and a kicker_sim in each namespace of ``robots``; yield a test node.
+
+    ``robots``: {namespace: (the planner's parameters, kicker_sim's)}. The node (named
+    ``test_node``) records ``recorded`` in each namespace and is yielded once every planner
+    answers with fresh sensors and each kicker_sim's impacts and planner's duty-cycle commands
+    are matched; afterwards every process is stopped and must exit cleanly.
+    """
+    processes = [start(node, namespace, **parameters) for namespace, pair in robots.items()
+                 for node, parameters in zip(('kick_planner', 'kicker_sim'), pair)]
+    ros = RosTestNode(test_node)
+    try:
+        wait_ready(processes, ros)
+        for namespace in robots:
+            ros.record(namespace, *recorded)
+            ros.handshake(namespace, sensors=True)
+            ros.wait_for_publishers(namespace, topics.IMPACT)
+            ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
+        yield ros
+    finally:
+        ros.close()
+        codes = stop_all(processes)
+    assert set(codes.values()) == {0}, codes
 
 
 def stop_all(processes, signum=signal.SIGINT) -> dict:

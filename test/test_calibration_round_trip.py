@@ -80,12 +80,23 @@ def _misses(impacts: dict) -> dict:
             for t, r in impacts.items()}
 
 
-def _connect(ros, namespace) -> None:
-    """Wait until both nodes take targets and the planner answers with fresh sensors."""
+def _connect(ros, namespace, logged: bool = False) -> None:
+    """
+    Wait until both nodes take targets and the planner answers with fresh sensors.
+
+    ``logged``: and until the graph holds the camera's publisher and the shot log's
+    subscription of the observations: their stream is volatile, and a fresh-clone CI run
+    logged its first shot without a single frame (the subscription had not matched yet).
+    """
     ros.handshake(namespace, sensors=True)
     ros.wait_for_subscribers(namespace, topics.TARGET, 2)
     ros.wait_for_publishers(namespace, topics.IMPACT)
     ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
+    observations = f'{namespace}/{topics.BALL_OBSERVATIONS}'
+    if logged:
+        ros.wait_until(lambda: ros.node.count_publishers(observations) >= 1
+                       and ros.node.count_subscribers(observations) >= 1,
+                       f'the camera and the shot log on {observations}')
 
 
 def _true_launch(ros, namespace) -> list:
@@ -114,7 +125,7 @@ def world():
         wait_ready([*sims.values(), *planners.values()], ros)
         for namespace in NAMESPACES:
             ros.record(namespace, topics.IMPACT, topics.BALL_VELOCITY)
-            _connect(ros, namespace)
+            _connect(ros, namespace, logged=True)
         before = _log_shots(ros)
         bags, truth = [], []
         for namespace in NAMESPACES:

@@ -7,9 +7,7 @@ one that flies the paper's model (no air, concrete) misses the far ones by decim
 """
 import numpy as np
 import pytest
-from ros_harness import (
-    closed_loop, FAST_PLANNER, FAST_SIM, RosTestNode, shoot, start, stop_all, wait_ready,
-)
+from ros_harness import closed_loop, FAST_PLANNER, FAST_SIM, robots_running, shoot
 from turtle_kick.nodes import topics
 
 WORLD = {**FAST_SIM, 'ball_file': 'ball.yaml'}
@@ -23,21 +21,10 @@ PLANNERS = {'/air_model': {**FAST_PLANNER, **SLOW_PLANS, 'ball_file': 'ball.yaml
 @pytest.fixture(scope='module')
 def robots():
     """Start a kicker_sim in air on turf and a kick_planner per model, one namespace each."""
-    processes = [start(node, namespace, **parameters) for namespace, planner in PLANNERS.items()
-                 for node, parameters in (('kick_planner', planner), ('kicker_sim', WORLD))]
-    ros = RosTestNode('air_closed_loop_test')
-    try:
-        wait_ready(processes, ros)
-        for namespace in PLANNERS:
-            ros.record(namespace, topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT)
-            ros.handshake(namespace, sensors=True)
-            ros.wait_for_publishers(namespace, topics.IMPACT)
-            ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
+    with robots_running('air_closed_loop_test',
+                        {namespace: (planner, WORLD) for namespace, planner in PLANNERS.items()},
+                        (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT)) as ros:
         yield ros
-    finally:
-        ros.close()
-        codes = stop_all(processes)
-    assert set(codes.values()) == {0}, codes
 
 
 def test_planner_with_the_air_model_hits_the_paper_targets_in_air_on_turf(robots):

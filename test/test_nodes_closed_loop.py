@@ -8,8 +8,7 @@ namespaces keep to themselves. The second robot's nodes spin on the SingleThread
 import numpy as np
 import pytest
 from ros_harness import (
-    closed_loop, counts, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, RosTestNode, shoot, start,
-    status_of, stop_all, wait_ready,
+    closed_loop, counts, FAST_PLANNER, FAST_SIM, LOAD_TOLERANT, robots_running, shoot, status_of,
 )
 from turtle_kick.nodes import topics
 
@@ -22,32 +21,20 @@ RECORDED = (topics.STATUS, topics.DUTY_CYCLE_CMD, topics.IMPACT, topics.BALL_VEL
 @pytest.fixture(scope='module')
 def robots():
     """Two robots, each a kick_planner and a kicker_sim, in /robot1 and /robot2."""
-    processes = [start(node, namespace, **parameters, executor=EXECUTORS[namespace])
-                 for namespace in ROBOTS
-                 for node, parameters in (('kick_planner', {**FAST_PLANNER, **LOAD_TOLERANT}),
-                                          ('kicker_sim', FAST_SIM))]
-    ros = RosTestNode('closed_loop_test')
-    try:
-        wait_ready(processes, ros)
-        for namespace in ROBOTS:
-            ros.record(namespace, *RECORDED)
-            ros.handshake(namespace, sensors=True)
-            ros.wait_for_publishers(namespace, topics.IMPACT)
-            ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
-        yield ros, processes
-    finally:
-        ros.close()
-        codes = stop_all(processes)
-    assert set(codes.values()) == {0}, codes
+    with robots_running('closed_loop_test', {
+            namespace: ({**FAST_PLANNER, **LOAD_TOLERANT, 'executor': EXECUTORS[namespace]},
+                        {**FAST_SIM, 'executor': EXECUTORS[namespace]})
+            for namespace in ROBOTS}, RECORDED) as ros:
+        yield ros
 
 
 def test_paper_targets_are_hit_within_2_cm_with_one_fire_each(robots):
-    ros, _ = robots
+    ros = robots
     closed_loop(ros, ROBOTS[0], 0.02)
 
 
 def test_two_robots_do_not_see_each_others_shots(robots):
-    ros, _ = robots
+    ros = robots
     counts = {ns: {t: ros.count(ns, t) for t in RECORDED} for ns in ROBOTS}
     first = shoot(ros, ROBOTS[0], (4.0, 0.5, 1.0))
     second = shoot(ros, ROBOTS[1], (5.0, -0.5, 0.8))
@@ -60,7 +47,7 @@ def test_two_robots_do_not_see_each_others_shots(robots):
 
 
 def test_every_publisher_subscriber_pair_is_qos_compatible(robots):
-    ros, _ = robots
+    ros = robots
     for namespace in ROBOTS:
         assert ros.incompatible_endpoints(namespace) == []
         for name in (topics.LEVER_ANGLE, topics.LEFT_POTENTIOMETER, topics.TARGET,
@@ -80,24 +67,16 @@ def test_a_target_refused_while_the_capacitor_recharges_is_shot_once_it_is_charg
     reading has come: both shots land within 2 cm, with one duty-cycle command each.
     """
     namespace = '/slow_recharge'
-    processes = [start('kick_planner', namespace, **FAST_PLANNER, **LOAD_TOLERANT),
-                 start('kicker_sim', namespace, **{**FAST_SIM, 'recharge_time_constant': 2.0})]
-    ros = RosTestNode('slow_recharge_test')
-    try:
-        wait_ready(processes, ros)
-        ros.record(namespace, *RECORDED)
-        ros.handshake(namespace, sensors=True)
-        ros.wait_for_publishers(namespace, topics.IMPACT)
+    targets = ((4.5, 0.0, 1.008), (5.5, 0.0, 0.551))
+    planner, sim = {**FAST_PLANNER, **LOAD_TOLERANT}, {**FAST_SIM, 'recharge_time_constant': 2.0}
+    with robots_running('slow_recharge_test', {namespace: (planner, sim)}, RECORDED) as ros:
         duty_before, statuses = counts(ros, namespace)
-        hits = [shoot(ros, namespace, xyz) for xyz in ((4.5, 0.0, 1.008), (5.5, 0.0, 0.551))]
+        hits = [shoot(ros, namespace, xyz) for xyz in targets]
         refusals = [status_of(m)['status'] for m in ros.received(namespace, topics.STATUS)
                     [statuses:] if status_of(m)['phase'] == 'rejected']
-    finally:
-        ros.close()
-        codes = stop_all(processes)
-    assert set(codes.values()) == {0}, codes
+        fires = ros.count(namespace, topics.DUTY_CYCLE_CMD) - duty_before
     assert 'capacitor_charging' in refusals
-    for hit, xyz in zip(hits, ((4.5, 0.0, 1.008), (5.5, 0.0, 0.551))):
+    for hit, xyz in zip(hits, targets):
         assert isinstance(hit, np.ndarray), hit
         assert np.linalg.norm(hit - xyz) < 0.02
-    assert ros.count(namespace, topics.DUTY_CYCLE_CMD) - duty_before == 2
+    assert fires == 2
