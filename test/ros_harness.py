@@ -112,8 +112,10 @@ def robots_running(test_node: str, robots: dict, recorded):
             ros.wait_for_publishers(namespace, topics.DUTY_CYCLE_CMD)
         yield ros
     finally:
-        ros.close()
-        codes = stop_all(processes)
+        try:
+            ros.close()
+        finally:
+            codes = stop_all(processes)
     assert set(codes.values()) == {0}, codes
 
 
@@ -385,13 +387,14 @@ def shoot_each(ros, targets: dict) -> dict:
     Publish a target in each namespace of ``targets`` ({namespace: xyz}) at once.
 
     Returns {namespace: outcome}, each as :func:`shoot`'s: robots side by side shoot in the
-    time of one. A target refused while the capacitor recharges is sent once more when a
-    reading at the map's lowest voltage has come (:func:`wait_charged`): the planner's refusal
-    is right, the pacing of the test's shots is the test's (under the host's CPU steal the
-    readings of a recharge reached a planner 0.3 s late, after its cooldown).
+    time of one. A target refused while the capacitor recharges is sent again (twice at most)
+    when a new reading at the map's lowest voltage has come (:func:`wait_charged`): the
+    planner's refusal is right, the pacing of the test's shots is the test's (under the
+    host's CPU steal the readings of a recharge reached a planner 0.3 s late, after its
+    cooldown).
     """
     outcomes = {}
-    for attempt in range(2):
+    for attempt in range(3):
         marks = {namespace: (ros.count(namespace, topics.IMPACT),
                              ros.count(namespace, topics.STATUS)) for namespace in targets}
         for namespace, xyz in targets.items():
@@ -401,7 +404,7 @@ def shoot_each(ros, targets: dict) -> dict:
             outcome = decision_after(ros, namespace, statuses)
             values = status_of(outcome)
             if values['phase'] != 'fired':
-                if attempt == 0 and values['status'] == CAPACITOR_CHARGING:
+                if attempt < 2 and values['status'] == CAPACITOR_CHARGING:
                     charging[namespace] = targets[namespace]
                 else:
                     outcomes[namespace] = outcome.message
@@ -418,11 +421,11 @@ def shoot_each(ros, targets: dict) -> dict:
 
 
 def wait_charged(ros, namespace, volts: float = 340.0) -> None:
-    """Wait for a capacitor reading of at least ``volts`` (the shipped map's lowest)."""
+    """Wait for a new capacitor reading of at least ``volts`` (the shipped map's lowest)."""
     if f'{namespace}/{topics.CAPACITOR_VOLTAGE}' not in ros.recorders:
         ros.record(namespace, topics.CAPACITOR_VOLTAGE)
         ros.wait_for_publishers(namespace, topics.CAPACITOR_VOLTAGE)
-    start = max(ros.count(namespace, topics.CAPACITOR_VOLTAGE) - 1, 0)
+    start = ros.count(namespace, topics.CAPACITOR_VOLTAGE)
     ros.wait_for(namespace, topics.CAPACITOR_VOLTAGE, lambda m: m.data >= volts, start)
 
 

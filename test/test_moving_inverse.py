@@ -56,8 +56,8 @@ def flown(shot, twist, ball) -> AirTrajectory:
 @settings(max_examples=30, deadline=None)
 @given(q=st.tuples(*[st.floats(-20.0, 20.0)] * 9), yaw=st.floats(-7.0, 7.0))
 def test_turned_is_rotate_in_floats(q, yaw):
-    """One state turned in floats is the batch turn, bit for bit."""
-    assert np.array_equal(np.array(turned(q, yaw)), rotate(np.array(q), yaw))
+    """One state turned in floats is the batch turn (math's and numpy's sine to 1e-12 m)."""
+    np.testing.assert_allclose(turned(q, yaw), rotate(np.array(q), yaw), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize('twist', TWISTS)
@@ -69,7 +69,7 @@ def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air
 
     By the batch integrator (its apex of arc 1: the time to 0.1 ms, the position to 1 mm, as
     test_air_path_point holds the floats to it), not the solver's own floats. Where the apex
-    needs a lever below the box's, the answer is the pass at the lever's bound: the path is
+    needs a lever beyond the box's, the answer is the pass at the lever's bound: the path is
     then as near the target at the answer's time as it predicts (to 1 mm), and a shot is
     taken only within the planner's largest predicted miss.
     """
@@ -110,35 +110,40 @@ def test_at_rest_step_1_is_the_standing_apex_shot(in_air, target):
         assert getattr(ours, name) == pytest.approx(getattr(standing, name), abs=0.01), name
 
 
-@pytest.mark.parametrize('twist', TWISTS)
-@pytest.mark.parametrize('target', TARGETS)
-def test_step_2_passes_through_the_target_or_says_how_near(in_air, target, twist):
+def test_step_2_passes_through_the_target_or_says_how_near(in_air):
     """
     At a held lever the launched path passes through the target, or its miss is measured.
 
-    Step 1 for the target, then the robot's pose at the fire 5 cm and 0.05 rad off (the
-    target moves in the frame of the fire) and the lever 0.01 rad off its command: the batch
-    integrator's path at the answer's time is within 1 mm of the moved target plus the miss
-    the answer predicts (where the lever leaves the target above every arc, the nearest pass;
-    0 where it passes through).
+    Step 1 for each target and twist, then the robot's pose at the fire 5 cm and 0.05 rad off
+    (the target moves in the frame of the fire) and the lever 0.01 rad off its command: the
+    batch integrator's path at the answer's time is within 1 mm of the moved target plus the
+    miss the answer predicts (where the lever leaves the target above every arc, the nearest
+    pass; 0 where it passes through). At least 10 of the 16 reach step 2 and are fired.
     """
-    first = planner_with_sensors(in_air).plan_apex_from_motion(target, 1, NOW, launcher(twist),
-                                                               target, 2.5e-4)
-    if not first.reachable:
-        return
-    planner = planner_with_sensors(in_air, first.lever_angle + 0.01)
     c, s = np.cos(0.05), np.sin(0.05)
-    moved = (c * target[0] - s * target[1] + 0.05, s * target[0] + c * target[1], target[2])
-    fired = planner.refine_from_motion(first, NOW, moved, launcher(twist),
-                                       first.time_of_arrival, 5e-4)
-    assert fired.status in (OK, OUT_OF_REACH), fired.reason
-    if not fired.reachable:
-        return
-    assert fired.lever_angle == pytest.approx(first.lever_angle + 0.01, abs=1e-12)
-    state = flown(fired, twist, in_air[1].ball).state_at(np.array(fired.time_of_arrival))
-    distance = float(np.linalg.norm(state[0:3] - moved))
-    assert distance == pytest.approx(fired.predicted_miss, abs=1e-3)
-    assert fired.predicted_miss <= planner.settings.max_predicted_miss
+    fired_count = 0
+    for target in TARGETS:
+        moved = (c * target[0] - s * target[1] + 0.05, s * target[0] + c * target[1],
+                 target[2])
+        for twist in TWISTS:
+            first = planner_with_sensors(in_air).plan_apex_from_motion(
+                target, 1, NOW, launcher(twist), target, 2.5e-4)
+            if not first.reachable:
+                continue
+            planner = planner_with_sensors(in_air, first.lever_angle + 0.01)
+            fired = planner.refine_from_motion(first, NOW, moved, launcher(twist),
+                                               first.time_of_arrival, 5e-4)
+            assert fired.status in (OK, OUT_OF_REACH), fired.reason
+            if not fired.reachable:
+                continue
+            fired_count += 1
+            assert fired.lever_angle == pytest.approx(first.lever_angle + 0.01, abs=1e-12)
+            path = flown(fired, twist, in_air[1].ball)
+            state = path.state_at(np.array(fired.time_of_arrival))
+            distance = float(np.linalg.norm(state[0:3] - moved))
+            assert distance == pytest.approx(fired.predicted_miss, abs=1e-3)
+            assert fired.predicted_miss <= planner.settings.max_predicted_miss
+    assert fired_count >= 10
 
 
 @pytest.fixture(scope='module')

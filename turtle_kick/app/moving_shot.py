@@ -307,7 +307,9 @@ class MovingPlanner:
         ``apex(T, launch, T', tolerance)``: after a bounce in air, the apex shot from the
         moving robot (:meth:`Planner.plan_apex_from_motion
         <turtle_kick.app.planner.Planner.plan_apex_from_motion>`, :meth:`_apex_shot`), tried
-        first; the fixed point where it does not hit.
+        first; the fixed point where it gives no answer. Its pass at the lever's bound (where
+        the apex needs a lever beyond it) is the answer, as the standing apex Newton's: a shot
+        within ``max_predicted_miss``, else a refusal, without the fixed point.
         """
         odometry = self._odometry
         pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
