@@ -268,7 +268,7 @@ class MovingPlanner:
         """
         odometry = self._odometry
         fire_time = now + latency
-        pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
+        pose = self._pose_at(fire_time)
         local = self._local(plan.target, plan.reference, pose)
         twist = odometry.twist.tolist()
         launch = functools.partial(launch_state_from_origin, twist=twist)
@@ -312,7 +312,7 @@ class MovingPlanner:
         within ``max_predicted_miss``, else a refusal, without the fixed point.
         """
         odometry = self._odometry
-        pose = predict_pose(odometry.pose, odometry.twist, fire_time - odometry.stamp)
+        pose = self._pose_at(fire_time)
         local = self._local(target, reference, pose)
         twist = odometry.twist.tolist()
         best = (self._apex_shot(apex, local, bounces, twist, tolerance)
