@@ -99,16 +99,17 @@ def test_the_scalar_force_law_is_air_acceleration(velocity, spin, elapsed):
 @settings(max_examples=200, deadline=None)
 @given(velocity=st.tuples(*[st.floats(-25.0, 25.0)] * 3),
        spin=st.tuples(*[st.floats(-60.0, 60.0)] * 3), step=st.floats(0.01, 0.2),
-       turf=st.booleans())
-def test_the_scalar_rk4_step_is_the_flight_paths(velocity, spin, step, turf):
+       ball_name=st.sampled_from(['turf', 'concrete', 'airless']))
+def test_the_scalar_rk4_step_is_the_flight_paths(velocity, spin, step, ball_name):
     """
     One scheme: the arc's classic RK4 step (floats) is flight_positions' (numpy) to 1e-12 m.
 
     The arc's position quadrature h/6 (v + 2 v_2 + 2 v_3 + v_4) is the Nystroem form
     h v + h^2/6 (a + a_2 + a_3) of flight.py; two steps, so the second also checks the
-    velocity after the first.
+    velocity after the first. Without air the arc steps in closed form (the scheme is exact
+    for gravity alone): the same.
     """
-    ball = TURF if turf else CONCRETE
+    ball = {'turf': TURF, 'concrete': CONCRETE, 'airless': CONCRETE.airless()}[ball_name]
     start = (0.3, -0.1, 1.0)
     arc = _Arc(0.0, start, velocity, spin, ball)
     arc.step(step)

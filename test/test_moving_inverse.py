@@ -1,9 +1,10 @@
 """
 The map's inverse for a shot from a moving robot after a bounce (model/map/moving_inverse.py).
 
-Truth: the launched state flown by :class:`~turtle_kick.model.air.trajectory.AirTrajectory`
-(8th order, its own event search; tested against scipy's solve_ivp in test_air.py), not the
-floats the solver flies (RK4); and, for the planner, the fixed point the solver stands in for
+Truth: the launched state flown by :func:`~turtle_kick.model.ball.path.ball_path` (in air the
+8th-order :class:`~turtle_kick.model.air.trajectory.AirTrajectory` with its own event search,
+tested against scipy's solve_ivp in test_air.py; without air the closed form), not the floats
+the solver flies (RK4); and, for the planner, the fixed point the solver stands in for
 (doc/moving.md) and the full interaction model (kicker_sim's chain, world = model).
 """
 from hypothesis import given, settings, strategies as st
@@ -12,14 +13,18 @@ import pytest
 from test_moving_shot import closed_loop, MOTIONS, OFFSET
 from turtle_kick.app.planner import OK, OUT_OF_REACH, Planner, rejection
 from turtle_kick.files.static_map_file import load_checked_map
-from turtle_kick.model.air.trajectory import AirTrajectory
+from turtle_kick.model.ball.aim import APEX, LOWEST_SPEED
+from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.ball.state import turned
 from turtle_kick.model.map.inversion import rotate
+from turtle_kick.model.map.moving_inverse import _newton_step, moving_pass
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.model.robot.motion import launch_state_from_origin
 
 #: One-bounce targets in the frame of the fire, and twists (v_x, v_y [m/s], omega [rad/s]).
 TARGETS = [(5.0, 0.0, 0.4), (6.0, 0.0, 0.4), (6.5, 0.3, 0.5), (5.5, -0.4, 0.3)]
+#: One-bounce targets whose standing rule without air is the lowest-speed launch.
+LOW_TARGETS = [(6.0, 0.3, 0.22), (5.5, -0.2, 0.2), (6.5, 0.0, 0.25)]
 TWISTS = [(0.0, 3.0, 0.0), (0.0, 0.0, 2.0), (2.12, 2.12, 2.0), (-1.5, 0.5, -1.0)]
 NOW = 10.0
 
@@ -28,6 +33,12 @@ NOW = 10.0
 def in_air():
     """Load the shipped map with the shipped ball: real air on FIFA turf."""
     return load_checked_map()
+
+
+@pytest.fixture(scope='module')
+def airless():
+    """Load the shipped map with the paper's ball (no air, concrete)."""
+    return load_checked_map(ball_file='ball_paper.yaml')
 
 
 def planner_with_sensors(shipped, lever=None) -> Planner:
@@ -47,10 +58,32 @@ def launcher(twist):
     return launch
 
 
-def flown(shot, twist, ball) -> AirTrajectory:
-    """Return the batch integrator's path of ``shot``'s kick launched from the moving robot."""
-    return AirTrajectory(np.array(launch_state_from_origin(shot.ball_state.tolist(), twist)),
-                         ball)
+def flown(shot, twist, ball):
+    """Return the batch path of ``shot``'s kick launched from the moving robot."""
+    return ball_path(np.array(launch_state_from_origin(shot.ball_state.tolist(), twist)), ball)
+
+
+def first_step(planner, target, twist, tolerance=2.5e-4):
+    """Step 1 with no allowance for the drift: the standing rule's arc for T itself."""
+    return planner.plan_from_motion(target, 1, NOW, launcher(twist), (0.0, 0.0), 0.5,
+                                    tolerance)
+
+
+@settings(max_examples=100, deadline=None)
+@given(matrix=st.lists(st.floats(-10.0, 10.0), min_size=16, max_size=16),
+       r=st.tuples(*[st.floats(-10.0, 10.0)] * 4), n=st.sampled_from([3, 4]))
+def test_the_newton_step_is_numpys_solve(matrix, r, n):
+    """Gaussian elimination in floats is -J^-1 r by numpy, or None where J is near singular."""
+    jacobian = np.array(matrix).reshape(4, 4)[:n, :n]
+    columns = [tuple(jacobian[:, j].tolist()) for j in range(n)]
+    step = _newton_step(columns, r[:n])
+    scale = np.abs(jacobian).max()
+    singular = not abs(np.linalg.det(jacobian)) > 1e-12 * scale ** n
+    if step is None:
+        assert abs(np.linalg.det(jacobian)) <= 1.001e-12 * scale ** n
+    elif not singular and np.linalg.cond(jacobian) < 1e6:
+        np.testing.assert_allclose(jacobian @ np.array(step), -np.array(r[:n]), rtol=0,
+                                   atol=1e-9 * (1 + np.abs(r).max()) * np.linalg.cond(jacobian))
 
 
 @settings(max_examples=30, deadline=None)
@@ -74,10 +107,11 @@ def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air
     taken only within the planner's largest predicted miss.
     """
     planner = planner_with_sensors(in_air)
-    shot = planner.plan_apex_from_motion(target, 1, NOW, launcher(twist), target, 2.5e-4)
+    assert planner.desired_state(target, 1).strategy == APEX
+    shot = first_step(planner, target, twist)
     assert shot is not None
     path = flown(shot, twist, in_air[1].ball) if shot.reachable else None
-    if shot.reachable and shot.on_bound != ('lever_angle',):
+    if shot.reachable and not shot.on_bound:
         t, height = (float(v) for v in path.apex(1))
         state = path.state_at(np.array(t))
         assert t == pytest.approx(shot.time_of_arrival, abs=1e-4)
@@ -90,7 +124,61 @@ def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air
         assert shot.predicted_miss <= planner.settings.max_predicted_miss
     else:
         assert shot.status == OUT_OF_REACH
-        assert 'lever_angle at its limit' in shot.reason
+        assert 'at its limit' in shot.reason
+
+
+@pytest.mark.parametrize('twist', TWISTS)
+@pytest.mark.parametrize('target', TARGETS[:2] + LOW_TARGETS)
+def test_step_1_without_air_keeps_the_standing_rules_arc(airless, target, twist):
+    """
+    Without air step 1 puts the apex of arc 1 on the target, or the lowest-speed launch.
+
+    By the closed-form path: where the standing rule is the apex shot, its apex of arc 1 on the
+    target to 1 mm; where it is the lowest-speed launch, the path through the target on arc 1
+    at the answer's time (1 mm), launched with the aim's vertical velocity (to 5 mm/s: the
+    Newton's weight T = 0.1 s on it).
+    """
+    planner = planner_with_sensors(airless)
+    desired = planner.desired_state(target, 1)
+    shot = first_step(planner, target, twist)
+    assert shot is not None and shot.status in (OK, OUT_OF_REACH), shot and shot.reason
+    if not shot.reachable or shot.on_bound:
+        return
+    path = flown(shot, twist, airless[1].ball)
+    if desired.strategy == APEX:
+        t, height = (float(v) for v in path.apex(1))
+        state = path.state_at(np.array(t))
+        np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
+    else:
+        assert desired.strategy == LOWEST_SPEED
+        state = path.state_at(np.array(shot.time_of_arrival))
+        np.testing.assert_allclose(state[0:3], target, rtol=0, atol=1e-3)
+        assert int(path.arc_index(np.array(shot.time_of_arrival))) == 1
+        assert shot.ball_state[5] == pytest.approx(desired.ball_state[5], abs=5e-3)
+
+
+def test_the_held_pass_holds_either_input(airless):
+    """
+    The pass holds the lever angle (step 2) or the duty cycle (step 1 at the duty's bound).
+
+    From a step-1 shot at 0.01 of duty cycle or -0.01 rad of lever angle off, the held input
+    stays as given and the closed-form path passes through the target at the answer's time.
+    """
+    planner = planner_with_sensors(airless)
+    target, twist = (5.5, -0.4, 0.3), (2.12, 2.12, 2.0)
+    first = first_step(planner, target, twist)
+    assert first.status == OK, first.reason
+    inverter = planner._inverter(*planner._sensor_state(target, 1, NOW))
+    for free, offset in ((0, (0.0, -0.01)), (1, (0.01, 0.0))):
+        u = (first.duty_cycle + offset[0], first.lever_angle + offset[1])
+        found = moving_pass(inverter._map_point, inverter._full_bounds, u, first.aim_yaw,
+                            first.time_of_arrival, target, 1, launcher(twist),
+                            airless[1].ball, 2.5e-4, free=free)
+        assert found is not None and found.miss < 2.5e-4
+        assert (found.duty_cycle, found.lever_angle)[1 - free] == u[1 - free]
+        state = ball_path(np.array(found.launched), airless[1].ball).state_at(
+            np.array(found.time))
+        np.testing.assert_allclose(state[0:3], target, rtol=0, atol=1e-3)
 
 
 @pytest.mark.parametrize('target', TARGETS)
@@ -103,8 +191,7 @@ def test_at_rest_step_1_is_the_standing_apex_shot(in_air, target):
     """
     planner = planner_with_sensors(in_air)
     standing = planner.plan(target, 1, NOW)
-    ours = planner.plan_apex_from_motion(target, 1, NOW, launcher((0.0, 0.0, 0.0)), target,
-                                         2.5e-4)
+    ours = first_step(planner, target, (0.0, 0.0, 0.0))
     assert standing.status == ours.status == OK, (standing.reason, ours.reason)
     for name in ('duty_cycle', 'lever_angle', 'aim_yaw'):
         assert getattr(ours, name) == pytest.approx(getattr(standing, name), abs=0.01), name
@@ -126,8 +213,7 @@ def test_step_2_passes_through_the_target_or_says_how_near(in_air):
         moved = (c * target[0] - s * target[1] + 0.05, s * target[0] + c * target[1],
                  target[2])
         for twist in TWISTS:
-            first = planner_with_sensors(in_air).plan_apex_from_motion(
-                target, 1, NOW, launcher(twist), target, 2.5e-4)
+            first = first_step(planner_with_sensors(in_air), target, twist)
             if not first.reachable:
                 continue
             planner = planner_with_sensors(in_air, first.lever_angle + 0.01)
@@ -146,13 +232,7 @@ def test_step_2_passes_through_the_target_or_says_how_near(in_air):
     assert fired_count >= 10
 
 
-@pytest.fixture(scope='module')
-def airless():
-    """Load the shipped map with the paper's ball (no air, concrete)."""
-    return load_checked_map(ball_file='ball_paper.yaml')
-
-
-@pytest.mark.slow                                       # 8 s: 280 shots, two solvers each
+@pytest.mark.slow                                       # 10 s: 364 shots, two solvers each
 @pytest.mark.parametrize('ball', ['in_air', 'airless'])
 @pytest.mark.parametrize('motion', MOTIONS)
 def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request, ball, motion,
@@ -161,13 +241,12 @@ def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request
     World = model: the shots taken land within 3 cm, fired on time and 50 ms late.
 
     And the Newton takes the same targets as the fixed point alone (the Newton made to
-    refuse), each within 3 cm: in air on turf in both steps; without air in step 2 (step 1
-    keeps the standing rule's fixed point there: the airless rule after a bounce is not the
-    apex shot).
+    refuse), each within 3 cm, in air on turf and without air, in both steps; the airless
+    targets include the lowest-speed rule's.
     """
     shipped = request.getfixturevalue(ball)
     twist = np.asarray(MOTIONS[motion])
-    targets = TARGETS + [(4.0, 0.0, 0.3)]
+    targets = TARGETS + [(4.0, 0.0, 0.3)] + (LOW_TARGETS if ball == 'airless' else [])
     ours = [closed_loop(shipped, target, 1, twist, late=late)
             for target in targets for late in (0.0, 0.05)]
 
@@ -176,7 +255,7 @@ def test_one_bounce_shots_on_the_move_within_3_cm_and_as_the_fixed_point(request
 
     def no_pass(self, plan, *args):
         return rejection(plan.target, plan.bounces, OUT_OF_REACH, 'made to refuse')
-    monkeypatch.setattr(Planner, 'plan_apex_from_motion', no_apex)
+    monkeypatch.setattr(Planner, 'plan_from_motion', no_apex)
     monkeypatch.setattr(Planner, 'refine_from_motion', no_pass)
     theirs = [closed_loop(shipped, target, 1, twist, late=late)
               for target in targets for late in (0.0, 0.05)]

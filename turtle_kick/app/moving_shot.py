@@ -189,19 +189,18 @@ class MovingPlanner:
         def held_lever(virtual, lever, last):
             return self.planner.plan_at_lever(virtual, bounces, lever, last.duty_cycle, now)
 
-        def apex(local, launch, near, tolerance):
-            return self.planner.plan_apex_from_motion(local, bounces, now, launch, near,
-                                                      tolerance)
+        def direct(local, launch, drift, time, tolerance):
+            return self.planner.plan_from_motion(local, bounces, now, launch, drift, time,
+                                                 tolerance)
         # Step 1 sets the lever angle only, if step 2 re-solves the rest for T at the fire;
         # after a bounce step 2 has little room (the duty cycle barely moves the height at
         # the apex of arc k), so there step 1 solves as closely as step 2.
         s = self.settings
         loose = self.planner.settings.compensate and bounces == 0
         tolerance = s.first_step_tolerance if loose else s.tolerance
-        in_air = self.planner.robot.ball.in_air
         return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
                            hold_lever=held_lever, estimate=True,
-                           apex=apex if bounces > 0 and in_air else None)
+                           direct=direct if bounces > 0 else None)
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
         """
@@ -289,7 +288,7 @@ class MovingPlanner:
     # -- the fixed point -----------------------------------------------------------------------
     def _solve(self, step, target, bounces, reference, fire_time, shot, tolerance,
                allowance=None, hold_lever=None, start=None, estimate=False,
-               apex=None) -> MovingPlan:
+               direct=None) -> MovingPlan:
         """
         Solve T' = T - D(t'(T')), ``step(T', last answer)`` the standing planner's answer for T'.
 
@@ -304,19 +303,20 @@ class MovingPlanner:
         for the free variable may jump between the rising and the falling crossing of the
         target, or between its two strategies, and the fixed point then lies in the jump.
 
-        ``apex(T, launch, T', tolerance)``: after a bounce in air, the apex shot from the
-        moving robot (:meth:`Planner.plan_apex_from_motion
-        <turtle_kick.app.planner.Planner.plan_apex_from_motion>`, :meth:`_apex_shot`), tried
-        first; the fixed point where it gives no answer. Its pass at the lever's bound (where
-        the apex needs a lever beyond it) is the answer, as the standing apex Newton's: a shot
-        within ``max_predicted_miss``, else a refusal, without the fixed point.
+        ``direct(T, launch, w, t, tolerance)``: after a bounce, the shot from the moving robot
+        by the standing rule's arc for T' = T - w t (:meth:`Planner.plan_from_motion
+        <turtle_kick.app.planner.Planner.plan_from_motion>`, :meth:`_direct_shot`), tried
+        first; the fixed point where it gives no answer. Its pass at an input's bound (where
+        the arc needs a lever angle or duty cycle beyond it) is the answer, as the standing
+        apex Newton's: a shot within ``max_predicted_miss``, else a refusal, without the fixed
+        point.
         """
         odometry = self._odometry
         pose = self._pose_at(fire_time)
         local = self._local(target, reference, pose)
         twist = odometry.twist.tolist()
-        best = (self._apex_shot(apex, local, bounces, twist, tolerance)
-                if apex is not None and any(twist) else None)
+        best = (self._direct_shot(direct, local, bounces, twist, tolerance)
+                if direct is not None and any(twist) else None)
         if isinstance(best, ShotPlan):           # refused: at the lever's bound, or a sensor
             if best.status == OUT_OF_REACH:
                 best = replace(best, reason=f'{best.reason}, from the moving robot')
@@ -356,31 +356,30 @@ class MovingPlanner:
                 best = again
         return best, refusal
 
-    def _apex_shot(self, apex, local, bounces: int, twist,
-                   tolerance: float) -> '_Iterate | ShotPlan | None':
+    def _direct_shot(self, direct, local, bounces: int, twist,
+                     tolerance: float) -> '_Iterate | ShotPlan | None':
         """
-        Return the apex shot at T from the moving robot as an iterate, or its refusal, or None.
+        Return the shot at T after a bounce from the moving robot as an iterate, or a refusal.
 
-        Newton on the inputs and the turn (``apex``, to ``tolerance``) from the grid start for
-        T' = T - (v + omega z x r) t*, the drift of the airless aim's kick for T at its time of
-        arrival as before a bounce without air (eq. 15: 8 us; the grid start is coarse), where
-        the standing rule for that T' is the apex shot. G(t) is then on arc ``bounces`` at its
-        apex, |G(t) - T| < ``tolerance``. The iterate's T' is S(t), where the standing path of
-        the same kick is then (the second step's start). Where the apex needs the lever beyond
-        its bound, the pass at that bound decides (:meth:`Planner.plan_apex_from_motion
-        <turtle_kick.app.planner.Planner.plan_apex_from_motion>`): a refusal (a ShotPlan)
-        where it misses. None where the Newton has no answer or the standing path rolls
-        before t: the fixed point decides.
+        Newton on the inputs and the turn (``direct``, to ``tolerance``) from the grid start
+        for T' = T - (v + omega z x r) t, the drift of the airless aim's kick for T as before a
+        bounce without air (eq. 15: 8 us; the grid start is coarse), t first the aim's time of
+        arrival, then the grid start's, by the standing rule's arc for that T': G(t) is then
+        on arc ``bounces`` at its apex, or passes through T with the lowest-speed launch's
+        vertical velocity, |G(t) - T| < ``tolerance``. The iterate's T' is S(t), where the
+        standing path of the same kick is then (the second step's start). Where the arc needs
+        an input beyond its bound, the pass at that bound decides (:meth:`Planner.plan_from_motion
+        <turtle_kick.app.planner.Planner.plan_from_motion>`): a refusal (a ShotPlan) where it
+        misses. None where the Newton has no answer or the standing path rolls before t: the
+        fixed point decides.
         """
         desired = self.planner.desired_state(local, bounces)
         if desired is None or not desired.reachable:
             return None
         aimed = desired.ball_state.tolist()
         drift = _combine(1.0, launch_state_from_origin(aimed, twist)[3:6], -1.0, aimed[3:6])
-        arrival = float(desired.time_of_arrival)
-        virtual = (local[0] - drift[0] * arrival, local[1] - drift[1] * arrival, local[2])
-        answer = apex(local, functools.partial(launch_state_from_origin, twist=twist), virtual,
-                      tolerance)
+        answer = direct(local, functools.partial(launch_state_from_origin, twist=twist),
+                        drift[0:2], float(desired.time_of_arrival), tolerance)
         if answer is None or not answer.reachable:
             return answer
         kick = answer.ball_state.tolist()

@@ -217,7 +217,7 @@ solve>`).
         Step 2 of a shot after a bounce from a moving robot: through ``target`` at the fire.
 
         Every check of :meth:`refine`, then the duty cycle, turn and time at which the path
-        launched by ``launch`` (:meth:`plan_apex_from_motion`) passes through ``target`` (the
+        launched by ``launch`` (:meth:`plan_from_motion`) passes through ``target`` (the
         frame of the fire) at the measured lever angle, from ``plan``'s and ``time``
         (:meth:`Inverter.pass_from_motion <turtle_kick.model.map.inversion.Inverter.\
 pass_from_motion>`). The answer's time of arrival is the pass's.
@@ -287,25 +287,27 @@ pass_from_motion>`). The answer's time of arrival is the pass's.
         return self._solve_duty(checked[0], bounces, lever_angle, duty_cycle, *checked[1:],
                                 f'lever angle {lever_angle:.3f} rad')
 
-    def plan_apex_from_motion(self, target, bounces: int, now: float, launch, near,
-                              tolerance: float) -> ShotPlan | None:
+    def plan_from_motion(self, target, bounces: int, now: float, launch, drift, time: float,
+                         tolerance: float) -> ShotPlan | None:
         """
-        Step 1 of an apex shot from a moving robot: the arc-k apex of the launched path on target.
+        Step 1 of a shot after a bounce from a moving robot, by the standing rule's arc.
 
         ``launch(kick) -> state`` adds the robot's motion to the kick (9 floats, after the
-        turn); Newton starts from the grid start for ``near`` (the standing target the drift
-        carries to ``target``) and stops within ``tolerance`` [m]
-        (:meth:`Inverter.apex_from_motion <turtle_kick.model.map.inversion.Inverter.\
-apex_from_motion>`). The answer's time of arrival is the apex's. None where it gives no
-        answer (the caller's own solver decides).
+        turn); Newton starts from the grid start for T - ``drift`` t (the robot's straight
+        drift, horizontal [m/s], over the flight's time t, first ``time``) and stops within
+        ``tolerance`` [m] (:meth:`Inverter.first_step_from_motion <turtle_kick.model.map.\
+inversion.Inverter.first_step_from_motion>`): the apex of arc k on the target, or the path
+        through it at the lowest-speed launch's vertical velocity. The answer's time of arrival
+        is the apex's (the pass's). None where it gives no answer (the caller's own solver
+        decides).
         """
         checked = self._target_and_sensors(target, bounces, now)
         if isinstance(checked, ShotPlan):
             return checked
         target, offset, voltage = checked
         try:
-            solution = self._inverter(offset, voltage).apex_from_motion(
-                target, bounces, launch, tolerance, near)
+            solution = self._inverter(offset, voltage).first_step_from_motion(
+                target, bounces, launch, tolerance, drift, time)
         except ValueError as error:
             return self._answer(target, bounces, None,
                                 f'the map gives no valid ball state: {error}', offset, voltage)

@@ -65,6 +65,7 @@ class _Arc:
         self.a = self._accel(t0, v) if a is None else a     # a: known from an equal arc
         self.a_before, self.h = self.a, 0.0
         self.jerk = (0.0, 0.0, 0.0)
+        self._gravity = None if ball.in_air else ball.gravity
 
     def _accel(self, t, v):
         """Return :func:`~turtle_kick.model.air.forces.acceleration` at velocity v, time t."""
@@ -73,6 +74,13 @@ class _Arc:
     def step(self, h):
         """Advance by h with the classic Runge-Kutta scheme."""
         t, (px, py, pz), (vx, vy, vz), k1 = self.t, self.p, self.v, self.a
+        if self._gravity is not None:
+            # Without air the force is gravity alone, for which the scheme is exact: its
+            # answer in closed form (a property test holds the two equal to 1e-12 m).
+            g = self._gravity
+            self.p = (px + h * vx, py + h * vy, pz + h * (vz - 0.5 * g * h))
+            self.v, self.t, self.a_before, self.h = (vx, vy, vz - g * h), t + h, k1, h
+            return
         accel, decay, ex, ey, ez, rate, t0 = self._step_terms
         since, half = t - t0, 0.5 * h
         middle, end = rate * decay(since + half), rate * decay(since + h)

@@ -44,7 +44,7 @@ from turtle_kick.model.air.path_point import (
     RangePoint,
 )
 from turtle_kick.model.ball import Ball
-from turtle_kick.model.ball.aim import aim_one, AimLimits, APEX
+from turtle_kick.model.ball.aim import aim_one, AimLimits, AimResult, APEX, LOWEST_SPEED
 from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after, wrap_angle
@@ -52,7 +52,8 @@ from turtle_kick.model.ball.state import turned
 from turtle_kick.model.map.air_defects import AirDefects
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
-from turtle_kick.model.map.moving_inverse import moving_apex, moving_pass, MovingShot
+from turtle_kick.model.map.moving_inverse import (
+    moving_apex, moving_lowest_speed, moving_pass, MovingShot)
 from turtle_kick.model.map.path_gradient import path_point, PathPoint
 from turtle_kick.model.map.static_map import ReducedMap
 
@@ -81,6 +82,9 @@ _APEX_STALL = 0.5
 #: A path in air this close to the target [m] by the air evaluation counts as through it
 #: (that evaluation is within 0.05 mm of AirTrajectory: the plan misses by < 0.6 mm).
 _AIR_HIT = 5e-4
+#: A shot from a moving robot starts again from the grid where the drift's time estimate is
+#: off by more than this [s] (~0.1-0.3 m of drift at 1-3 m/s).
+_DRIFT_TIME = 0.1
 
 
 @dataclass(frozen=True)
@@ -323,6 +327,15 @@ class _CorrectedPoints:
         if self.value and found is not None:
             return InputPoint._make((found.error + self.value,) + found[1:])
         return found
+
+
+class _MovingStart(NamedTuple):
+    """Where a shot from a moving robot starts: the aim for T', T', its grid start and turn."""
+
+    desired: AimResult       # the aim for near
+    near: tuple              # T' (3)
+    u: tuple                 # (duty cycle, lever angle)
+    yaw: float               # the turn that faces the start's path to T' [rad]
 
 
 class Inverter:
@@ -595,41 +608,92 @@ class Inverter:
         found = points(u, target, bounces)
         return u if found is not None and abs(found.error) < _HIT else None
 
-    def apex_from_motion(self, target, bounces: int, launch, tolerance: float,
-                         near) -> Solution | None:
+    def first_step_from_motion(self, target, bounces: int, launch, tolerance: float, drift,
+                               time: float) -> Solution | None:
         """
-        Return the apex shot of arc k >= 1 at ``target`` from a moving robot, None if none.
+        Return step 1 of a shot after k >= 1 bounces at ``target`` from a moving robot, or None.
 
-        :func:`~turtle_kick.model.map.moving_inverse.moving_apex` in the first step's box,
-        ``launch`` adding the robot's motion to the kick, from the grid start for ``near``
-        (the standing target that the robot's drift carries to ``target``) turned to face it,
-        where the standing rule for ``near`` is the apex shot (None where it is not). Where
-        the apex stalls with the lever angle on its bound of the box, the path through the
-        target with that lever angle held, or the nearest
+        The standing rule for T' (:meth:`_moving_start`: the standing target that the robot's
+        drift carries to ``target``) picks the arc: its apex shot by
+        :func:`~turtle_kick.model.map.moving_inverse.moving_apex`, its lowest-speed launch by
+        :func:`~turtle_kick.model.map.moving_inverse.moving_lowest_speed` (the aim's v_z0*),
+        in the first step's box, ``launch`` adding the robot's motion to the kick, from the
+        grid start for T' turned to face it. Where the Newton stalls with one input on its
+        bound of the box, the path through the target with that input held, or the nearest
         (:func:`~turtle_kick.model.map.moving_inverse.moving_pass`), as the standing apex
-        Newton does (:meth:`_air_apex`): the answer then, whether it hits or not. None where
-        it stalls elsewhere. The ball state is the kick after the turn, the time that of the
-        apex (or the pass), the miss its distance from the target.
+        Newton and direct route do (:meth:`_air_apex`, :meth:`_direct_solve`): the answer
+        then, whether it hits or not. None where it stalls elsewhere or the aim has no shot
+        for T'. The ball state is the kick after the turn, the time that of the apex (or the
+        pass), the miss its distance from the target.
         """
-        near = tuple(map(float, near))
+        start = self._moving_start(target, bounces, drift, time)
+        if start is None:
+            return None
+        solve = functools.partial(self._moving_newton, target=target, bounces=bounces,
+                                  launch=launch, tolerance=tolerance)
+        found = solve(start, time) if start.desired.strategy == APEX else None
+        if found is None or found.miss >= tolerance:
+            # The start's own time: T' again for it where it is off by more than _DRIFT_TIME
+            # (the aim's time of a lowest-speed launch is its crossing's, which the direct
+            # route may not take: 0.9 s in place of 1.6), before the lowest-speed Newton (its
+            # t starts there) and after an apex Newton that does not hit.
+            crossing = self._crossing_time(start, bounces)
+            off = crossing is not None and abs(crossing - time) > _DRIFT_TIME
+            if off:
+                start = self._moving_start(target, bounces, drift, crossing)
+                if start is not None and start.desired.strategy == LOWEST_SPEED:
+                    again = self._crossing_time(start, bounces)
+                    crossing = crossing if again is None else again
+            if start is not None and (off or start.desired.strategy == LOWEST_SPEED):
+                again = solve(start, time if crossing is None else crossing)
+                found = found if again is None else again
+        bounds = self._first_step_bounds
+        if found is not None and found.miss >= tolerance:
+            on_bound = self._on_bound((found.duty_cycle, found.lever_angle), bounds)
+            if len(on_bound) != 1:
+                return None
+            found = moving_pass(self._map_point, bounds, (found.duty_cycle, found.lever_angle),
+                                found.yaw, found.time, target, bounces, launch, self.ball,
+                                tolerance, free=1 if on_bound == ('duty_cycle',) else 0)
+        return self._moving_solution(found, bounds)
+
+    def _moving_start(self, target, bounces: int, drift, time: float) -> '_MovingStart | None':
+        """
+        Return the start of a shot from a moving robot for the drift's time ``time``, or None.
+
+        T' = T - w t: the target moved back by the robot's straight drift ``drift`` (w, the
+        horizontal velocity it adds to the ball [m/s]) over the time t of the flight to it;
+        the aim for T' and its grid start, turned to face T'. None where the aim has no apex
+        or lowest-speed shot for T', or no grid path meets its range.
+        """
+        tx, ty, tz = map(float, target)
+        near = (tx - drift[0] * time, ty - drift[1] * time, tz)
         desired = self.desired_state(near, bounces)
-        if not desired.reachable or desired.strategy != APEX:
+        if not desired.reachable or desired.strategy not in (APEX, LOWEST_SPEED):
             return None
         u = self._start(desired.ball_state, near, bounces)
         if u is None:
             return None
         q = self._map_point(u)[0]
-        yaw = math.atan2(near[1], near[0]) - math.atan2(q[4], q[3])
-        bounds = self._first_step_bounds
-        found = moving_apex(self._map_point, bounds, u, yaw, target, bounces, launch, self.ball,
-                            tolerance)
-        if found is not None and found.miss >= tolerance:
-            if self._on_bound((found.duty_cycle, found.lever_angle), bounds) != ('lever_angle',):
-                return None
-            found = moving_pass(self._map_point, bounds, found.lever_angle, found.duty_cycle,
-                                found.yaw, found.time, target, bounces, launch, self.ball,
-                                tolerance)
-        return self._moving_solution(found, bounds)
+        return _MovingStart(desired, near, u, math.atan2(near[1], near[0])
+                            - math.atan2(q[4], q[3]))
+
+    def _crossing_time(self, start: '_MovingStart', bounces: int) -> float | None:
+        """Return when the standing path of the start meets T''s range on arc k, or None."""
+        q = self._map_point(start.u)[0]
+        crossing = air_range_point(turned(q, start.yaw), start.near, bounces, self.ball)
+        return crossing.time if crossing.valid else None
+
+    def _moving_newton(self, start: '_MovingStart', time: float, target, bounces: int, launch,
+                       tolerance: float) -> MovingShot | None:
+        """Return the shot on the standing rule's arc of the start: Newton from ``start``."""
+        if start.desired.strategy == APEX:
+            return moving_apex(self._map_point, self._first_step_bounds, start.u, start.yaw,
+                               target, bounces, launch, self.ball, tolerance)
+        return moving_lowest_speed(
+            self._map_point, self._first_step_bounds, start.u, start.yaw, time, target,
+            bounces, launch, self.ball, float(start.desired.ball_state[5]), _VZ_WEIGHT,
+            tolerance)
 
     def pass_from_motion(self, lever_angle: float, target, bounces: int, launch, duty: float,
                          yaw: float, time: float, tolerance: float) -> Solution | None:
@@ -644,8 +708,8 @@ class Inverter:
         lower, upper = self._full_bounds
         lever = min(max(float(lever_angle), lower[1]), upper[1])
         return self._moving_solution(moving_pass(
-            self._map_point, self._full_bounds, lever, duty, yaw, time, target, bounces, launch,
-            self.ball, tolerance), self._full_bounds)
+            self._map_point, self._full_bounds, (duty, lever), yaw, time, target, bounces,
+            launch, self.ball, tolerance), self._full_bounds)
 
     def _moving_solution(self, found: MovingShot | None, bounds) -> Solution | None:
         if found is None:

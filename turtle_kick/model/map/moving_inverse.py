@@ -5,19 +5,24 @@ A robot that drives and turns adds its own velocity and yaw rate to the kick (``
 :func:`~turtle_kick.model.robot.motion.launch_state_from_origin`): its kick turns with the
 robot, its velocity does not. That breaks the symmetry that lets the standing planner solve
 for the inputs alone and turn the whole path onto the target afterwards, so the turn psi is an
-unknown beside the inputs. With q0(d, theta) the reduced static map (eq. 25), R(psi) the turn
-and T the target in the frame of the fire:
+unknown beside the inputs. With q0(d, theta) the reduced static map (eq. 25), R(psi) the turn,
+G the launched path and T the target in the frame of the fire, step 1 keeps the standing
+rule's choice of arc (the aim, eq. 15-18):
 
-* step 1, :func:`moving_apex`: after a bounce the planner in air aims the apex of arc k at the
-  target (the real apex, as :meth:`AirLayer.apex
-  <turtle_kick.model.map.inversion.AirLayer.apex>` for a standing robot: there the height
-  barely changes along the path), r(d, theta, psi) = A_k(launch(R(psi) q0(d, theta))) - T,
-  A_k the apex of arc k (:func:`~turtle_kick.model.air.path_point.arc_apex`);
-* step 2, :func:`moving_pass`: at the fire the lever angle theta is measured, and the path
-  passes through the target at some time t, r(d, psi, t) = G(t) - T, G(t) the launched path
-  on arc k (:func:`~turtle_kick.model.air.path_point.path_state`).
+* :func:`moving_apex`, where the rule is the apex shot: the apex of arc k on the target (the
+  real apex, as :meth:`AirLayer.apex <turtle_kick.model.map.inversion.AirLayer.apex>` for a
+  standing robot: there the height barely changes along the path),
+  r(d, theta, psi) = A_k(launch(R(psi) q0(d, theta))) - T, A_k the apex of arc k
+  (:func:`~turtle_kick.model.air.path_point.arc_apex`);
+* :func:`moving_lowest_speed`, where the rule is the lowest-speed launch: the path through the
+  target with the aim's vertical launch velocity v_z0*, as the standing direct route's
+  condition, r(d, theta, psi, t) = (G(t) - T, W (v_z0(d, theta) - v_z0*));
 
-Both by Newton's method (:func:`_newton`): the slopes by one-sided differences (along the map's
+step 2, :func:`moving_pass`: at the fire the lever angle theta is measured, and the path passes
+through the target at some time t, r(d, psi, t) = G(t) - T, G(t) on arc k
+(:func:`~turtle_kick.model.air.path_point.path_state`).
+
+All by Newton's method (:func:`_newton`): the slopes by one-sided differences (along the map's
 dq0/du, as :func:`~turtle_kick.model.map.inversion._slopes_along`, and the turn; dG/dt is the
 ball's velocity), then Broyden's rank-one updates (one path a step), measured again where an
 updated step gains less than half; each step limited in size and halved (twice at most) until
@@ -54,12 +59,12 @@ class MovingShot(NamedTuple):
     kick: tuple          # q0 (9) in base_link at the fire, after the turn
     launched: tuple      # the ball's initial state (9) in the frame of the fire
     time: float          # when the ball is nearest the target [s], since the kick
-    miss: float          # |r| there [m]
+    miss: float          # |G - T| there [m]
 
 
 class _Point(NamedTuple):
     x: tuple             # the unknowns
-    r: tuple             # the residual (3)
+    r: tuple             # the residual: G - T first
     size: float          # |r|
     kick: tuple
     launched: tuple
@@ -77,9 +82,9 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
     high lever)); Newton starts from ``u`` and ``yaw`` and stops at |r| < ``tolerance`` [m].
     ``launch(kick) -> state``: the ball's initial state (9 floats) in the target's frame from
     the kick after the turn. Where r stops falling on measured slopes (the apex cannot reach
-    the target inside the box: an input then often sits on its bound) or after eight steps,
-    the point there, its miss ``tolerance`` or more; None where arc k does not exist or the
-    slopes are singular.
+    the target inside the box), the point there or, where the full step ran into the box,
+    the bound it ran into; after eight steps the point there; its miss ``tolerance`` or more.
+    None where arc k does not exist or the slopes are singular.
     """
     (low_duty, low_lever), (high_duty, high_lever) = bounds
     tx, ty, tz = map(float, target)
@@ -105,29 +110,80 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
 
     longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
                _MAX_TURN)
-    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest, tolerance)
-    if found is None:
-        return None
-    duty, lever, psi = found.x
-    return MovingShot(duty, lever, wrap_angle(psi), found.kick, found.launched, found.time,
-                      found.size)
+    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest, tolerance,
+                       to_bound=True)
+    return None if found is None else _shot(found, *found.x[0:3])
 
 
-def moving_pass(map_point: Callable, bounds, lever: float, duty: float, yaw: float, time: float,
-                target, bounces: int, launch: Callable, ball: Ball,
-                tolerance: float) -> MovingShot | None:
+def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float, target,
+                        bounces: int, launch: Callable, ball: Ball, vertical_velocity: float,
+                        weight: float, tolerance: float) -> MovingShot | None:
     """
-    Return the duty cycle, turn and time at which the launched path passes through ``target``.
+    Return the inputs, turn and time of the path through ``target`` at the aim's v_z0*, or None.
 
-    Step 2, the lever angle held at ``lever``: Newton on (d, psi, t) from ``duty``, ``yaw``
-    and ``time`` (step 1's answer), the duty cycle inside ``bounds`` (as :func:`moving_apex`),
-    until |G(t) - T| < ``tolerance`` [m] with t on arc ``bounces``. Where r stops falling on
-    measured slopes, the point there: at a held lever the target may be above every path's
-    arc k, and the highest pass is nearest it (as the standing second step's closest
-    approach); its miss says how near. None where arc k is lost or the slopes are singular.
+    Step 1 where the standing rule is the lowest-speed launch: Newton on (d, theta, psi, t)
+    from ``u``, ``yaw`` and ``time`` (the aim's time of arrival) on r = (G(t) - T, ``weight``
+    (v_z0 - ``vertical_velocity``)), t on arc ``bounces``, until |r| < ``tolerance``, as
+    :func:`moving_apex` (its arguments, its stall). The robot's motion leaves the vertical
+    launch velocity as the kick's, so v_z0 keeps the standing rule's arc: the standing direct
+    route zeroes the same two conditions at the target's range (``weight`` its T = 0.1 s).
     """
-    (low_duty, _), (high_duty, _) = bounds
+    (low_duty, low_lever), (high_duty, high_lever) = bounds
     tx, ty, tz = map(float, target)
+
+    def flown(x, q) -> _Point | None:
+        kick = turned(q, x[2])
+        launched = launch(kick)
+        state = path_state(launched, x[3], ball) if x[3] > 0 else None
+        if state is None or state[2] != bounces:
+            return None
+        (px, py, pz), velocity, _ = state
+        return _point(x, (px - tx, py - ty, pz - tz, weight * (q[5] - vertical_velocity)),
+                      kick, launched, x[3], (*velocity, 0.0))
+
+    def at(x) -> _Point | None:
+        x = (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever),
+             x[2], x[3])
+        return flown(x, map_point(x[0:2])[0])
+
+    def slopes(point: _Point):
+        q, d_duty, d_lever = map_point(point.x[0:2])
+        return [_slope(lambda step: flown(point.x, _along(q, d_duty, step, ball)), point),
+                _slope(lambda step: flown(point.x, _along(q, d_lever, step, ball)), point),
+                _slope(lambda step: flown((*point.x[0:2], point.x[2] + step, point.x[3]), q),
+                       point),
+                point.velocity]
+
+    longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
+               _MAX_TURN, _MAX_TIME)
+    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw), float(time)),
+                       longest, tolerance, to_bound=True)
+    return None if found is None else _shot(found, *found.x[0:3])
+
+
+def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target, bounces: int,
+                launch: Callable, ball: Ball, tolerance: float,
+                free: int = 0) -> MovingShot | None:
+    """
+    Return the input, turn and time at which the launched path passes through ``target``.
+
+    One input held at its value in u = (duty cycle, lever angle), the other (index ``free``,
+    the duty cycle by default) inside ``bounds`` (as :func:`moving_apex`): Newton on (u_free,
+    psi, t) from u, ``yaw`` and ``time``, until |G(t) - T| < ``tolerance`` [m] with t on arc
+    ``bounces``. Step 2 holds the measured lever angle; step 1 holds the input that its
+    Newton ran into the bound of. Where r stops falling on measured slopes, the point there:
+    at a held lever the target may be above every path's arc k, and the highest pass is
+    nearest it (as the standing second step's closest approach); its miss says how near.
+    None where arc k is lost or the slopes are singular.
+    """
+    low, high = bounds[0][free], bounds[1][free]
+    held = [float(u[0]), float(u[1])]
+    tx, ty, tz = map(float, target)
+
+    def inputs(value):
+        both = list(held)
+        both[free] = min(max(value, low), high)
+        return both
 
     def flown(x, q) -> _Point | None:
         kick = turned(q, x[1])
@@ -139,28 +195,34 @@ def moving_pass(map_point: Callable, bounds, lever: float, duty: float, yaw: flo
         return _point(x, (px - tx, py - ty, pz - tz), kick, launched, x[2], velocity)
 
     def at(x) -> _Point | None:
-        x = (min(max(x[0], low_duty), high_duty), x[1], x[2])
-        return flown(x, map_point((x[0], lever))[0])
+        x = (inputs(x[0])[free], x[1], x[2])
+        return flown(x, map_point(inputs(x[0]))[0])
 
     def slopes(point: _Point):
-        q, d_duty, _ = map_point((point.x[0], lever))
-        return [_slope(lambda step: flown(point.x, _along(q, d_duty, step, ball)), point),
+        found = map_point(inputs(point.x[0]))
+        q, direction = found[0], found[1 + free]
+        return [_slope(lambda step: flown(point.x, _along(q, direction, step, ball)), point),
                 _slope(lambda step: flown((point.x[0], point.x[1] + step, point.x[2]), q),
                        point),
                 point.velocity]
 
-    longest = (_SPAN_SHARE * (high_duty - low_duty), _MAX_TURN, _MAX_TIME)
-    found, _ = _newton(at, slopes, (float(duty), float(yaw), float(time)), longest, tolerance)
+    longest = (_SPAN_SHARE * (high - low), _MAX_TURN, _MAX_TIME)
+    found, _ = _newton(at, slopes, (held[free], float(yaw), float(time)), longest, tolerance)
     if found is None:
         return None
-    duty, psi, t = found.x
-    return MovingShot(duty, float(lever), wrap_angle(psi), found.kick, found.launched, t,
-                      found.size)
+    duty, lever = inputs(found.x[0])
+    return _shot(found, duty, lever, found.x[1])
 
 
 def _point(x, r, kick, launched, time, velocity) -> _Point:
-    return _Point(x, r, math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), kick, launched,
-                  time, velocity)
+    return _Point(x, r, math.sqrt(sum(v * v for v in r)), kick, launched, time, velocity)
+
+
+def _shot(found: _Point, duty: float, lever: float, yaw: float) -> MovingShot:
+    """Return the answer of a Newton: its miss |G - T| (the residual's first three)."""
+    (dx, dy, dz) = found.r[0:3]
+    return MovingShot(duty, lever, wrap_angle(yaw), found.kick, found.launched, found.time,
+                      math.sqrt(dx * dx + dy * dy + dz * dz))
 
 
 def _along(q, direction, step: float, ball: Ball) -> list:
@@ -179,17 +241,18 @@ def _slope(moved: Callable, point: _Point):
     return None
 
 
-def _newton(at: Callable, slopes: Callable, x, longest,
-            tolerance: float) -> tuple[_Point | None, bool]:
+def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
+            to_bound: bool = False) -> tuple[_Point | None, bool]:
     """
-    Zero r(x) (three unknowns) by Newton's method from x: return (point, converged).
+    Zero r(x) (as many unknowns as equations) by Newton's method from x: (point, converged).
 
     ``at(x) -> _Point | None`` (the box applied), ``slopes(point)`` the Jacobian's columns
     (None in one where no difference exists). Each step at most ``longest`` per unknown (the
     whole step scaled down), then halved until |r| falls; measured slopes first, then
     Broyden's updates while a step gains at least half. Not converged: the point where r
-    stopped falling on measured slopes, fell by less than ``_CREEP`` in a step, or after the
-    last step; None where a path or the slopes fail.
+    stopped falling on measured slopes (``to_bound``: where the full step ran into the box,
+    the bound it ran into, as the standing apex Newton), fell by less than ``_CREEP`` in a
+    step, or after the last step; None where a path or the slopes fail.
     """
     point = at(x)
     columns, measured = None, False
@@ -207,16 +270,19 @@ def _newton(at: Callable, slopes: Callable, x, longest,
             return None, False
         scale = min([1.0] + [limit / abs(s) for s, limit in zip(step, longest) if abs(s) > limit])
         step = tuple(scale * s for s in step)
-        trial = None
-        for _ in range(3):                         # the step, then half, then a quarter
-            candidate = at(tuple(a + s for a, s in zip(point.x, step)))
+        trial = bound = None
+        for halving in range(3):                   # the step, then half, then a quarter
+            wanted = tuple(a + s for a, s in zip(point.x, step))
+            candidate = at(wanted)
             if candidate is not None and candidate.size < point.size:
                 trial = candidate
                 break
+            if halving == 0 and candidate is not None and candidate.x != wanted:
+                bound = candidate                  # the full step ran into the box
             step = tuple(s / 2 for s in step)
         if trial is None:
-            if measured:
-                return point, False                # stalls on measured slopes
+            if measured:                           # stalls on measured slopes
+                return (bound if to_bound and bound is not None else point), False
             columns = None
             continue
         if point.size - trial.size < _CREEP:
@@ -232,7 +298,41 @@ def _newton(at: Callable, slopes: Callable, x, longest,
 
 
 def _newton_step(columns, r):
-    """Return -J^-1 r of the 3x3 Jacobian J of ``columns`` (Cramer's rule), None if singular."""
+    """
+    Return -J^-1 r of the square Jacobian J of ``columns``, None if it is singular.
+
+    Singular where |det J| <= 1e-12 max|J_ij|^n. Gaussian elimination with partial pivoting
+    in floats; for n = 3 (the solvers but one) Cramer's rule, a third of its time (a
+    property test holds both to numpy's solve).
+    """
+    n = len(columns)
+    scale = max(abs(v) for column in columns for v in column)
+    if n == 3:
+        return _cramer(columns, r, scale)
+    rows = [[columns[j][i] for j in range(n)] + [-r[i]] for i in range(n)]
+    determinant = 1.0
+    for k in range(n):
+        pivot = max(range(k, n), key=lambda i: abs(rows[i][k]))
+        determinant *= abs(rows[pivot][k])
+        if determinant == 0:
+            return None
+        rows[k], rows[pivot] = rows[pivot], rows[k]
+        head = rows[k]
+        for row in rows[k + 1:]:
+            factor = row[k] / head[k]
+            for j in range(k, n + 1):
+                row[j] -= factor * head[j]
+    if not determinant > 1e-12 * scale ** n:
+        return None
+    step = [0.0] * n
+    for k in reversed(range(n)):
+        head = rows[k]
+        step[k] = (head[n] - sum(head[j] * step[j] for j in range(k + 1, n))) / head[k]
+    return tuple(step)
+
+
+def _cramer(columns, r, scale: float):
+    """Return -J^-1 r of the 3x3 Jacobian of ``columns`` by Cramer's rule, None if singular."""
     a, b, c = columns
 
     def det(p, q, s):
@@ -240,7 +340,6 @@ def _newton_step(columns, r):
                 + s[0] * (p[1] * q[2] - p[2] * q[1]))
 
     whole = det(a, b, c)
-    scale = max(abs(v) for column in columns for v in column)
     if not abs(whole) > 1e-12 * scale ** 3:
         return None
     minus = tuple(-v for v in r)
@@ -249,8 +348,11 @@ def _newton_step(columns, r):
 
 def _broyden(columns, dx, dr):
     """Return the columns of J + (dr - J dx) dx^T / |dx|^2: Broyden's rank-one update."""
-    norm_sq = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]
+    norm_sq = sum(v * v for v in dx)
     if norm_sq == 0:
         return columns
-    gap = tuple(dr[i] - sum(columns[j][i] * dx[j] for j in range(3)) for i in range(3))
-    return [tuple(columns[j][i] + gap[i] * dx[j] / norm_sq for i in range(3)) for j in range(3)]
+    n = len(dr)
+    gap = tuple(dr[i] - sum(column[i] * step for column, step in zip(columns, dx))
+                for i in range(n))
+    return [tuple(column[i] + gap[i] * step / norm_sq for i in range(n))
+            for column, step in zip(columns, dx)]
