@@ -181,6 +181,39 @@ def test_the_held_pass_holds_either_input(airless):
         np.testing.assert_allclose(state[0:3], target, rtol=0, atol=1e-3)
 
 
+@pytest.mark.parametrize('target, twist', [((5.5, -0.4, 0.3), (2.12, 2.12, 2.0)),
+                                           ((6.0, 0.0, 0.4), (0.0, 3.0, 0.0))])
+def test_where_no_pass_hits_the_pass_is_the_nearest(airless, target, twist):
+    """
+    At a lever 0.02 or 0.04 rad above step 1's no path hits: the pass is the nearest one.
+
+    Against a scan around it by the closed form (31 duty cycles x 31 turns, 0.002 apart, the
+    path every ms over 0.2 s on arc 1): none nearer than the pass by 0.05 mm. Newton alone
+    stalls at the fold of the paths, 0.4-1.7 mm short of it.
+    """
+    planner = planner_with_sensors(airless)
+    ball = airless[1].ball
+    first = first_step(planner, target, twist)
+    assert first.status == OK, first.reason
+    inverter = planner._inverter(*planner._sensor_state(target, 1, NOW))
+    for lift in (0.02, 0.04):
+        lever = first.lever_angle + lift
+        found = moving_pass(inverter._map_point, inverter._full_bounds,
+                            (first.duty_cycle, lever), first.aim_yaw, first.time_of_arrival,
+                            target, 1, launcher(twist), ball, 2.5e-4)
+        assert found is not None and found.miss > 1e-3            # none hits
+        states = [launch_state_from_origin(turned(inverter._map_point((duty, lever))[0], yaw),
+                                           twist)
+                  for duty in (found.duty_cycle + np.linspace(-0.03, 0.03, 31)).tolist()
+                  for yaw in (found.yaw + np.linspace(-0.03, 0.03, 31)).tolist()]
+        path = ball_path(np.array(states), ball)
+        times = np.broadcast_to(found.time + np.linspace(-0.1, 0.1, 201), (len(states), 201))
+        distance = np.linalg.norm(path.states_at(times[0])[..., 0:3] - np.array(target),
+                                  axis=-1)
+        nearest = np.where(path.arc_index(times.T).T == 1, distance, np.inf).min()
+        assert found.miss <= nearest + 5e-5
+
+
 @pytest.mark.parametrize('target', TARGETS)
 def test_at_rest_step_1_is_the_standing_apex_shot(in_air, target):
     """

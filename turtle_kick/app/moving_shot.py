@@ -208,8 +208,8 @@ class MovingPlanner:
 
         The kick comes ``latency`` [s] after ``now`` (the command's way to the kicker): the pose
         is predicted for then; the readings are checked at ``now``. After a bounce, Newton
-        through T at the measured lever angle (:meth:`_pass_shot`), the fixed point where that
-        does not hit.
+        through T at the measured lever angle (:meth:`_pass_shot`: the nearest pass where none
+        hits), the fixed point where that has no answer.
         """
         if not plan.reachable:
             return plan
@@ -225,14 +225,9 @@ class MovingPlanner:
             return self._refused(plan.target, plan.shot.bounces, *problem)
         passed = (self._pass_shot(plan, now, latency)
                   if plan.shot.bounces > 0 and any(self._odometry.twist.tolist()) else None)
-        if passed is not None and (not passed.reachable
-                                   or passed.predicted_miss < self.settings.tolerance):
+        if passed is not None:
             return passed
-        fired = self._fixed_point_refine(plan, now, latency)
-        if passed is not None and not (fired.reachable
-                                       and fired.predicted_miss <= passed.predicted_miss):
-            return passed                    # the nearest pass, where no path hits
-        return fired
+        return self._fixed_point_refine(plan, now, latency)
 
     def _fixed_point_refine(self, plan: MovingPlan, now: float, latency: float) -> MovingPlan:
         """Step 2 by the fixed point with the standing planner's second step for T'."""
@@ -260,10 +255,11 @@ class MovingPlanner:
 
         :meth:`Planner.refine_from_motion <turtle_kick.app.planner.Planner.refine_from_motion>`
         from step 1's answer and time, to ``tolerance``: a rejection of its checks is the
-        answer; where it finds no pass (out of reach), or the standing path of its kick rolls
-        before its time (its T' = S(t) unknown), the fixed point of :meth:`refine` decides;
-        where its pass misses by ``tolerance`` or more (r stopped falling: at the held lever
-        no path may hit), :meth:`refine` takes the nearer of it and the fixed point's.
+        answer; where it finds no pass within the planner's ``max_predicted_miss`` (out of
+        reach), or the standing path of its kick rolls before its time (its T' = S(t)
+        unknown), the fixed point of :meth:`refine` decides. Where no path at the held lever
+        hits, the pass is the nearest one (Marquardt's steps at the fold,
+        :func:`~turtle_kick.model.map.moving_inverse.moving_pass`), and it is fired.
         """
         odometry = self._odometry
         fire_time = now + latency

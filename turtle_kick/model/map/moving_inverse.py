@@ -207,7 +207,8 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
                 point.velocity]
 
     longest = (_SPAN_SHARE * (high - low), _MAX_TURN, _MAX_TIME)
-    found, _ = _newton(at, slopes, (held[free], float(yaw), float(time)), longest, tolerance)
+    found, _ = _newton(at, slopes, (held[free], float(yaw), float(time)), longest, tolerance,
+                       closest=True)
     if found is None:
         return None
     duty, lever = inputs(found.x[0])
@@ -242,7 +243,7 @@ def _slope(moved: Callable, point: _Point):
 
 
 def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
-            to_bound: bool = False) -> tuple[_Point | None, bool]:
+            to_bound: bool = False, closest: bool = False) -> tuple[_Point | None, bool]:
     """
     Zero r(x) (as many unknowns as equations) by Newton's method from x: (point, converged).
 
@@ -252,7 +253,10 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
     Broyden's updates while a step gains at least half. Not converged: the point where r
     stopped falling on measured slopes (``to_bound``: where the full step ran into the box,
     the bound it ran into, as the standing apex Newton), fell by less than ``_CREEP`` in a
-    step, or after the last step; None where a path or the slopes fail.
+    step, or after the last step; None where a path or the slopes fail. ``closest``: where
+    no root is near, r stalls at the fold of the paths the inputs reach (the target above
+    every arc); Marquardt's damped steps (:func:`_damped_step`) then go on towards the
+    nearest point before it stops.
     """
     point = at(x)
     columns, measured = None, False
@@ -266,11 +270,10 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
             if any(column is None for column in columns):
                 return None, False
         step = _newton_step(columns, point.r)
-        if step is None:
+        if step is None and not (closest and measured):
             return None, False
-        scale = min([1.0] + [limit / abs(s) for s, limit in zip(step, longest) if abs(s) > limit])
-        step = tuple(scale * s for s in step)
         trial = bound = None
+        step = (0.0,) * len(point.x) if step is None else _limited(step, longest)
         for halving in range(3):                   # the step, then half, then a quarter
             wanted = tuple(a + s for a, s in zip(point.x, step))
             candidate = at(wanted)
@@ -280,11 +283,15 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
             if halving == 0 and candidate is not None and candidate.x != wanted:
                 bound = candidate                  # the full step ran into the box
             step = tuple(s / 2 for s in step)
+        if trial is None and closest and measured:
+            trial = _damped_step(at, columns, point, longest)
         if trial is None:
             if measured:                           # stalls on measured slopes
                 return (bound if to_bound and bound is not None else point), False
             columns = None
             continue
+        if point.size - trial.size < _CREEP and closest and measured:
+            trial = _damped_step(at, columns, point, longest) or trial
         if point.size - trial.size < _CREEP:
             return trial, trial.size < tolerance             # the nearest it gets
         if not measured and trial.size > 0.5 * point.size:
@@ -295,6 +302,36 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
             measured = False
         point = trial
     return point, point is not None and point.size < tolerance
+
+
+def _limited(step, longest):
+    """Return ``step`` scaled down (the whole of it) to at most ``longest`` per unknown."""
+    scale = min([1.0] + [limit / abs(s) for s, limit in zip(step, longest) if abs(s) > limit])
+    return tuple(scale * s for s in step)
+
+
+def _damped_step(at: Callable, columns, point: _Point, longest) -> _Point | None:
+    """
+    Return the point of Marquardt's step from ``point`` where |r| falls, None if none does.
+
+    s = -(J^T J + mu diag(J^T J))^-1 J^T r for mu = 0.001, 0.01, 0.1 and 1 in turn (one path
+    each): a descent direction for |r|^2 even where J is singular, the Gauss-Newton step
+    where mu is small.
+    """
+    n, r = len(columns), point.r
+    normal = [[sum(a * b for a, b in zip(columns[i], columns[j])) for j in range(n)]
+              for i in range(n)]
+    gradient = tuple(sum(a * b for a, b in zip(column, r)) for column in columns)
+    for mu in (1e-3, 1e-2, 1e-1, 1.0):
+        damped = [tuple(normal[i][j] * (1.0 + mu if i == j else 1.0) for i in range(n))
+                  for j in range(n)]
+        step = _newton_step(damped, gradient)
+        if step is None:
+            continue
+        candidate = at(tuple(a + s for a, s in zip(point.x, _limited(step, longest))))
+        if candidate is not None and candidate.size < point.size:
+            return candidate
+    return None
 
 
 def _newton_step(columns, r):
