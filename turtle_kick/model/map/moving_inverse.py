@@ -253,7 +253,8 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
     Broyden's updates while a step gains at least half. Not converged: the point where r
     stopped falling on measured slopes (``to_bound``: where the full step ran into the box,
     the bound it ran into, as the standing apex Newton), fell by less than ``_CREEP`` in a
-    step, or after the last step; None where a path or the slopes fail. ``closest``: where
+    step, or after the last step; None where a path or the measured slopes fail (singular
+    updated ones are measured again). ``closest``: where
     no root is near, r stalls at the fold of the paths the inputs reach (the target above
     every arc); Marquardt's damped steps (:func:`_damped_step`) then go on towards the
     nearest point before it stops.
@@ -270,11 +271,14 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
             if any(column is None for column in columns):
                 return None, False
         step = _newton_step(columns, point.r)
-        if step is None and not (closest and measured):
+        if step is None and not measured:
+            columns = None                         # Broyden's slopes went singular
+            continue
+        if step is None and not closest:
             return None, False
         trial = bound = None
-        step = (0.0,) * len(point.x) if step is None else _limited(step, longest)
-        for halving in range(3):                   # the step, then half, then a quarter
+        for halving in range(0 if step is None else 3):   # the step, half, a quarter
+            step = _limited(step, longest) if halving == 0 else tuple(s / 2 for s in step)
             wanted = tuple(a + s for a, s in zip(point.x, step))
             candidate = at(wanted)
             if candidate is not None and candidate.size < point.size:
@@ -282,7 +286,6 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
                 break
             if halving == 0 and candidate is not None and candidate.x != wanted:
                 bound = candidate                  # the full step ran into the box
-            step = tuple(s / 2 for s in step)
         if trial is None and closest and measured:
             trial = _damped_step(at, columns, point, longest)
         if trial is None:
@@ -291,7 +294,9 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
             columns = None
             continue
         if point.size - trial.size < _CREEP and closest and measured:
-            trial = _damped_step(at, columns, point, longest) or trial
+            damped = _damped_step(at, columns, point, longest)
+            if damped is not None and damped.size < trial.size:
+                trial = damped
         if point.size - trial.size < _CREEP:
             return trial, trial.size < tolerance             # the nearest it gets
         if not measured and trial.size > 0.5 * point.size:
