@@ -23,6 +23,9 @@
     odom_frame_id: odom       # world-fixed frame of odom and of world targets (REP 105)
     max_odometry_age: 0.1     # s, [0.001, 10]: older odom rejects a shot and refuses the fire; assumed:
                               # odometry comes at 50-100 Hz, two periods and a margin
+    fire_delay: 0.2           # s, [0, 2]: target to kick that the lever angle is planned for (with
+                              # use_odometry; a moving robot fires no earlier); assumed: the lever's
+                              # settling; 0 fires as soon as the lever settles
     fire_latency: 0.0         # s, [0, 0.1]: duty-cycle command to kick (with use_odometry); measure it:
                               # at a yaw rate w it costs w * range * latency (1 rad/s, 5 m, 10 ms: 5 cm)
     stamp_fire: false         # publish kicker/fire_time = fire + fire_latency before the duty cycle, for a

@@ -214,10 +214,11 @@ def test_a_held_reading_counts_as_old_as_it_is(shipped):
 
 
 # -- the moving planner's hook (doc/moving.md) ----------------------------------------------------
-def moving_bench(shipped, twist, max_odometry_age=0.1):
+def moving_bench(shipped, twist, max_odometry_age=0.1, fire_delay=0.2):
     """Return a bench whose sequence plans and fires through a MovingPlanner (constant twist)."""
     bench = Bench(shipped)
-    moving = MovingPlanner(bench.planner, MotionSettings(max_odometry_age=max_odometry_age))
+    moving = MovingPlanner(bench.planner, MotionSettings(max_odometry_age=max_odometry_age,
+                                                         fire_delay=fire_delay))
     bench.sequence = ShotSequence(bench.planner, SETTINGS, refresh=bench.refresh, moving=moving)
     feed = bench.feed
 
@@ -254,10 +255,15 @@ def test_odometry_that_falls_silent_while_aiming_refuses_the_fire_naming_it(ship
 
 
 def test_the_fire_is_solved_for_the_pose_fire_latency_ahead_with_the_readings_of_now(shipped):
-    """A turning robot: the heading at the kick is the decision's plus omega * fire_latency."""
+    """
+    A turning robot: the heading at the kick is the decision's plus omega * fire_latency.
+
+    Planned for a kick at once (``fire_delay`` 0), so that the fire comes when the lever has
+    settled, whatever the latency.
+    """
     fires = {}
     for latency in (0.0, 0.01):
-        bench, _ = moving_bench(shipped, (0.0, 0.0, 2.0))
+        bench, _ = moving_bench(shipped, (0.0, 0.0, 2.0), fire_delay=0.0)
         bench.sequence.settings = SequenceSettings(**{**SETTINGS.__dict__,
                                                       'fire_latency': latency})
         decision = bench.sequence.accept((4.0, 1.0, 1.0), bench.now, frame='odom')
@@ -266,3 +272,45 @@ def test_the_fire_is_solved_for_the_pose_fire_latency_ahead_with_the_readings_of
     assert isinstance(fires[0.01], Fire), fires[0.01]
     turned = fires[0.0].plan.aim_yaw - fires[0.01].plan.aim_yaw
     assert turned == pytest.approx(2.0 * 0.01, abs=2e-3)
+
+
+@pytest.mark.parametrize('latency', [0.0, 0.02])
+def test_a_moving_robots_fire_waits_for_the_kick_its_plan_was_made_for(shipped, latency):
+    """
+    The lever settles after 0.05 s; the plan was made for a kick 0.2 s after the target.
+
+    The fire comes when that kick is due (its time less the latency, to one tick), not when
+    the lever settles: the lever angle was chosen for the pose then, and after a bounce the
+    duty cycle and heading cannot make up for a pose 0.15 s off.
+    """
+    bench, moving = moving_bench(shipped, (0.0, 3.0, 0.0))
+    bench.sequence.settings = SequenceSettings(**{**SETTINGS.__dict__, 'fire_latency': latency})
+    planned_at = bench.now
+    decision = bench.accept(TARGET)
+    assert isinstance(decision, Command), decision
+    fire_time = bench.sequence.moving_plan.fire_time
+    assert fire_time == pytest.approx(planned_at + 0.2)
+    when, fire = next((t, d) for t, d in bench.run(0.5) if d is not None)
+    assert isinstance(fire, Fire), fire
+    assert fire_time - latency <= when + 1e-9 < fire_time - latency + STEP + 1e-9
+
+
+def test_a_goal_shot_is_fired_as_a_standing_robots_and_refused_while_moving(shipped):
+    """
+    A plan_with shot (the chooser's, at a goal) through the moving hook.
+
+    Fired as the standing planner's refine while the odometry says the robot stands; refused
+    while it moves.
+    """
+    for twist, fires in (((0.0, 0.0, 0.0), True), ((1.0, 0.0, 0.0), False)):
+        bench, _ = moving_bench(shipped, twist)
+        decision = bench.sequence.accept(
+            TARGET, bench.now, plan_with=lambda now: bench.planner.plan(TARGET, 0, now))
+        if not fires:
+            assert isinstance(decision, Rejected) and 'moves' in decision.reason
+            continue
+        assert isinstance(decision, Command), decision
+        bench.lever = decision.plan.lever_angle + bench.lever_error
+        fire = next(d for _, d in bench.run(0.5) if d is not None)
+        assert isinstance(fire, Fire), fire
+        assert fire.plan.status == 'ok'

@@ -471,6 +471,23 @@ class MovingPlanner:
         """Return the target (in the base_link of ``reference``) in the base_link of ``pose``."""
         return tuple(to_robot_frame(target, relative_pose(reference, pose)).tolist())
 
+    def standing_problem(self, now: float):
+        """
+        Return (status, reason) unless the odometry says the robot stands still now, else None.
+
+        For a shot planned as a standing robot's (a shot at a goal: the chooser's plan is in
+        base_link now): a robot that moves, or whose odometry forbids a shot, refuses it.
+        """
+        problem = self._odometry_problem(now)
+        if problem is not None:
+            return problem
+        twist = self._odometry.twist.tolist()
+        if any(twist):
+            return INVALID_TARGET, ('a shot at a goal is chosen for a standing robot, and the '
+                                    'odometry says it moves (twist {:.2f}, {:.2f} m/s, {:.2f} '
+                                    'rad/s): send the point on kick/target'.format(*twist))
+        return None
+
     def _odometry_problem(self, now: float):
         """(status, reason) if the odometry forbids a shot now, else None."""
         odometry, s = self._odometry, self.settings

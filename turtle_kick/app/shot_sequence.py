@@ -18,12 +18,18 @@ reading is too old only when its sensor fell silent, not when the node did.
 
 With a ``moving`` planner (:class:`~turtle_kick.app.moving_shot.MovingPlanner`, doc/moving.md) the
 plan and the refine at the fire go through it (the target in its frame and stamp, the robot's
-odometry); the pending shot is then its standing plan from the fire frame, and the fire is
-refined for the pose ``fire_latency`` after the decision (when the kicker will kick).
+odometry); the pending shot is then its standing plan from the fire frame. The fire of a
+moving robot's plan comes no earlier than the kick it was made for (its ``fire_time``, the
+motion settings' ``fire_delay`` after the target: the lever angle was chosen for the pose
+then; the kick is ``fire_latency`` after the fire), and it is refined for the pose
+``fire_latency`` after the decision (when the kicker will kick). A shot planned by
+``plan_with`` (at a goal: the chooser plans for a standing robot) is refused unless the
+odometry says the robot stands still, and is fired as a standing robot's.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import Callable
 
 import numpy as np
@@ -122,6 +128,11 @@ class ShotSequence:
                                 's more (capacitor recharging)')
         if refusal is not None:
             return self._reject(target, *refusal)
+        if plan_with is not None and self.moving is not None:
+            problem = self.moving.standing_problem(now)
+            if problem is not None:
+                return self._reject(target, *problem)
+        self.moving_plan = None                 # a plan_with shot is a standing robot's
         if plan_with is None:
             def plan_with(now):
                 return self._plan(target, now, frame, stamp)
@@ -148,7 +159,7 @@ class ShotSequence:
         problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
         if problem is not None:         # a sensor died or the ball went: say which, at once
             return self._abort(plan.target, problem.status, problem.reason)
-        if self._lever_arrived(plan, now, lever_angle):
+        if self._lever_arrived(plan, now, lever_angle) and self._fire_due(now):
             return self._fire(self._refine(plan, now), now, lever_angle)
         if now - self.commanded_at > self.settings.settle_timeout:
             return self._abort(plan.target, LEVER_NOT_SETTLED,
@@ -175,7 +186,7 @@ class ShotSequence:
         return self.moving_plan.shot
 
     def _refine(self, plan: ShotPlan, now: float) -> ShotPlan:
-        if self.moving is None:
+        if self.moving_plan is None:
             return self.planner.refine(plan, now)
         return self.moving.refine(self.moving_plan, now, self.settings.fire_latency).shot
 
@@ -184,6 +195,18 @@ class ShotSequence:
                 and lever_angle is not None
                 and abs(lever_angle - plan.lever_angle) <= self.settings.lever_tolerance
                 and self.planner.lever_settled(now))
+
+    def _fire_due(self, now: float) -> bool:
+        """
+        Whether a fire now kicks no earlier than the kick a moving robot's plan was made for.
+
+        Always for a standing robot's plan (no motion, or without compensation: no fire time).
+        """
+        planned = self.moving_plan
+        if (planned is None or not math.isfinite(planned.fire_time)
+                or planned.fire_twist is None or not any(planned.fire_twist.tolist())):
+            return True
+        return now + self.settings.fire_latency >= planned.fire_time - 1e-9
 
     def _fire(self, refined: ShotPlan, now: float, lever_angle: float) -> Fire | Abort:
         if not refined.reachable:

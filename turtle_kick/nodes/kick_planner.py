@@ -108,6 +108,10 @@ PARAMETERS = (
           'the world (with use_odometry)'),
     Param('max_odometry_age', 0.1, 'oldest odometry a plan or a fire may use (with '
           'use_odometry)', 's', 0.001, 10.0),
+    Param('fire_delay', 0.2, 'with use_odometry: time from a target to its kick that the '
+          'lever angle is planned for (the pose predicted then); a moving robot fires no '
+          'earlier (0: as soon as the lever settles, the duty cycle and heading re-solved for '
+          'the pose then)', 's', 0.0, 2.0),
     Param('fire_latency', 0.0, 'time from the duty-cycle command to the kick: with '
           'use_odometry the fire is solved for the pose predicted that far ahead', 's', 0.0,
           0.1),
@@ -142,7 +146,8 @@ class KickPlanner(Node):
                                                   self.p['ball_file'])
         self.planner = Planner(static_map, self.robot, settings=self._settings())
         self.moving = (MovingPlanner(self.planner, MotionSettings(
-            max_odometry_age=self.p['max_odometry_age'])) if self.p['use_odometry'] else None)
+            max_odometry_age=self.p['max_odometry_age'], fire_delay=self.p['fire_delay']))
+            if self.p['use_odometry'] else None)
         self.sequence = ShotSequence(self.planner, self._sequence_settings(), self._blocked,
                                      self._refresh_sensors, self.moving)
         RuntimeParameters(self, self.p, PLANNER_TUNABLE, check_planner, self._apply_settings)
