@@ -129,17 +129,11 @@ def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float,
     route zeroes the same two conditions at the target's range (``weight`` its T = 0.1 s).
     """
     (low_duty, low_lever), (high_duty, high_lever) = bounds
-    tx, ty, tz = map(float, target)
+    target = tuple(map(float, target))
 
     def flown(x, q) -> _Point | None:
-        kick = turned(q, x[2])
-        launched = launch(kick)
-        state = path_state(launched, x[3], ball) if x[3] > 0 else None
-        if state is None or state[2] != bounces:
-            return None
-        (px, py, pz), velocity, _ = state
-        return _point(x, (px - tx, py - ty, pz - tz, weight * (q[5] - vertical_velocity)),
-                      kick, launched, x[3], (*velocity, 0.0))
+        return _passing(x, q, x[2], x[3], target, bounces, launch, ball,
+                        weight * (q[5] - vertical_velocity))
 
     def at(x) -> _Point | None:
         x = (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever),
@@ -178,7 +172,7 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
     """
     low, high = bounds[0][free], bounds[1][free]
     held = [float(u[0]), float(u[1])]
-    tx, ty, tz = map(float, target)
+    target = tuple(map(float, target))
 
     def inputs(value):
         both = list(held)
@@ -186,13 +180,7 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
         return both
 
     def flown(x, q) -> _Point | None:
-        kick = turned(q, x[1])
-        launched = launch(kick)
-        state = path_state(launched, x[2], ball) if x[2] > 0 else None
-        if state is None or state[2] != bounces:
-            return None
-        (px, py, pz), velocity, _ = state
-        return _point(x, (px - tx, py - ty, pz - tz), kick, launched, x[2], velocity)
+        return _passing(x, q, x[1], x[2], target, bounces, launch, ball)
 
     def at(x) -> _Point | None:
         x = (inputs(x[0])[free], x[1], x[2])
@@ -213,6 +201,24 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
         return None
     duty, lever = inputs(found.x[0])
     return _shot(found, duty, lever, found.x[1])
+
+
+def _passing(x, q, yaw: float, time: float, target, bounces: int, launch: Callable, ball: Ball,
+             *extra: float) -> _Point | None:
+    """
+    Return the point of the path of kick q turned by ``yaw`` at ``time``: r = (G(t) - T, extra).
+
+    None where the ball is not on arc ``bounces`` then (or rolls). The velocity is dr/dt.
+    """
+    kick = turned(q, yaw)
+    launched = launch(kick)
+    state = path_state(launched, time, ball) if time > 0 else None
+    if state is None or state[2] != bounces:
+        return None
+    (px, py, pz), velocity, _ = state
+    tx, ty, tz = target
+    return _point(x, (px - tx, py - ty, pz - tz, *extra), kick, launched, time,
+                  (*velocity, *(0.0 for _ in extra)))
 
 
 def _point(x, r, kick, launched, time, velocity) -> _Point:
