@@ -314,3 +314,14 @@ def test_a_goal_shot_is_fired_as_a_standing_robots_and_refused_while_moving(ship
         fire = next(d for _, d in bench.run(0.5) if d is not None)
         assert isinstance(fire, Fire), fire
         assert fire.plan.status == 'ok'
+
+
+def test_a_fire_delay_beyond_the_settle_timeout_waits_for_its_kick(shipped):
+    """A settled lever waiting for a planned kick 1.5 s ahead is not 'not settled' at 1 s."""
+    bench, _ = moving_bench(shipped, (0.0, 1.0, 0.0), fire_delay=1.5)
+    planned_at = bench.now
+    decision = bench.accept(TARGET)
+    assert isinstance(decision, Command), decision
+    when, fire = next((t, d) for t, d in bench.run(2.0) if d is not None)
+    assert isinstance(fire, Fire), fire
+    assert when == pytest.approx(planned_at + 1.5, abs=STEP + 1e-9)

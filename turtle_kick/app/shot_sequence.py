@@ -159,9 +159,10 @@ class ShotSequence:
         problem = self.planner.sensor_problem(plan.target, plan.bounces, now)
         if problem is not None:         # a sensor died or the ball went: say which, at once
             return self._abort(plan.target, problem.status, problem.reason)
-        if self._lever_arrived(plan, now, lever_angle) and self._fire_due(now):
+        arrived = self._lever_arrived(plan, now, lever_angle)
+        if arrived and self._fire_due(now):
             return self._fire(self._refine(plan, now), now, lever_angle)
-        if now - self.commanded_at > self.settings.settle_timeout:
+        if not arrived and now - self.commanded_at > self.settings.settle_timeout:
             return self._abort(plan.target, LEVER_NOT_SETTLED,
                                f'the measured lever angle did not settle at '
                                f'{plan.lever_angle:.4f} rad within '
