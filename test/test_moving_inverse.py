@@ -127,34 +127,38 @@ def test_step_1_puts_the_apex_of_arc_1_of_the_launched_path_on_the_target(in_air
         assert 'at its limit' in shot.reason
 
 
-@pytest.mark.parametrize('twist', TWISTS)
 @pytest.mark.parametrize('target', TARGETS[:2] + LOW_TARGETS)
-def test_step_1_without_air_keeps_the_standing_rules_arc(airless, target, twist):
+def test_step_1_without_air_keeps_the_standing_rules_arc(airless, target):
     """
     Without air step 1 puts the apex of arc 1 on the target, or the lowest-speed launch.
 
-    By the closed-form path: where the standing rule is the apex shot, its apex of arc 1 on the
-    target to 1 mm; where it is the lowest-speed launch, the path through the target on arc 1
-    at the answer's time (1 mm), launched with the aim's vertical velocity (to 5 mm/s: the
-    Newton's weight T = 0.1 s on it).
+    By the closed-form path, for each twist: where the standing rule is the apex shot, its
+    apex of arc 1 on the target to 1 mm; where it is the lowest-speed launch, the path through
+    the target on arc 1 at the answer's time (1 mm), launched with the aim's vertical velocity
+    (to 5 mm/s: the Newton's weight T = 0.1 s on it). At least three of the four twists are
+    checked so (an answer at an input's bound is the pass with it held, tested below).
     """
     planner = planner_with_sensors(airless)
     desired = planner.desired_state(target, 1)
-    shot = first_step(planner, target, twist)
-    assert shot is not None and shot.status in (OK, OUT_OF_REACH), shot and shot.reason
-    if not shot.reachable or shot.on_bound:
-        return
-    path = flown(shot, twist, airless[1].ball)
-    if desired.strategy == APEX:
-        t, height = (float(v) for v in path.apex(1))
-        state = path.state_at(np.array(t))
-        np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
-    else:
-        assert desired.strategy == LOWEST_SPEED
-        state = path.state_at(np.array(shot.time_of_arrival))
-        np.testing.assert_allclose(state[0:3], target, rtol=0, atol=1e-3)
-        assert int(path.arc_index(np.array(shot.time_of_arrival))) == 1
-        assert shot.ball_state[5] == pytest.approx(desired.ball_state[5], abs=5e-3)
+    checked = 0
+    for twist in TWISTS:
+        shot = first_step(planner, target, twist)
+        assert shot is not None and shot.status in (OK, OUT_OF_REACH), shot and shot.reason
+        if not shot.reachable or shot.on_bound:
+            continue
+        path = flown(shot, twist, airless[1].ball)
+        if desired.strategy == APEX:
+            t, height = (float(v) for v in path.apex(1))
+            state = path.state_at(np.array(t))
+            np.testing.assert_allclose([*state[0:2], height], target, rtol=0, atol=1e-3)
+        else:
+            assert desired.strategy == LOWEST_SPEED
+            state = path.state_at(np.array(shot.time_of_arrival))
+            np.testing.assert_allclose(state[0:3], target, rtol=0, atol=1e-3)
+            assert int(path.arc_index(np.array(shot.time_of_arrival))) == 1
+            assert shot.ball_state[5] == pytest.approx(desired.ball_state[5], abs=5e-3)
+        checked += 1
+    assert checked >= 3
 
 
 def test_the_held_pass_holds_either_input(airless):

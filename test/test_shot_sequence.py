@@ -299,21 +299,41 @@ def test_a_goal_shot_is_fired_as_a_standing_robots_and_refused_while_moving(ship
     """
     A plan_with shot (the chooser's, at a goal) through the moving hook.
 
-    Fired as the standing planner's refine while the odometry says the robot stands; refused
-    while it moves.
+    Fired as the standing planner's refine while the odometry says the robot stands (within
+    2 cm/s: odometry at rest is rarely exactly zero), also where it replaces an aimed
+    kick/target shot (whose moving plan it must not fire); refused while the robot moves.
     """
-    for twist, fires in (((0.0, 0.0, 0.0), True), ((1.0, 0.0, 0.0), False)):
+    def plan_with(bench):
+        return lambda now: bench.planner.plan(TARGET, 0, now)
+
+    for twist, fires in (((0.0, 0.0, 0.0), True), ((0.01, 0.0, 0.005), True),
+                         ((1.0, 0.0, 0.0), False)):
         bench, _ = moving_bench(shipped, twist)
-        decision = bench.sequence.accept(
-            TARGET, bench.now, plan_with=lambda now: bench.planner.plan(TARGET, 0, now))
+        assert isinstance(bench.sequence.accept(OTHER, bench.now), Command)   # a kick/target
+        decision = bench.sequence.accept(TARGET, bench.now, plan_with=plan_with(bench))
         if not fires:
             assert isinstance(decision, Rejected) and 'moves' in decision.reason
             continue
-        assert isinstance(decision, Command), decision
+        assert isinstance(decision, Command) and decision.replaces, decision
+        assert bench.sequence.moving_plan is None
         bench.lever = decision.plan.lever_angle + bench.lever_error
         fire = next(d for _, d in bench.run(0.5) if d is not None)
         assert isinstance(fire, Fire), fire
-        assert fire.plan.status == 'ok'
+        standing = bench.planner.refine(decision.plan, bench.now)
+        assert fire.duty == pytest.approx(standing.duty_cycle, abs=1e-9)
+
+
+def test_a_goal_shot_whose_robot_starts_to_move_is_aborted_at_the_fire(shipped):
+    """Standing at the request, moving at 1 m/s by the fire: the fire is aborted, naming it."""
+    twist = [0.0, 0.0, 0.0]
+    bench, moving = moving_bench(shipped, twist)
+    decision = bench.sequence.accept(TARGET, bench.now,
+                                     plan_with=lambda now: bench.planner.plan(TARGET, 0, now))
+    assert isinstance(decision, Command), decision
+    bench.lever = decision.plan.lever_angle + bench.lever_error
+    twist[0] = 1.0                               # the bench's odometry reads the list
+    abort = next(d for _, d in bench.run(0.5) if d is not None)
+    assert isinstance(abort, Abort) and 'moves' in abort.reason, abort
 
 
 def test_a_fire_delay_beyond_the_settle_timeout_waits_for_its_kick(shipped):

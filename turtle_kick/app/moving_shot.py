@@ -77,10 +77,12 @@ class MotionSettings:
     """The odometry's limits and the fixed point's (each value's source in doc/moving.md)."""
 
     max_odometry_age: float = 0.1        # s: odometry comes at 50-100 Hz (assumed)
-    fire_delay: float = 0.2              # s: target to fire, the lever's settling (assumed)
+    fire_delay: float = 0.2              # s: target to kick, the lever's settling (assumed)
     max_speed: float = 5.0               # m/s: faster than an MSL robot drives (assumed)
     max_yaw_rate: float = 6.0            # rad/s (assumed, as max_speed)
     max_extrapolation: float = 0.5       # s: target stamp to odometry stamp
+    standing_speed: float = 0.02         # m/s: at most this counts as standing (assumed)
+    standing_yaw_rate: float = 0.02      # rad/s: the same for the turn (assumed)
     tolerance: float = 5e-4              # m: |G(t') - T| that ends the fixed point
     first_step_tolerance: float = 0.01   # m: the same for step 1 of a straight shot
     max_iterations: int = 8
@@ -313,7 +315,7 @@ class MovingPlanner:
         twist = odometry.twist.tolist()
         best = (self._direct_shot(direct, local, bounces, twist, tolerance)
                 if direct is not None and any(twist) else None)
-        if isinstance(best, ShotPlan):           # refused: at the lever's bound, or a sensor
+        if isinstance(best, ShotPlan):           # refused: at an input's bound, or a sensor
             if best.status == OUT_OF_REACH:
                 best = replace(best, reason=f'{best.reason}, from the moving robot')
             return self._wrap(best, target, reference)
@@ -476,13 +478,16 @@ class MovingPlanner:
         Return (status, reason) unless the odometry says the robot stands still now, else None.
 
         For a shot planned as a standing robot's (a shot at a goal: the chooser's plan is in
-        base_link now): a robot that moves, or whose odometry forbids a shot, refuses it.
+        base_link now): a robot that moves faster than ``standing_speed`` or turns faster than
+        ``standing_yaw_rate`` (odometry at rest is rarely exactly zero), or whose odometry
+        forbids a shot, refuses it.
         """
         problem = self._odometry_problem(now)
         if problem is not None:
             return problem
-        twist = self._odometry.twist.tolist()
-        if any(twist):
+        twist, s = self._odometry.twist.tolist(), self.settings
+        speed = math.hypot(twist[0], twist[1])
+        if speed > s.standing_speed or abs(twist[2]) > s.standing_yaw_rate:
             return INVALID_TARGET, ('a shot at a goal is chosen for a standing robot, and the '
                                     'odometry says it moves (twist {:.2f}, {:.2f} m/s, {:.2f} '
                                     'rad/s): send the point on kick/target'.format(*twist))

@@ -23,8 +23,8 @@ moving robot's plan comes no earlier than the kick it was made for (its ``fire_t
 motion settings' ``fire_delay`` after the target: the lever angle was chosen for the pose
 then; the kick is ``fire_latency`` after the fire), and it is refined for the pose
 ``fire_latency`` after the decision (when the kicker will kick). A shot planned by
-``plan_with`` (at a goal: the chooser plans for a standing robot) is refused unless the
-odometry says the robot stands still, and is fired as a standing robot's.
+``plan_with`` (at a goal: the chooser plans for a standing robot) is refused, and its fire
+aborted, unless the odometry says the robot stands still; it is fired as a standing robot's.
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ import math
 from typing import Callable
 
 import numpy as np
-from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, ShotPlan, STALE_SENSORS
+from turtle_kick.app.planner import LEVER_NOT_SETTLED, Planner, rejection, ShotPlan, STALE_SENSORS
 
 IDLE, AIMING, COOLDOWN = 'idle', 'aiming', 'cooldown'
 SHUTDOWN = 'shutdown'
@@ -110,6 +110,7 @@ class ShotSequence:
         self.blocked, self.refresh, self.moving = blocked, refresh, moving
         self.state, self.pending, self.moving_plan = IDLE, None, None
         self.commanded_at = self.ready_at = 0.0
+        self.waited = False                 # the lever arrived, the fire waits for its kick
 
     def accept(self, target, now: float, refusal: tuple[str, str] | None = None,
                frame: str = 'base_link', stamp: float | None = None,
@@ -143,6 +144,7 @@ class ShotSequence:
             return self._reject(target, plan.status, plan.reason)
         replaces = self.state == AIMING
         self.state, self.pending, self.commanded_at = AIMING, plan, now
+        self.waited = False
         return Command(plan, replaces)
 
     def tick(self, now: float, lever_angle: float | None) -> Fire | Abort | Ready | None:
@@ -162,7 +164,12 @@ class ShotSequence:
         arrived = self._lever_arrived(plan, now, lever_angle)
         if arrived and self._fire_due(now):
             return self._fire(self._refine(plan, now), now, lever_angle)
+        self.waited |= arrived
         if not arrived and now - self.commanded_at > self.settings.settle_timeout:
+            if self.waited:
+                return self._abort(plan.target, LEVER_NOT_SETTLED,
+                                   f'the measured lever angle left {plan.lever_angle:.4f} rad '
+                                   'while the fire waited for its planned kick')
             return self._abort(plan.target, LEVER_NOT_SETTLED,
                                f'the measured lever angle did not settle at '
                                f'{plan.lever_angle:.4f} rad within '
@@ -188,6 +195,9 @@ class ShotSequence:
 
     def _refine(self, plan: ShotPlan, now: float) -> ShotPlan:
         if self.moving_plan is None:
+            problem = None if self.moving is None else self.moving.standing_problem(now)
+            if problem is not None:               # a standing robot's shot: still standing?
+                return rejection(plan.target, plan.bounces, *problem)
             return self.planner.refine(plan, now)
         return self.moving.refine(self.moving_plan, now, self.settings.fire_latency).shot
 

@@ -646,7 +646,8 @@ class Inverter:
                     crossing = crossing if again is None else again
             if start is not None and (off or start.desired.strategy == LOWEST_SPEED):
                 again = solve(start, time if crossing is None else crossing)
-                found = found if again is None else again
+                if again is not None and (found is None or again.miss < found.miss):
+                    found = again
         bounds = self._first_step_bounds
         if found is not None and found.miss >= tolerance:
             on_bound = self._on_bound((found.duty_cycle, found.lever_angle), bounds)

@@ -165,10 +165,10 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
     the duty cycle by default) inside ``bounds`` (as :func:`moving_apex`): Newton on (u_free,
     psi, t) from u, ``yaw`` and ``time``, until |G(t) - T| < ``tolerance`` [m] with t on arc
     ``bounces``. Step 2 holds the measured lever angle; step 1 holds the input that its
-    Newton ran into the bound of. Where r stops falling on measured slopes, the point there:
-    at a held lever the target may be above every path's arc k, and the highest pass is
-    nearest it (as the standing second step's closest approach); its miss says how near.
-    None where arc k is lost or the slopes are singular.
+    Newton ran into the bound of. Where no pass hits, the nearest (Newton, then Marquardt's
+    damped steps where it stalls at the fold: at a held lever the target may be above every
+    path's arc k, as the standing second step's closest approach); its miss says how near.
+    None where arc k is lost.
     """
     low, high = bounds[0][free], bounds[1][free]
     held = [float(u[0]), float(u[1])]
@@ -259,11 +259,11 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
     Broyden's updates while a step gains at least half. Not converged: the point where r
     stopped falling on measured slopes (``to_bound``: where the full step ran into the box,
     the bound it ran into, as the standing apex Newton), fell by less than ``_CREEP`` in a
-    step, or after the last step; None where a path or the measured slopes fail (singular
-    updated ones are measured again). ``closest``: where
-    no root is near, r stalls at the fold of the paths the inputs reach (the target above
-    every arc); Marquardt's damped steps (:func:`_damped_step`) then go on towards the
-    nearest point before it stops.
+    step, or after the last step; None where a path fails or the measured slopes do
+    (missing, or singular without ``closest``; singular updated ones are measured again).
+    ``closest``: where no root is near, r stalls at the fold of the paths the inputs reach
+    (the target above every arc); Marquardt's damped steps (:func:`_damped_step`) then go on
+    towards the nearest point before it stops.
     """
     point = at(x)
     columns, measured = None, False
@@ -292,17 +292,18 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
                 break
             if halving == 0 and candidate is not None and candidate.x != wanted:
                 bound = candidate                  # the full step ran into the box
-        if trial is None and closest and measured:
+        damped = trial is None and closest and measured
+        if damped:
             trial = _damped_step(at, columns, point, longest)
         if trial is None:
             if measured:                           # stalls on measured slopes
                 return (bound if to_bound and bound is not None else point), False
             columns = None
             continue
-        if point.size - trial.size < _CREEP and closest and measured:
-            damped = _damped_step(at, columns, point, longest)
-            if damped is not None and damped.size < trial.size:
-                trial = damped
+        if point.size - trial.size < _CREEP and closest and measured and not damped:
+            nearer = _damped_step(at, columns, point, longest)
+            if nearer is not None and nearer.size < trial.size:
+                trial = nearer
         if point.size - trial.size < _CREEP:
             return trial, trial.size < tolerance             # the nearest it gets
         if not measured and trial.size > 0.5 * point.size:
@@ -325,16 +326,19 @@ def _damped_step(at: Callable, columns, point: _Point, longest) -> _Point | None
     """
     Return the point of Marquardt's step from ``point`` where |r| falls, None if none does.
 
-    s = -(J^T J + mu diag(J^T J))^-1 J^T r for mu = 0.001, 0.01, 0.1 and 1 in turn (one path
-    each): a descent direction for |r|^2 even where J is singular, the Gauss-Newton step
-    where mu is small.
+    s = -(J^T J + mu D)^-1 J^T r for mu = 0.001, 0.01, 0.1 and 1 in turn (one path each), D
+    the diagonal of J^T J (at least 1e-9 of its largest entry, so that an unknown r does not
+    move still gets a finite step): a descent direction for |r|^2 where J is singular, the
+    Gauss-Newton step where mu is small.
     """
     n, r = len(columns), point.r
     normal = [[sum(a * b for a, b in zip(columns[i], columns[j])) for j in range(n)]
               for i in range(n)]
+    floor = 1e-9 * max(normal[i][i] for i in range(n))
+    scale = [max(normal[i][i], floor) for i in range(n)]
     gradient = tuple(sum(a * b for a, b in zip(column, r)) for column in columns)
     for mu in (1e-3, 1e-2, 1e-1, 1.0):
-        damped = [tuple(normal[i][j] * (1.0 + mu if i == j else 1.0) for i in range(n))
+        damped = [tuple(normal[i][j] + (mu * scale[i] if i == j else 0.0) for i in range(n))
                   for j in range(n)]
         step = _newton_step(damped, gradient)
         if step is None:
