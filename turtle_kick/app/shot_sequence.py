@@ -133,7 +133,7 @@ class ShotSequence:
             problem = self.moving.standing_problem(now)
             if problem is not None:
                 return self._reject(target, *problem)
-        self.moving_plan = None                 # a plan_with shot is a standing robot's
+        self.moving_plan = None                 # _plan's sets it; a plan_with shot has none
         if plan_with is None:
             def plan_with(now):
                 return self._plan(target, now, frame, stamp)

@@ -86,7 +86,6 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
     the bound it ran into; after eight steps the point there; its miss ``tolerance`` or more.
     None where arc k does not exist or the slopes are singular.
     """
-    (low_duty, low_lever), (high_duty, high_lever) = bounds
     tx, ty, tz = map(float, target)
 
     def flown(x, q) -> _Point | None:
@@ -99,7 +98,7 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
                       apex.time, (0.0, 0.0, 0.0))
 
     def at(x) -> _Point | None:
-        x = (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever), x[2])
+        x = _boxed(x, bounds)
         return flown(x, map_point(x[0:2])[0])
 
     def slopes(point: _Point):
@@ -108,10 +107,8 @@ def moving_apex(map_point: Callable, bounds, u, yaw: float, target, bounces: int
                 _slope(lambda step: flown(point.x, _along(q, d_lever, step, ball)), point),
                 _slope(lambda step: flown((*point.x[0:2], point.x[2] + step), q), point)]
 
-    longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
-               _MAX_TURN)
-    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)), longest, tolerance,
-                       to_bound=True)
+    found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw)),
+                       (*_input_steps(bounds), _MAX_TURN), tolerance, to_bound=True)
     return None if found is None else _shot(found, *found.x[0:3])
 
 
@@ -128,7 +125,6 @@ def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float,
     launch velocity as the kick's, so v_z0 keeps the standing rule's arc: the standing direct
     route zeroes the same two conditions at the target's range (``weight`` its T = 0.1 s).
     """
-    (low_duty, low_lever), (high_duty, high_lever) = bounds
     target = tuple(map(float, target))
 
     def flown(x, q) -> _Point | None:
@@ -136,8 +132,7 @@ def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float,
                         weight * (q[5] - vertical_velocity))
 
     def at(x) -> _Point | None:
-        x = (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever),
-             x[2], x[3])
+        x = _boxed(x, bounds)
         return flown(x, map_point(x[0:2])[0])
 
     def slopes(point: _Point):
@@ -148,10 +143,8 @@ def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float,
                        point),
                 point.velocity]
 
-    longest = (_SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever),
-               _MAX_TURN, _MAX_TIME)
     found, _ = _newton(at, slopes, (float(u[0]), float(u[1]), float(yaw), float(time)),
-                       longest, tolerance, to_bound=True)
+                       (*_input_steps(bounds), _MAX_TURN, _MAX_TIME), tolerance, to_bound=True)
     return None if found is None else _shot(found, *found.x[0:3])
 
 
@@ -183,8 +176,8 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
         return _passing(x, q, x[1], x[2], target, bounces, launch, ball)
 
     def at(x) -> _Point | None:
-        x = (inputs(x[0])[free], x[1], x[2])
-        return flown(x, map_point(inputs(x[0]))[0])
+        both = inputs(x[0])
+        return flown((both[free], x[1], x[2]), map_point(both)[0])
 
     def slopes(point: _Point):
         found = map_point(inputs(point.x[0]))
@@ -219,6 +212,18 @@ def _passing(x, q, yaw: float, time: float, target, bounces: int, launch: Callab
     tx, ty, tz = target
     return _point(x, (px - tx, py - ty, pz - tz, *extra), kick, launched, time,
                   (*velocity, *(0.0 for _ in extra)))
+
+
+def _boxed(x, bounds) -> tuple:
+    """Return the unknowns x with the first two, (duty cycle, lever angle), inside ``bounds``."""
+    (low_duty, low_lever), (high_duty, high_lever) = bounds
+    return (min(max(x[0], low_duty), high_duty), min(max(x[1], low_lever), high_lever), *x[2:])
+
+
+def _input_steps(bounds) -> tuple:
+    """Return the longest step of the duty cycle and the lever angle in ``bounds``' box."""
+    (low_duty, low_lever), (high_duty, high_lever) = bounds
+    return _SPAN_SHARE * (high_duty - low_duty), _SPAN_SHARE * (high_lever - low_lever)
 
 
 def _point(x, r, kick, launched, time, velocity) -> _Point:
@@ -292,18 +297,15 @@ def _newton(at: Callable, slopes: Callable, x, longest, tolerance: float,
                 break
             if halving == 0 and candidate is not None and candidate.x != wanted:
                 bound = candidate                  # the full step ran into the box
-        damped = trial is None and closest and measured
-        if damped:
-            trial = _damped_step(at, columns, point, longest)
+        if closest and measured and (trial is None or point.size - trial.size < _CREEP):
+            nearer = _damped_step(at, columns, point, longest)      # stalls or creeps
+            if nearer is not None and (trial is None or nearer.size < trial.size):
+                trial = nearer
         if trial is None:
             if measured:                           # stalls on measured slopes
                 return (bound if to_bound and bound is not None else point), False
             columns = None
             continue
-        if point.size - trial.size < _CREEP and closest and measured and not damped:
-            nearer = _damped_step(at, columns, point, longest)
-            if nearer is not None and nearer.size < trial.size:
-                trial = nearer
         if point.size - trial.size < _CREEP:
             return trial, trial.size < tolerance             # the nearest it gets
         if not measured and trial.size > 0.5 * point.size:
