@@ -142,3 +142,27 @@ def test_the_learned_shots_misses_become_the_spread_once_there_are_enough(shots,
     other = OnlineCorrection.for_map(static_map, CorrectionSettings(components=('vx', 'wy')))
     requests.node.learning.correction = other
     assert GoalRequests._residuals(requests) is None      # not the launch velocity
+
+
+def test_a_new_learned_correction_reaches_the_choosers_grid(shots, shipped):
+    """
+    The chooser flies its grid with the planner's correction, also after a grid was cached.
+
+    A coil that kicks 0.3 m/s slower along the shot (the correction learned from its shots):
+    the grid after it is that of a fresh chooser with the correction, not the cached one.
+    """
+    offset, voltage, _ = shots.planner.measured_state()
+    before = shots.chooser.grid(offset, voltage).points
+    assert shots.request(GOAL, NOW).reachable
+    terms = np.zeros((3, 9))
+    terms[0, 3] = -0.3                                   # vx: the constant monomial
+    assert shots.planner.set_correction(terms) == ''
+    plan = shots.request(GOAL, NOW)
+    assert plan.reachable, plan.reason
+    after = shots.chooser.grid(offset, voltage).points
+    static_map, robot = shipped
+    fresh = ShotChooser(static_map, robot, load_goal(), *load_opponents(),
+                        KickSpread.configured(load_spread()), ShootSettings(samples=64))
+    fresh.set_correction(terms)
+    np.testing.assert_array_equal(after, fresh.grid(offset, voltage).points)
+    assert np.nanmax(np.abs(after - before)) > 0.1        # 0.3 m/s over seconds of flight

@@ -90,7 +90,7 @@ class GoalShots:
         offset, voltage, problem = self.planner.measured_state()
         if problem is not None:
             return ShotPlan(*problem, target, 0)
-        self.chooser.correction_terms = self.planner.correction_terms
+        self.chooser.set_correction(self.planner.correction_terms)
         decision = self.decision = self.chooser.choose(pose, offset, voltage, self.opponents(),
                                                        now, residuals)
         if not decision.shoot:

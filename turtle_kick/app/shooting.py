@@ -260,6 +260,19 @@ class ShotChooser:
         self._grids: dict = {}
 
     # -- the sensor state --------------------------------------------------------------------
+    def set_correction(self, terms) -> None:
+        """
+        Follow the planner's learned correction: a new one drops the cached grids.
+
+        ``terms`` (3, 9), as :meth:`Planner.set_correction
+        <turtle_kick.app.planner.Planner.set_correction>` takes them; the grids are flown
+        with it from then on.
+        """
+        terms = np.array(terms, dtype=float).reshape(3, 9)
+        if not np.array_equal(terms, self.correction_terms):
+            self.correction_terms = terms
+            self._grids.clear()
+
     def _reduced(self, offset, voltage):
         reduced = self.static_map.reduce(offset[0], offset[1], voltage)
         return reduced.corrected(self.correction_terms) if np.any(self.correction_terms) \
