@@ -39,6 +39,9 @@ def add_parser(subparsers) -> None:
                              '(ROS-free)')
     parser.add_argument('--scenarios', type=int, default=200, metavar='N',
                         help=f'with --settings {MATCH}: scenarios drawn (default 200)')
+    parser.add_argument('--no-learning', dest='learn', action='store_false',
+                        help=f'with --settings {MATCH}: the robots do not learn from their '
+                             "shots (default: each learns, as kick_planner's learn: true)")
     parser.add_argument('--seed', type=int, default=0,
                         help="seed of kicker_sim's errors: the same seed repeats a run "
                              '(default 0)')
@@ -89,14 +92,16 @@ def run_match(args) -> None:
     with tqdm(total=args.scenarios, unit='scenario', disable=None, leave=False) as bar:
         try:
             out = match.run(args.scenarios, args.seed, lambda _: bar.update(1),
-                            output_dir=args.output_dir)
+                            output_dir=args.output_dir, learn=args.learn)
         except OSError as error:
             raise UserError(f'--output-dir {args.output_dir}: {error.strerror or error}') \
                 from None
-    result = {'scenarios': args.scenarios, 'seed': args.seed, **out['summary'],
+    result = {'scenarios': args.scenarios, 'seed': args.seed, 'learn': args.learn,
+              **out['summary'],
               'files': out['files'], 'seconds': time.monotonic() - started}
+    learning = 'the robots learn from their shots' if args.learn else 'no learning'
     text = '\n'.join([f'{args.scenarios} scenarios, seed {args.seed}: three strategies at a '
-                      'defended goal (doc/shooting.md)', '', match.report(out['summary']), '',
+                      f'defended goal, {learning} (doc/shooting.md)', '', match.report(out['summary']), '',
                       'wrote:', *(f'  {path}' for path in out['files'].values()),
                       f"in {result['seconds']:.1f} s"])
     emit(result, args.json, text)

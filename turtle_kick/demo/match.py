@@ -20,6 +20,7 @@ import numpy as np
 from scipy.stats import binomtest
 from turtle_kick.analysis.goal_view import goal_view
 from turtle_kick.analysis.plots import reliability_figure
+from turtle_kick.app.learning import FiredShot, LearnSettings, ShotLearner
 from turtle_kick.app.opponents_world import (
     BEHAVIOURS, draw_keeper, keeper_start, KeeperSpread, shot_outcome)
 from turtle_kick.app.planner import Planner, PlannerSettings
@@ -29,6 +30,8 @@ from turtle_kick.files.field_config import load_goal, load_opponents, load_sprea
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.estimation.observations import ObservationModel, observe
+from turtle_kick.model.map.online_correction import OnlineCorrection
 from turtle_kick.model.shooting.goal import GoalPose, OUTCOMES
 from turtle_kick.model.shooting.paths import sample_times
 
@@ -41,6 +44,11 @@ WORLD_ROBOT, WORLD_BALL = 'robot_truth_example.yaml', 'ball.yaml'
 CAPACITOR_ERROR, CAPACITOR_SPREAD = -0.02, 0.02
 #: The baselines' target height [m] and the truth flight's sample step [s] and length [s].
 BASELINE_HEIGHT, FLIGHT_STEP, FLIGHT_TIME = 0.5, 0.005, 3.0
+#: The camera that sees each shot's flight for the learning: kicker_sim's default one (50 Hz,
+#: 1.5 cm RMS, twice that along the viewing ray, 0.75 m above the robot centre).
+CAMERA = ObservationModel()
+#: Entropy word of the camera's random stream, apart from the world's other draws.
+CAMERA_STREAM = 12
 #: Goal views drawn: the first shot of ``score`` with each of these outcomes.
 VIEWED = ('goal', 'saved', 'blocked', 'wide', 'post')
 
@@ -113,7 +121,7 @@ def free_interval_target(scenario: Scenario, goal, keeper, player, ball_radius) 
 class Match:
     """The robot's model (planner, chooser) and the world (truth robot, opponents)."""
 
-    def __init__(self, spread: KeeperSpread = KeeperSpread()):
+    def __init__(self, spread: KeeperSpread = KeeperSpread(), learn: bool = True):
         static_map, self.robot = load_checked_map(None, 'robot.yaml', 'ball.yaml')
         self.world_robot = load_robot(WORLD_ROBOT, WORLD_BALL)
         self.goal = load_goal()
@@ -124,6 +132,11 @@ class Match:
                                    KickSpread.configured(load_spread()),
                                    ShootSettings(min_chance=0.0))
         self.times = sample_times(FLIGHT_TIME, FLIGHT_STEP)
+        # As kick_planner's default (learn: true): each strategy's robot learns its own online
+        # correction from its own shots' observed flights.
+        self.learners = {name: ShotLearner(static_map, self.robot.ball,
+                                           OnlineCorrection.for_map(static_map), LearnSettings())
+                         for name in STRATEGIES} if learn else {}
         self.clock = 0.0         # s: the planner's time, on across the plays
         self.last_view = None    # (goal pose, opponents, chosen shot) of the last score shot
 
@@ -138,11 +151,18 @@ class Match:
         now = self.clock
         sim.updated = now
         self._sense(sim, now)
+        learner = self.learners.get(strategy)
+        residuals = None
+        if learner is not None:                  # the correction and misses of its own shots
+            self.planner.set_correction(learner.correction.coefficients())
+            residuals = learner.correction.misses
         chance = None
         if strategy == 'score':
             offset, voltage, _ = self.planner.measured_state()   # as GoalShots.request
+            self.chooser.set_correction(self.planner.correction_terms)
             opponents = Opponents(scenario.keeper_at, now, scenario.defenders, now)
-            decision = self.chooser.choose(scenario.pose, offset, voltage, opponents, now)
+            decision = self.chooser.choose(scenario.pose, offset, voltage, opponents, now,
+                                           residuals)
             if not decision.shoot:
                 return {'outcome': NO_SHOT, 'chance': decision.best_chance,
                         'reason': decision.reason}
@@ -171,8 +191,28 @@ class Match:
         result = shot_outcome(self.times, points, scenario.pose, self.goal,
                               self.world_robot.ball.radius, truth_keeper, scenario.keeper_at,
                               self.player, scenario.defenders)
-        return {'outcome': result.outcome, 'chance': chance, 'target': list(refined.target),
-                'bounces': refined.bounces}
+        out = {'outcome': result.outcome, 'chance': chance, 'target': list(refined.target),
+               'bounces': refined.bounces}
+        if learner is not None:
+            out['learned'] = self._learn(learner, refined, shot, world_seed)
+        if strategy == 'score':
+            out['spread'] = decision.spread_source
+        return out
+
+    def _learn(self, learner: ShotLearner, fired, shot, world_seed: int) -> bool:
+        """
+        Learn from the shot's flight as the camera sees it; return whether it was applied.
+
+        As kick_planner: the fired plan's inputs (the duty cycle, the measured lever angle,
+        ball offset and voltage) and aim yaw, the track of :data:`CAMERA` (times from the kick,
+        positions in base_link before the turn).
+        """
+        track = observe(ball_path(shot.ball_state, self.world_robot.ball), CAMERA,
+                        np.random.default_rng([world_seed, CAMERA_STREAM]))
+        inputs = (shot.duty_cycle, fired.lever_angle, *fired.ball_offset,
+                  fired.capacitor_voltage)
+        return learner.learn(FiredShot(inputs, 0.0, fired.aim_yaw), track.times,
+                             track.positions).applied
 
     def _sense(self, sim: SimulatedRobot, now: float) -> None:
         """Hand the planner the simulated robot's sensor readings at ``now``."""
@@ -202,6 +242,8 @@ def summarise(results: dict) -> dict:
     bins = np.clip((predicted * 5).astype(int), 0, 4)
     return {
         'table': table, 'better_baseline': better,
+        'learned': {name: sum(bool(r.get('learned')) for r in rs) for name, rs in results.items()},
+        'from_residuals': sum(r.get('spread', '').startswith('the residuals') for r in scored),
         'ratio': sum(goals['score']) / max(sum(goals[better]), 1),
         'mcnemar': mcnemar(goals['score'], goals[better]),
         'mean_predicted': float(predicted.mean()) if predicted.size else math.nan,
@@ -216,15 +258,17 @@ def summarise(results: dict) -> dict:
     }
 
 
-def run(scenarios: int, seed: int, progress=None, output_dir: Path | None = None) -> dict:
+def run(scenarios: int, seed: int, progress=None, output_dir: Path | None = None,
+        learn: bool = True) -> dict:
     """
     Play ``scenarios`` scenarios x the three strategies; return the results and summary.
 
-    With ``output_dir``: also write ``match_summary.json`` (everything returned), the
-    reliability plot of ``score`` and a goal view of its first shot of each outcome in
-    :data:`VIEWED`; their paths are under ``files``.
+    ``learn``: each strategy's robot learns from its shots (:class:`Match`). With
+    ``output_dir``: also write ``match_summary.json`` (everything returned), the reliability
+    plot of ``score`` and a goal view of its first shot of each outcome in :data:`VIEWED`;
+    their paths are under ``files``.
     """
-    match = Match()
+    match = Match(learn=learn)
     results = {name: [] for name in STRATEGIES}
     drawn, views = [], {}
     for index in range(scenarios):
@@ -277,6 +321,12 @@ def report(summary: dict) -> str:
               f"score: mean predicted chance {summary['mean_predicted']:.3f}, observed goal rate "
               f"{summary['observed_rate']:.3f}; Brier {summary['brier']:.3f} vs constant "
               f"{summary['brier_constant']:.3f}; {summary['below_min_chance']} below 0.3"]
+    learned = summary['learned']
+    if any(learned.values()):
+        lines.append('learned from ' + ', '.join(f'{n} shots of {name}' for name, n in
+                                                 learned.items())
+                     + f"; score's spread from the residuals in {summary['from_residuals']} "
+                       'decisions, else configured')
     for b in summary['reliability']:
         lines.append(f"  chance {b['bin']}: n {b['n']:>3}, predicted {b['predicted']:.2f}, "
                      f"observed {b['observed']:.2f}")
