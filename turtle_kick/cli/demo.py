@@ -97,11 +97,11 @@ def run_match(args) -> None:
             raise UserError(f'--output-dir {args.output_dir}: {error.strerror or error}') \
                 from None
     result = {'scenarios': args.scenarios, 'seed': args.seed, 'learn': args.learn,
-              **out['summary'],
-              'files': out['files'], 'seconds': time.monotonic() - started}
+              **out['summary'], 'files': out['files'], 'seconds': time.monotonic() - started}
     learning = 'the robots learn from their shots' if args.learn else 'no learning'
     text = '\n'.join([f'{args.scenarios} scenarios, seed {args.seed}: three strategies at a '
-                      f'defended goal, {learning} (doc/shooting.md)', '', match.report(out['summary']), '',
+                      f'defended goal, {learning} (doc/shooting.md)', '',
+                      match.report(out['summary']), '',
                       'wrote:', *(f'  {path}' for path in out['files'].values()),
                       f"in {result['seconds']:.1f} s"])
     emit(result, args.json, text)

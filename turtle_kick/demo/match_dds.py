@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     from turtle_kick.nodes.processes import start_node
 
     namespace = '/match_demo'
-    model = Match()
+    model = Match(learn=False)
     planner = start_node('kick_planner', namespace, [config_dir() / 'kick_planner.yaml'],
                          PLANNER)
     client = DemoClient(namespace, 'match_demo')
