@@ -166,3 +166,19 @@ def test_a_new_learned_correction_reaches_the_choosers_grid(shots, shipped):
     fresh.set_correction(terms)
     np.testing.assert_array_equal(after, fresh.grid(offset, voltage).points)
     assert np.nanmax(np.abs(after - before)) > 0.1        # 0.3 m/s over seconds of flight
+
+
+def test_prepare_flies_the_grid_of_a_new_correction_before_the_next_request(shots):
+    """After a request, prepare() readies the grid with the new correction; not before one."""
+    terms = np.zeros((3, 9))
+    terms[0, 3] = -0.3
+    offset, voltage, _ = shots.planner.measured_state()
+    assert not shots.prepare()                           # no goal shot asked for: nothing
+    assert not shots.chooser._grids
+    assert shots.request(GOAL, NOW).reachable
+    shots.planner.set_correction(terms)
+    assert shots.prepare()
+    ready = shots.chooser.grid(offset, voltage)
+    np.testing.assert_array_equal(shots.chooser.correction_terms, terms)
+    assert shots.request(GOAL, NOW).reachable
+    assert shots.chooser.grid(offset, voltage) is ready  # the request flew nothing new

@@ -47,6 +47,7 @@ class GoalShots:
         self.obstacles_stamp = math.inf
         self.shot: tuple[tuple, dict] | None = None    # (target, status values) of the last
         self.decision: Decision | None = None           # the last request's decision
+        self.requested = False                           # a goal shot was asked for
 
     def set_keeper(self, xy, stamp: float) -> None:
         """Take a keeper reading (x, y) [m] in base_link at ``stamp`` [s]; NaN is kept."""
@@ -80,7 +81,7 @@ class GoalShots:
         goal mouth's centre (:func:`goal_target`) as its target.
         """
         target = goal_target(pose)
-        self.shot = self.decision = None
+        self.shot, self.decision, self.requested = None, None, True
         for name, stamp in (('keeper', self.keeper_stamp), ('obstacles', self.obstacles_stamp)):
             if name in expected and stamp == math.inf:
                 return ShotPlan(STALE_OPPONENTS, f'no {name} reading received yet', target, 0)
@@ -101,6 +102,23 @@ class GoalShots:
                                           chosen.duty_cycle, now)
         self.shot = (plan.target if plan.reachable else target, decision_values(decision))
         return plan
+
+    def prepare(self) -> bool:
+        """
+        Fly the chooser's grid for the sensor state and learned correction now; return if it did.
+
+        Only where goal shots are asked for (a request came before) and the sensors allow a
+        shot: the first decision after a new correction then finds the grid ready (~0.1 s in
+        air that it would take otherwise).
+        """
+        if not self.requested:
+            return False
+        offset, voltage, problem = self.planner.measured_state()
+        if problem is not None:
+            return False
+        self.chooser.set_correction(self.planner.correction_terms)
+        self.chooser.grid(offset, voltage)
+        return True
 
     def values(self, target) -> dict:
         """Return the status values of the goal shot at ``target`` (empty for another target)."""

@@ -411,6 +411,12 @@ class KickPlanner(Node):
     def publish_learning(self, level: str, message: str, code: str) -> None:
         """Publish what a shot's observations did to the learned correction."""
         self._publish_status(level, message, 'learned', code)
+        if code == 'learned' and self.sequence.pending is None:
+            # Idle: the next goal decision finds its grid flown with the new correction.
+            try:
+                self.goals.shots.prepare()
+            except Exception:  # noqa: BLE001 - the next goal request flies it instead
+                self.get_logger().error(f'goal shots: no grid flown:\n{traceback.format_exc()}')
 
     def _reject(self, rejected: Rejected) -> None:
         level = 'warn' if rejected.code in NOT_READY else 'error'
