@@ -173,11 +173,11 @@ def test_prepare_flies_the_grid_of_a_new_correction_before_the_next_request(shot
     terms = np.zeros((3, 9))
     terms[0, 3] = -0.3
     offset, voltage, _ = shots.planner.measured_state()
-    assert not shots.prepare()                           # no goal shot asked for: nothing
+    assert not shots.prepare(offset, voltage)            # no goal shot asked for: nothing
     assert not shots.chooser._grids
     assert shots.request(GOAL, NOW).reachable
     shots.planner.set_correction(terms)
-    assert shots.prepare()
+    assert shots.prepare(offset, voltage)
     ready = shots.chooser.grid(offset, voltage)
     np.testing.assert_array_equal(shots.chooser.correction_terms, terms)
     assert shots.request(GOAL, NOW).reachable

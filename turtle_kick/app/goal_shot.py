@@ -103,21 +103,20 @@ class GoalShots:
         self.shot = (plan.target if plan.reachable else target, decision_values(decision))
         return plan
 
-    def prepare(self) -> bool:
+    def prepare(self, offset, voltage: float) -> bool:
         """
-        Fly the chooser's grid for the sensor state and learned correction now; return if it did.
+        Fly the chooser's grid for a sensor state with the learned correction now.
 
-        Only where goal shots are asked for (a request came before) and the sensors allow a
-        shot: the first decision after a new correction then finds the grid ready (~0.1 s in
-        air that it would take otherwise).
+        ``offset`` (x, y) [m] and ``voltage`` [V]: the state the next request is expected in
+        (kick_planner: the last fired shot's, taken with the capacitor charged). Only where
+        goal shots are asked for (a request came before): the first decision after a new
+        correction then finds the grid ready (~0.1 s in air that it would take otherwise).
+        Returns whether it flew one (or found it ready).
         """
         if not self.requested:
             return False
-        offset, voltage, problem = self.planner.measured_state()
-        if problem is not None:
-            return False
         self.chooser.set_correction(self.planner.correction_terms)
-        self.chooser.grid(offset, voltage)
+        self.chooser.grid((float(offset[0]), float(offset[1])), float(voltage))
         return True
 
     def values(self, target) -> dict:

@@ -174,6 +174,7 @@ class KickPlanner(Node):
         # The predicted path and markers of a new plan go out a moment after its lever command,
         # so that their ~2 ms of work (in air) never competes with that command's delivery.
         self._prediction = None
+        self._fired = None       # the last fired plan (its sensor state readies goal shots)
         self._prediction_timer = self.create_timer(PREDICTION_DELAY, self._publish_prediction,
                                                    autostart=False)
         self.duplicates = DuplicateGuard(
@@ -407,14 +408,18 @@ class KickPlanner(Node):
         self.get_logger().info(f'fired at {refined.target}: duty {refined.duty_cycle:.4f}, '
                                f'predicted miss {1000 * refined.predicted_miss:.1f} mm')
         self.learning.fired(refined, fire.time)
+        self._fired = refined
 
     def publish_learning(self, level: str, message: str, code: str) -> None:
         """Publish what a shot's observations did to the learned correction."""
         self._publish_status(level, message, 'learned', code)
-        if code == 'learned' and self.sequence.pending is None:
-            # Idle: the next goal decision finds its grid flown with the new correction.
+        fired = self._fired
+        if (code == 'learned' and self.sequence.pending is None and fired is not None
+                and fired.ball_offset is not None):
+            # Idle: the next goal decision finds its grid flown with the new correction, for
+            # the sensor state of the last fire (the capacitor is still recharging now).
             try:
-                self.goals.shots.prepare()
+                self.goals.shots.prepare(fired.ball_offset, fired.capacitor_voltage)
             except Exception:  # noqa: BLE001 - the next goal request flies it instead
                 self.get_logger().error(f'goal shots: no grid flown:\n{traceback.format_exc()}')
 
