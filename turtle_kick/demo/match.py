@@ -3,11 +3,12 @@ The ``match`` demo: three strategies at a defended goal, in a world that differs
 
 ROS-free (the same truth classes the nodes wire: :class:`~turtle_kick.app.simulated_robot.
 SimulatedRobot` as kicker_sim, :mod:`turtle_kick.app.opponents_world` as opponents_sim, the
-:class:`~turtle_kick.app.planner.Planner` and :class:`~turtle_kick.app.shooting.ShotChooser`
-as kick_planner), so that 200 scenarios x 3 strategies run in minutes; the scenario
-distribution, the world and the statistics are stated in doc/shooting.md (section "The match
-demo"). ``turtle-kick demo --settings match [--scenarios 200] [--seed 0]`` runs it
-(:mod:`turtle_kick.cli.demo`) and writes the table, a reliability plot and goal views.
+:class:`~turtle_kick.app.planner.Planner`, :class:`~turtle_kick.app.shooting.ShotChooser`
+and :class:`~turtle_kick.app.goal_shot.GoalShots` as kick_planner), so that 200 scenarios x 3
+strategies run in minutes; the scenario distribution, the world and the statistics are
+stated in doc/shooting.md (section "The match demo"). ``turtle-kick demo --settings match
+[--scenarios 200] [--seed 0] [--no-learning]`` runs it (:mod:`turtle_kick.cli.demo`) and writes
+the table, a reliability plot and goal views.
 """
 from __future__ import annotations
 
@@ -20,11 +21,12 @@ import numpy as np
 from scipy.stats import binomtest
 from turtle_kick.analysis.goal_view import goal_view
 from turtle_kick.analysis.plots import reliability_figure
+from turtle_kick.app.goal_shot import GoalShots
 from turtle_kick.app.learning import FiredShot, LearnSettings, ShotLearner
 from turtle_kick.app.opponents_world import (
     BEHAVIOURS, draw_keeper, keeper_start, KeeperSpread, shot_outcome)
 from turtle_kick.app.planner import Planner, PlannerSettings
-from turtle_kick.app.shooting import KickSpread, Opponents, ShootSettings, ShotChooser
+from turtle_kick.app.shooting import KickSpread, ShootSettings, ShotChooser
 from turtle_kick.app.simulated_robot import RobotErrors, SimulatedRobot
 from turtle_kick.files.field_config import load_goal, load_opponents, load_spread
 from turtle_kick.files.robot_config import load_robot
@@ -131,6 +133,7 @@ class Match:
         self.chooser = ShotChooser(static_map, self.robot, self.goal, self.keeper, self.player,
                                    KickSpread.configured(load_spread()),
                                    ShootSettings(min_chance=0.0))
+        self.goal_shots = GoalShots(self.planner, self.chooser)
         self.times = sample_times(FLIGHT_TIME, FLIGHT_STEP)
         # As kick_planner's default (learn: true): each strategy's robot learns its own online
         # correction from its own shots' observed flights.
@@ -157,19 +160,16 @@ class Match:
             self.planner.set_correction(learner.correction.coefficients())
             residuals = learner.correction.misses
         chance = None
-        if strategy == 'score':
-            offset, voltage, _ = self.planner.measured_state()   # as GoalShots.request
-            self.chooser.set_correction(self.planner.correction_terms)
-            opponents = Opponents(scenario.keeper_at, now, scenario.defenders, now)
-            decision = self.chooser.choose(scenario.pose, offset, voltage, opponents, now,
-                                           residuals)
-            if not decision.shoot:
-                return {'outcome': NO_SHOT, 'chance': decision.best_chance,
-                        'reason': decision.reason}
+        if strategy == 'score':                  # kick_planner's kick/goal request
+            self.goal_shots.set_keeper(scenario.keeper_at, now)
+            self.goal_shots.set_obstacles(scenario.defenders, now)
+            plan = self.goal_shots.request(scenario.pose, now, residuals)
+            decision = self.goal_shots.decision
+            if decision is None or not decision.shoot:
+                return {'outcome': NO_SHOT, 'chance': getattr(decision, 'best_chance', None),
+                        'reason': plan.reason}
             chosen, chance = decision.chosen, decision.chosen.chance
-            self.last_view = (scenario.pose, opponents, chosen)
-            plan = self.planner.plan_at_lever(chosen.target, chosen.bounces, chosen.lever_angle,
-                                              chosen.duty_cycle, now)
+            self.last_view = (scenario.pose, self.goal_shots.opponents(), chosen)
         else:
             target = (tuple(float(v) for v in scenario.pose.to_base(0.0, BASELINE_HEIGHT))
                       if strategy == 'centre' else free_interval_target(

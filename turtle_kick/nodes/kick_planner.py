@@ -411,7 +411,11 @@ class KickPlanner(Node):
         self._fired = refined
 
     def publish_learning(self, level: str, message: str, code: str) -> None:
-        """Publish what a shot's observations did to the learned correction."""
+        """
+        Publish what a shot's observations did to the learned correction.
+
+        A learned one while no shot aims also readies the goal shots' grid for it.
+        """
         self._publish_status(level, message, 'learned', code)
         fired = self._fired
         if (code == 'learned' and self.sequence.pending is None and fired is not None
