@@ -5,13 +5,16 @@ Consistency tests: with the air off, the integrated path flies the closed form's
 and the grip bounce, eq. 12), so both must give the same answers to every named question. The
 plane crossing is checked against an independent truth, brute-force sampling of each path.
 """
+import contextlib
 import dataclasses
+from unittest import mock
 
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
 from turtle_kick.files.config import load_section
+from turtle_kick.model.air import trajectory
 from turtle_kick.model.air.trajectory import AirPath, integrate_air_path
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path, BallPath
@@ -21,6 +24,13 @@ from turtle_kick.model.ball.trajectory import Trajectory
 PAPER = Ball()                                                  # no air, grip bounces
 TURF = load_section(Ball, 'ball', 'ball.yaml')                  # real air on FIFA turf
 R = PAPER.radius
+
+
+@contextlib.contextmanager
+def _on_arrays():
+    """Integrate every batch on the arrays back end, however few its rows."""
+    with mock.patch.object(trajectory, '_ROWS_ON_FLOATS', 0):
+        yield
 
 
 def kick(speed, elevation, heading=0.0, spin=(0.0, 0.0, 0.0), height=0.0):
@@ -173,9 +183,42 @@ def test_the_float_and_the_batch_arithmetic_of_the_one_scheme_agree(speed, eleva
     ball = dataclasses.replace(TURF, bounce_friction=friction)
     q = kick(speed, elevation, heading, spin, height)
     alone, batch = AirPath(q, ball), AirPath(np.stack([q, kick(5.0, 0.4)]), ball)
-    ours, theirs = alone.bounce_events(), batch.bounce_events()
+    ours = alone.bounce_events()
+    with _on_arrays():
+        theirs = batch.bounce_events()
     count = int(ours.count[0])
     assert count == theirs.count[0] and ours.landed[0] == theirs.landed[0]
     scale = 1.0 + np.abs(theirs.before[0, :count])
     np.testing.assert_allclose(ours.time[0, :count], theirs.time[0, :count], rtol=0, atol=1e-12)
     assert np.all(np.abs(ours.before[0, :count] - theirs.before[0, :count]) < 1e-11 * scale)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rows=st.integers(2, 16),
+       friction=st.sampled_from([0.05, 0.6, np.inf]))
+def test_a_small_batch_row_by_row_is_the_batch_on_arrays(seed, rows, friction):
+    """
+    A few rows integrate their arcs one at a time on floats: the arrays back end's answers.
+
+    Kicks from rolling to 12 m/s and up to 1 m high, so that the rows land at different arcs
+    (a row down repeats its last node while the others fly on).
+    """
+    ball = dataclasses.replace(TURF, bounce_friction=friction)
+    rng = np.random.default_rng(seed)
+    q = np.stack([kick(rng.uniform(0.5, 12.0), rng.uniform(0.0, 1.3), rng.uniform(-0.5, 0.5),
+                       rng.uniform(-40.0, 40.0, 3), rng.uniform(0.0, 1.0)) for _ in range(rows)])
+    times = np.linspace(0.0, 4.0, 41)
+    ours = AirPath(q, ball)
+    ours_events, ours_states = ours.bounce_events(), ours.states_at(times)
+    with _on_arrays():
+        theirs = AirPath(q, ball)
+        theirs_events, theirs_states = theirs.bounce_events(), theirs.states_at(times)
+    np.testing.assert_array_equal(ours_events.count, theirs_events.count)
+    np.testing.assert_array_equal(ours_events.landed, theirs_events.landed)
+    np.testing.assert_array_equal(np.isfinite(ours_events.time), np.isfinite(theirs_events.time))
+    known = np.isfinite(theirs_events.time)
+    np.testing.assert_allclose(ours_events.time[known], theirs_events.time[known], rtol=0,
+                               atol=1e-11)
+    np.testing.assert_allclose(ours_events.before[known], theirs_events.before[known], rtol=0,
+                               atol=1e-9)
+    np.testing.assert_allclose(ours_states, theirs_states, rtol=0, atol=1e-9)

@@ -260,3 +260,21 @@ def test_a_track_that_cannot_determine_the_state_says_why(make, reason):
     positions = positions + rng.normal(0.0, NOISE, positions.shape)
     with pytest.raises(EstimationError, match=reason):
         estimate_flight(times, positions, BALL)
+
+
+@pytest.mark.parametrize('ball_file', ['ball_paper.yaml', 'ball.yaml'])
+def test_the_exact_jacobian_columns_of_x0_and_y0_are_the_flown_paths_differences(ball_file):
+    # The fit's Jacobian takes the columns of the horizontal start position as unit vectors
+    # (the path moves with it); the integrated or closed-form paths moved 1 um, across bounces.
+    from turtle_kick.model.estimation.flight import _Model
+    ball = load_section(Ball, 'ball', ball_file)
+    model = _Model(np.arange(0.0, 1.5, 0.02), ball, LOB, np.arange(9), ())
+    p = model.start()
+    assert ball_path(LOB, ball).bounce_events(1.5).count[0] >= 1
+    jacobian = model.jacobian(p)
+    for column in (0, 1):
+        moved = p.copy()
+        moved[column] += 1e-6
+        flown = (model.positions(moved) - model.positions(p)).ravel() / 1e-6
+        np.testing.assert_allclose(jacobian[:, column], flown, rtol=0, atol=1e-6)
+    assert jacobian.shape == (3 * 75, 9) and np.abs(jacobian[:, 2:]).max() > 0.1

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 from turtle_kick.model.air import dop853_tableau
-from turtle_kick.model.air.forces import acceleration, spin_axis_and_rate, spin_decay
+from turtle_kick.model.air.forces import acceleration, force_law, spin_axis_and_rate, spin_decay
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.bounce import friction_bounce_velocity_and_spin
 from turtle_kick.model.ball.flight import fall_time, time_to_floor
@@ -53,6 +53,8 @@ _NEWTON_ITERATIONS = 8
 _BRANCH_POINT_STEP = 1.5
 #: Shortest step [s]: where the horizontal speed vanishes (a vertical lob) |v| has a kink.
 _SHORTEST_STEP = 0.05
+#: Batches of at most this many rows integrate their arcs one row at a time on floats.
+_ROWS_ON_FLOATS = 16
 
 
 class _Floats:
@@ -166,13 +168,15 @@ def _step(t, p, v, accel, h, arc_start, axis, rate, ball, xp):
     it and the stage times in two equal forms, kept so that neither one's numbers change
     (test_ball_paths proves them equal).
     """
+    law = force_law(ball, xp.exp, xp.sqrt)
+    force, decay = law.acceleration, law.spin_decay
+    ex, ey, ez = axis
     velocities, accelerations = xp.first_stage(v, accel)
     times = xp.stage_times(t, arc_start, h)
     for i in range(1, len(_TABLEAU_C)):
         w = xp.axpy(v, h, xp.combine(xp.a[i], accelerations))
-        decay = spin_decay(times[i], ball, xp.exp)
         xp.set_stage(velocities, accelerations, i, w,
-                     acceleration(w[0], w[1], w[2], axis, rate * decay, ball, xp.exp, xp.sqrt))
+                     force(w[0], w[1], w[2], ex, ey, ez, rate * decay(times[i])))
     return xp.quadrature(p, v, h, velocities, accelerations)
 
 
@@ -191,7 +195,8 @@ def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
     if xp is not _Floats:
         return _integrate_arc_block(t0, p, v, spin, h, done, ball, steps)
     axis, rate = spin
-    t, accel = t0, acceleration(*v, axis, rate, ball, xp.exp, xp.sqrt)
+    law = force_law(ball, xp.exp, xp.sqrt)
+    t, accel = t0, law.acceleration(*v, *axis, rate)
     nodes = ([t], [p], [v], [accel])
     down = done
     for _ in range(_MAX_STEPS_FACTOR * steps):
@@ -199,8 +204,7 @@ def _integrate_arc(t0, p, v, spin, h, done, ball: Ball, steps: int, xp):
             break
         p, v = _step(t, p, v, accel, h, t0, axis, rate, ball, xp)
         t = t + h
-        accel = acceleration(*v, axis, rate * spin_decay(t - t0, ball, xp.exp), ball,
-                             xp.exp, xp.sqrt)
+        accel = law.acceleration(*v, *axis, rate * law.spin_decay(t - t0))
         for values, value in zip(nodes, (t, p, v, accel)):
             values.append(value)
         down = p[2] < ball.radius
@@ -395,6 +399,39 @@ class _Arc:
         return tuple(refined)
 
 
+def _arc_row_by_row(front: _Front, spin, h, done, ball: Ball, steps: int):
+    """
+    Integrate a small batch's arc one row at a time on floats; return its nodes and impact.
+
+    The same scheme and bounce as the batch's back end (:func:`_integrate_arc`,
+    :func:`_impact`), assembled as it returns them: nodes (m, n) and (m, 3, n), a row that is
+    down repeating its last node. A step of the arrays back end costs ~0.5 ms whatever the
+    rows, one row on floats ~30 us: a few rows (a Jacobian's) are faster so.
+    """
+    axis, rate = spin
+    n = h.shape[0]
+    start = np.broadcast_to(front.t, (n,)).tolist()
+    p, v, axis = (np.reshape(np.stack(np.broadcast_arrays(*x)), (3, n)).T.tolist()
+                  for x in (front.p, front.v, axis))
+    rates, steps_h, downs = (np.broadcast_to(x, (n,)).tolist() for x in (rate, h, done))
+    rows, impacts = [], []
+    for r in range(n):
+        row_spin = (tuple(axis[r]), rates[r])
+        nodes = _integrate_arc(start[r], tuple(p[r]), tuple(v[r]), row_spin, steps_h[r],
+                               downs[r], ball, steps, _Floats)
+        rows.append(nodes)
+        impacts.append(_impact(nodes, row_spin, ball, _Floats))
+    count = max(len(nodes[0]) for nodes in rows)
+    padded = [[values + [values[-1]] * (count - len(values)) for values in nodes]
+              for nodes in rows]
+    times = np.array([nodes[0] for nodes in padded]).T
+    vectors = (np.array([nodes[k] for nodes in padded]).transpose(1, 2, 0) for k in (1, 2, 3))
+    j, t_hit, p_hit, v_hit = zip(*impacts)
+    return (times, *vectors), (np.array(j, dtype=int), np.array(t_hit),
+                               tuple(np.array(c) for c in zip(*p_hit)),
+                               tuple(np.array(c) for c in zip(*v_hit)))
+
+
 def _next_arc(front: _Front, ball: Ball, max_step: float, min_steps: int, xp):
     """Integrate every row's next arc from ``front``; return it and the front after its bounce."""
     done = bool(front.landed[0]) if xp is _Floats else front.landed.copy()
@@ -408,9 +445,13 @@ def _next_arc(front: _Front, ball: Ball, max_step: float, min_steps: int, xp):
                                               _SHORTEST_STEP))
     steps = np.maximum(min_steps, np.ceil(t_est / longest))
     h = xp.where(done, 0.0, t_est / steps)
-    nodes = _integrate_arc(front.t, front.p, front.v, (axis, rate), h, done, ball,
-                           int(np.max(steps)), xp)
-    j, t_hit, p_hit, v_hit = _impact(nodes, (axis, rate), ball, xp)
+    if xp is _Arrays and h.shape[0] <= _ROWS_ON_FLOATS:
+        nodes, (j, t_hit, p_hit, v_hit) = _arc_row_by_row(front, (axis, rate), h, done, ball,
+                                                          int(np.max(steps)))
+    else:
+        nodes = _integrate_arc(front.t, front.p, front.v, (axis, rate), h, done, ball,
+                               int(np.max(steps)), xp)
+        j, t_hit, p_hit, v_hit = _impact(nodes, (axis, rate), ball, xp)
     keep = spin_decay(t_hit - front.t, ball, xp.exp)
     w_hit = tuple(w * keep for w in front.w)
     (vx, vy, vz), after_w = friction_bounce_velocity_and_spin(v_hit, w_hit, ball, xp.sqrt,

@@ -51,6 +51,7 @@ import numpy as np
 from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.ball import Ball
 from turtle_kick.model.ball.path import ball_path, bounce_events
+from turtle_kick.model.ball.state import Y
 
 MIN_POINTS = 5
 #: Most points of a track (assumed: 10 s at 200 Hz): the fit's work grows with them.
@@ -184,13 +185,29 @@ class _Model:
         return np.einsum('mij,mjp->mip', self.whiten, jac).reshape(3 * len(self.dt), -1)
 
     def jacobian(self, p) -> np.ndarray:
-        """Forward differences, the state columns in one batch. (3 M, P)."""
+        """
+        Forward differences, the state columns in one batch; x0 and y0 exact. (3 M, P).
+
+        Neither the forces nor the floor depend on where the ball is in the horizontal plane:
+        a kick from (x0 + d, y0) flies the same path moved by d, so those columns are unit
+        vectors and only the other components are flown.
+        """
         q, ball = self.unpack(p)
         steps = 1e-7 * np.maximum(1.0, np.abs(p))
-        batch = np.repeat(q[None], self.free.size + 1, axis=0)
-        batch[np.arange(1, self.free.size + 1), self.free] += steps[:self.free.size]
+        flown = np.flatnonzero(self.free > Y)
+        batch = np.repeat(q[None], flown.size + 1, axis=0)
+        batch[np.arange(1, flown.size + 1), self.free[flown]] += steps[flown]
         moved, fast = _flown(batch, ball, self.dt)
-        columns = [(moved[j + 1] - moved[0]).ravel() / steps[j] for j in range(self.free.size)]
+        shifts = {int(j): (moved[k + 1] - moved[0]).ravel() / steps[j]
+                  for k, j in enumerate(flown)}
+        columns = []
+        for j, component in enumerate(self.free):
+            if component > Y:
+                columns.append(shifts[j])
+            else:
+                unit = np.zeros_like(moved[0])
+                unit[:, component] = 1.0
+                columns.append(unit.ravel())
         for i, name in enumerate(self.fields):
             j = self.free.size + i
             shifted = replace(ball, **{name: getattr(ball, name) + steps[j]})
