@@ -80,7 +80,7 @@ _APEX_RANGE = 5e-3
 #: apex cannot be put on the target inside U (its Newton shrinks it a hundredfold a step).
 _APEX_STALL = 0.5
 #: A path in air this close to the target [m] by the air evaluation counts as through it
-#: (that evaluation is within 0.05 mm of AirTrajectory: the plan misses by < 0.6 mm).
+#: (that evaluation is within 0.05 mm of AirPath: the plan misses by < 0.6 mm).
 _AIR_HIT = 5e-4
 #: A shot from a moving robot starts again from the grid where the drift's time estimate is
 #: off by more than this [s] (~0.1-0.3 m of drift at 1-3 m/s).
