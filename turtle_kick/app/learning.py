@@ -198,7 +198,7 @@ class ShotLearner:
 
         ``dropped`` counts, by reason, the shot's observations left out before (e.g. by the
         node: another frame); a refusal names them with those the track leaves out. Leaves the
-        correction alone, so that it can run on a worker thread (:meth:`update` then applies it
+        correction alone, so that it can run in a worker process (:meth:`update` then applies it
         where the correction is used).
         """
         s = self.settings

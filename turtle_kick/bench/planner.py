@@ -1,15 +1,21 @@
 """Benchmark of the static map and the planner."""
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import statistics
+import threading
 import time
 
 import numpy as np
+from turtle_kick.app.learning import FiredShot, LearnSettings, ShotLearner
+from turtle_kick.app.learning_worker import MeasureWorker
 from turtle_kick.app.planner import Planner
 from turtle_kick.bench import Measurement, per_call_times
 from turtle_kick.files.static_map_file import load_checked_map, load_map_box, map_fingerprint
+from turtle_kick.model.ball.path import ball_path
+from turtle_kick.model.estimation.observations import ObservationModel, observe
 from turtle_kick.model.map.builder import build
 from turtle_kick.model.robot.handling import potentiometers_from_offset
 from turtle_kick.nodes.heap import freeze_heap
@@ -103,6 +109,47 @@ def _after_corrections(planner, volts, targets, rng) -> tuple[np.ndarray, np.nda
     return np.array(applied) * 1e3, np.array(planned) * 1e3
 
 
+def _beside_estimates(planner, volts, targets, worker: str) -> np.ndarray:
+    """
+    Milliseconds of cold plans (as :data:`COLD_PAUSE` apart) while learning estimates flights.
+
+    ``worker`` 'thread' or 'process': one estimate after another of a fired shot's observed
+    flight (:meth:`~turtle_kick.app.learning.ShotLearner.measure`, air, kicker_sim's camera)
+    runs all the time on a thread of this process or in a :class:`~turtle_kick.app.\
+learning_worker.MeasureWorker` process, as kick_planner's learning runs after each fire.
+    """
+    learner = ShotLearner(planner.static_map, planner.robot.ball, None, LearnSettings())
+    inputs = (0.8, 0.2, *BENCH_OFFSET, 400.0)
+    path = ball_path(planner.static_map.predict(np.array(inputs)), planner.robot.ball)
+    track = observe(path, ObservationModel(), np.random.default_rng(0))
+    shot = FiredShot(inputs, float(track.times[0]) - 0.01)
+    observations = (shot, track.times.tolist(), track.positions.tolist(), {})
+    stop = threading.Event()
+    if worker == 'thread':
+        def estimates():
+            while not stop.is_set():
+                learner.measure(*observations)
+        running = threading.Thread(target=estimates)
+        running.start()
+        done = running.join
+    else:
+        measure = MeasureWorker(learner)
+        measure.warm_up().result()
+        measure.submit(*observations).result()             # its imports and first estimate
+
+        def again(_=None):
+            if not stop.is_set():
+                with contextlib.suppress(RuntimeError):     # shut down meanwhile
+                    measure.submit(*observations).add_done_callback(again)
+        again()
+        done = measure.shutdown
+    try:
+        return _plan_times(planner, volts, targets, 0, pause=COLD_PAUSE)
+    finally:
+        stop.set()
+        done()
+
+
 def _collection_pauses(planner, volts, targets) -> tuple[float, float]:
     """
     Milliseconds of a full garbage collection of this process's heap, then of a frozen one.
@@ -166,6 +213,8 @@ def run(quick: bool) -> list[Measurement]:
     # core have pushed the planner's code and tables out of the caches by then.
     cold = _plan_times(planner, volts, targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
     air_cold = _plan_times(air_planner, volts, air_targets[:COLD_PLANS], 0, pause=COLD_PAUSE)
+    beside = {worker: _beside_estimates(air_planner, volts, air_targets[:COLD_PLANS], worker)
+              for worker in ('thread', 'process')}
     applied, after_correction = _after_corrections(planner, volts, targets[:CORRECTIONS], rng)
     air_applied, air_after = _after_corrections(air_planner, volts, air_targets[:CORRECTIONS],
                                                 rng)
@@ -189,6 +238,10 @@ def run(quick: bool) -> list[Measurement]:
                cold),
         *_rows(f'plan with air (ball.yaml), fresh target, {COLD_PAUSE * 1e3:g} ms after the '
                'last (cold caches)', air_cold, AIR_COLD_GOALS),
+        *[row for worker, times in beside.items() for row in _rows(
+            'the same while learning estimates flights ' + (
+                'on a thread' if worker == 'thread' else "in a worker process (kick_planner's)"),
+            times)],
         *_rows('applying a new learned correction (after a fire), CPU time', applied),
         *_rows('plan, fresh target, first after a new learned correction, CPU time',
                after_correction),

@@ -23,7 +23,7 @@ found at start (:mod:`turtle_kick.nodes.storage`): the node learns on, but saves
 from __future__ import annotations
 
 from collections import Counter, deque
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 import hashlib
 import math
 import os
@@ -33,6 +33,7 @@ import time
 import traceback
 
 from turtle_kick.app.learning import FiredShot, LearnSettings, ShotLearner
+from turtle_kick.app.learning_worker import MeasureWorker
 from turtle_kick.model.map.online_correction import (
     CorrectionError,
     CorrectionSettings,
@@ -112,17 +113,20 @@ class ShotLearning:
         self.dropped: deque = deque(maxlen=BUFFER)     # (stamp, reason) of each one left out
         self.pending: FiredShot | None = None
         self.timer = None
-        # The flight estimate (~0.1-1 s in air) runs on a worker thread, so that it never holds
-        # up the executor (a lever settling, the next target); its result is applied to the
-        # correction in the executor, by a timer that runs while estimates are in flight (the
-        # EventsExecutor has no guard conditions).
-        self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_learning')
+        # The flight estimate (~0.1-1 s in air) runs in a worker process, so that it never
+        # holds up the executor (a lever settling, the next target) nor, as a thread would,
+        # the interpreter's lock; its result is applied to the correction in the executor, by
+        # a timer that runs while estimates are in flight (the EventsExecutor has no guard
+        # conditions).
+        self.worker = None
         self.done: deque = deque()
         self.lock = threading.Lock()
         self.in_flight = 0
         self.collect = node.create_timer(COLLECT_PERIOD, self._apply, autostart=False)
         self.closing = False
         if params['learn']:
+            self.worker = MeasureWorker(self.learner)
+            self.worker.warm_up()
             self.planner.set_correction(self.correction.coefficients())
             topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
 
@@ -199,18 +203,26 @@ class ShotLearning:
         end = shot.time + self.p['learn_window']
         dropped = Counter(reason for stamp, reason in self.dropped
                           if shot.time <= stamp < until and stamp <= end)
-        self.worker.submit(self._measure, shot, times, positions, dropped)
+        try:
+            future = self.worker.submit(shot, times, positions, dropped)
+        except BrokenProcessPool:           # the last estimate's process died: a new one
+            self.worker.shutdown(wait=False)
+            self.worker = MeasureWorker(self.learner)
+            future = self.worker.submit(shot, times, positions, dropped)
         self.in_flight += 1          # counted and uncounted in the executor's thread only
+        future.add_done_callback(self._measured)
         self.collect.reset()
 
-    def _measure(self, shot, times, positions, dropped) -> None:
-        """On the worker thread: the flight estimate, queued for :meth:`_apply`."""
+    def _measured(self, future) -> None:
+        """When the worker process answers: queue its measurement for :meth:`_apply`."""
         try:
-            measurement = self.learner.measure(shot, times, positions, dropped)
+            measurement, failure = future.result()
         except Exception as error:  # noqa: BLE001 - learning must never stop the kicker
-            measurement = Update(False, f'the flight estimate failed ({type(error).__name__}, '
-                                        'see the log): shot not used')
-            self.node.get_logger().error(f'learning failed:\n{traceback.format_exc()}')
+            measurement = Update(False, f'the flight estimate failed ({type(error).__name__} '
+                                        'of its process): shot not used')
+            failure = ''.join(traceback.format_exception(error))
+        if failure:
+            self.node.get_logger().error(f'learning failed:\n{failure}')
         with self.lock:
             self.done.append(measurement)
 
@@ -265,7 +277,8 @@ class ShotLearning:
     def close(self) -> None:
         """Finish the estimate in progress, apply it, and save."""
         self.closing = True
-        self.worker.shutdown(wait=True)
+        if self.worker is not None:
+            self.worker.shutdown(wait=True)
         self._apply()
         self.save()
 
