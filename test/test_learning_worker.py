@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 import pytest
+from turtle_kick.app import learning_worker
 from turtle_kick.app.learning import FiredShot, LearnSettings, Measurement, ShotLearner
 from turtle_kick.app.learning_worker import MeasureWorker, PARENT_CHECK
 from turtle_kick.files.static_map_file import load_checked_map
@@ -94,3 +95,20 @@ def test_the_worker_ends_when_its_node_is_killed_outright():
         pytest.fail(f'the worker {pid} outlived its killed node')
     finally:
         node.kill()
+
+
+def test_without_a_worker_process_it_measures_on_a_thread_and_says_why(learner, monkeypatch):
+    def no_semaphores(*args, **kwargs):
+        raise ImportError('This platform lacks a functioning sem_open implementation')
+    monkeypatch.setattr(learning_worker, 'ProcessPoolExecutor', no_semaphores)
+    worker = MeasureWorker(learner)
+    try:
+        assert 'no worker process (ImportError: This platform lacks' in worker.fallback
+        assert worker.warm_up().result(timeout=60)
+        shot, times, positions = observed(learner)
+        measurement, failure = worker.submit(shot, times, positions, {}).result(timeout=60)
+        assert failure is None
+        np.testing.assert_array_equal(measurement.measured,
+                                      learner.measure(shot, times, positions, {}).measured)
+    finally:
+        worker.shutdown()

@@ -13,10 +13,12 @@ The process is started with ``spawn`` (forking a process that runs DDS threads i
 with the learner's map, ball and settings; each shot sends its observations and gets back the
 :class:`~turtle_kick.app.learning.Measurement` or the refusal. It ignores SIGINT (a Ctrl-C in a
 terminal reaches the whole process group: the node, not its worker, decides when to stop).
+Where no process can be made (no POSIX semaphores, e.g. a container without ``/dev/shm``) the
+estimates run on a thread of this process instead, and :attr:`MeasureWorker.fallback` says why.
 """
 from __future__ import annotations
 
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 import multiprocessing
 import os
 import signal
@@ -53,14 +55,19 @@ def _end_with(parent: int) -> None:
     os._exit(0)
 
 
-def _ready() -> bool:
-    return _LEARNER is not None
+def _ready(learner: ShotLearner | None = None) -> bool:
+    return (learner or _LEARNER) is not None
 
 
-def _measure(shot: FiredShot, times, positions, dropped) -> tuple[object, str | None]:
-    """In the worker process: the measurement or refusal, and a traceback if it failed."""
+def _measure(shot: FiredShot, times, positions, dropped,
+             learner: ShotLearner | None = None) -> tuple[object, str | None]:
+    """
+    In the worker: the measurement or refusal, and a traceback if it failed.
+
+    By the worker process's learner, or by ``learner`` on the fallback thread.
+    """
     try:
-        return _LEARNER.measure(shot, times, positions, dropped), None
+        return (learner or _LEARNER).measure(shot, times, positions, dropped), None
     except Exception as error:  # noqa: BLE001 - learning must never stop the kicker
         return (Update(False, f'the flight estimate failed ({type(error).__name__}, see the '
                               'log): shot not used'), traceback.format_exc())
@@ -70,13 +77,23 @@ class MeasureWorker:
     """One worker process measuring fired shots for a :class:`ShotLearner` (its map and ball)."""
 
     def __init__(self, learner: ShotLearner):
-        self._pool = ProcessPoolExecutor(
-            max_workers=1, mp_context=multiprocessing.get_context('spawn'), initializer=_start,
-            initargs=(learner.static_map, learner.ball, learner.settings))
+        #: Why the estimates run on a thread of this process instead ('' in a process).
+        self.fallback = ''
+        self._learner = None
+        try:
+            self._pool = ProcessPoolExecutor(
+                max_workers=1, mp_context=multiprocessing.get_context('spawn'),
+                initializer=_start, initargs=(learner.static_map, learner.ball,
+                                              learner.settings))
+        except (OSError, ImportError, NotImplementedError) as error:   # e.g. no sem_open
+            self.fallback = (f'no worker process ({type(error).__name__}: {error}): the '
+                             'flight estimates run on a thread and slow the planner meanwhile')
+            self._learner = learner
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_learning')
 
     def warm_up(self) -> Future:
         """Start the process now (its imports take ~1 s), not at the first shot."""
-        return self._pool.submit(_ready)
+        return self._pool.submit(_ready, self._learner)
 
     def submit(self, shot: FiredShot, times, positions, dropped) -> Future:
         """
@@ -86,7 +103,8 @@ class MeasureWorker:
         the traceback of the error that stopped the estimate). It raises
         ``concurrent.futures.process.BrokenProcessPool`` if the process died.
         """
-        return self._pool.submit(_measure, shot, list(times), list(positions), dict(dropped))
+        return self._pool.submit(_measure, shot, list(times), list(positions), dict(dropped),
+                                 self._learner)
 
     def shutdown(self, wait: bool = True) -> None:
         """Let the estimate in progress finish (``wait``) and stop the process."""
