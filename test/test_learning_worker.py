@@ -4,6 +4,7 @@ Learning's flight estimates in a worker process (app/learning_worker.py), withou
 The worker must give what the learner gives in this process, turn its own errors into a refusal
 with the traceback, ignore a terminal's Ctrl-C, and end when the node is killed outright.
 """
+from concurrent.futures.process import BrokenProcessPool
 import os
 import signal
 import subprocess
@@ -65,6 +66,23 @@ def test_the_worker_ignores_ctrl_c_and_measures_on(learner, worker):
     shot, times, positions = observed(learner, seed=1)
     measurement, failure = worker.submit(shot, times, positions, {}).result(timeout=60)
     assert failure is None and isinstance(measurement, Measurement)
+
+
+def test_a_worker_process_that_died_is_replaced_at_the_next_shot(learner):
+    worker = MeasureWorker(learner)
+    try:
+        pid = worker._pool.submit(os.getpid).result(timeout=60)
+        os.kill(pid, signal.SIGKILL)
+        shot, times, positions = observed(learner)
+        try:   # given to the dead process if the pool has not noticed yet, else to a new one
+            worker.submit(shot, times, positions, {}).result(timeout=60)
+        except BrokenProcessPool:
+            pass
+        measurement, failure = worker.submit(shot, times, positions, {}).result(timeout=60)
+        assert failure is None and isinstance(measurement, Measurement)
+        assert worker._pool.submit(os.getpid).result(timeout=60) != pid
+    finally:
+        worker.shutdown()
 
 
 def test_the_worker_ends_when_its_node_is_killed_outright():

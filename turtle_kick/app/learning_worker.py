@@ -19,6 +19,7 @@ estimates run on a thread of this process instead, and :attr:`MeasureWorker.fall
 from __future__ import annotations
 
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
 import signal
@@ -79,32 +80,42 @@ class MeasureWorker:
     def __init__(self, learner: ShotLearner):
         #: Why the estimates run on a thread of this process instead ('' in a process).
         self.fallback = ''
-        self._learner = None
+        self._learner = learner
+        self._in_thread = None                  # the learner, where the estimates run on a thread
         try:
-            self._pool = ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context('spawn'),
-                initializer=_start, initargs=(learner.static_map, learner.ball,
-                                              learner.settings))
+            self._pool = self._process_pool()
         except (OSError, ImportError, NotImplementedError) as error:   # e.g. no sem_open
             self.fallback = (f'no worker process ({type(error).__name__}: {error}): the '
                              'flight estimates run on a thread and slow the planner meanwhile')
-            self._learner = learner
+            self._in_thread = learner
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_learning')
+
+    def _process_pool(self) -> ProcessPoolExecutor:
+        learner = self._learner
+        return ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context('spawn'), initializer=_start,
+            initargs=(learner.static_map, learner.ball, learner.settings))
 
     def warm_up(self) -> Future:
         """Start the process now (its imports take ~1 s), not at the first shot."""
-        return self._pool.submit(_ready, self._learner)
+        return self._pool.submit(_ready, self._in_thread)
 
     def submit(self, shot: FiredShot, times, positions, dropped) -> Future:
         """
-        Measure a shot in the worker process.
+        Measure a shot in the worker process (or on the fallback thread).
 
         The future's result is (:meth:`ShotLearner.measure`'s result, None) or (a refusal,
-        the traceback of the error that stopped the estimate). It raises
-        ``concurrent.futures.process.BrokenProcessPool`` if the process died.
+        the traceback of the error that stopped the estimate). A process that died before
+        (the future of its estimate raised ``BrokenProcessPool``) is replaced by a new one.
         """
-        return self._pool.submit(_measure, shot, list(times), list(positions), dict(dropped),
-                                 self._learner)
+        arguments = (_measure, shot, list(times), list(positions), dict(dropped),
+                     self._in_thread)
+        try:
+            return self._pool.submit(*arguments)
+        except BrokenProcessPool:
+            self._pool.shutdown(wait=False)
+            self._pool = self._process_pool()
+            return self._pool.submit(*arguments)
 
     def shutdown(self, wait: bool = True) -> None:
         """Let the estimate in progress finish (``wait``) and stop the process."""

@@ -23,7 +23,6 @@ found at start (:mod:`turtle_kick.nodes.storage`): the node learns on, but saves
 from __future__ import annotations
 
 from collections import Counter, deque
-from concurrent.futures.process import BrokenProcessPool
 import hashlib
 import math
 import os
@@ -205,12 +204,7 @@ class ShotLearning:
         end = shot.time + self.p['learn_window']
         dropped = Counter(reason for stamp, reason in self.dropped
                           if shot.time <= stamp < until and stamp <= end)
-        try:
-            future = self.worker.submit(shot, times, positions, dropped)
-        except BrokenProcessPool:           # the last estimate's process died: a new one
-            self.worker.shutdown(wait=False)
-            self.worker = MeasureWorker(self.learner)
-            future = self.worker.submit(shot, times, positions, dropped)
+        future = self.worker.submit(shot, times, positions, dropped)
         self.in_flight += 1          # counted and uncounted in the executor's thread only
         future.add_done_callback(self._measured)
         self.collect.reset()
