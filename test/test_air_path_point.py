@@ -14,6 +14,9 @@ from turtle_kick.model.air.flight import flight_positions
 from turtle_kick.model.air.forces import acceleration
 from turtle_kick.model.air.path_point import (
     _Arc,
+    _bounced,
+    _kicked,
+    _landed,
     air_range_point,
     arc_apex,
     arc_start,
@@ -167,6 +170,38 @@ def test_the_scalar_path_state_through_bounces_is_the_batch_paths(turf):
             np.testing.assert_allclose(position, state[0:3], rtol=0, atol=tolerance)
             np.testing.assert_allclose(velocity, state[3:6], rtol=0, atol=10 * tolerance)
         assert flying > 20
+
+
+@pytest.mark.parametrize('turf', [False, True])
+def test_path_state_is_the_flight_to_each_landing_bit_for_bit(turf):
+    """
+    path_state is the walk that flies every arc to the floor first (its definition).
+
+    Arc by arc: fly to the floor (eq. 12-14 at each bounce) until t falls on an arc, then fly
+    that arc from its start to t. The shortcut (the arc flown to t at once where its height is
+    concave and above the floor there) must give the same arc and the same floats, for kicks
+    of up to 14 m/s and 80 rad/s and times on every arc.
+    """
+    in_air = TURF if turf else CONCRETE
+    rng = np.random.default_rng(5)
+    for ball in (in_air, in_air.airless()):
+        arcs = set()
+        for _ in range(300):
+            q0 = [0.1, 0.0, ball.radius, *rng.uniform([3, -1, 0.5], [14, 1, 6]),
+                  *rng.uniform(-80, 80, 3)]
+            t = float(rng.uniform(0.02, 2.5))
+            arc, bounces, walked = _kicked(q0, ball), 0, None
+            while arc is not None:
+                start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
+                if t <= _landed(arc, 0.2).t:
+                    flown = _Arc(*start)
+                    flown.run(t - flown.t, 0.2)
+                    walked = (flown.p, flown.v, bounces)
+                    break
+                arc, bounces = _bounced(arc), bounces + 1
+            assert path_state(q0, t, ball) == walked
+            arcs.add(None if walked is None else walked[2])
+        assert {None, 0, 1, 2} <= arcs
 
 
 def test_air_range_point_refuses_a_ball_below_the_floor():

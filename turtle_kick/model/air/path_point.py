@@ -101,14 +101,22 @@ class _Arc:
         self.v, self.t, self.a_before, self.h = (vx, vy, vz), t + h, k1, h
         self.a = accel(vx, vy, vz, ex, ey, ez, end)
 
-    def run(self, duration, max_step):
-        """Advance by ``duration`` in equal steps of at most ``max_step``."""
+    def run(self, duration, max_step) -> float:
+        """
+        Advance by ``duration`` in equal steps of at most ``max_step``.
+
+        Returns the highest vertical acceleration at the steps' ends (and the start).
+        """
+        highest = self.a[2]
         if duration <= 0:
-            return
+            return highest
         steps = max(1, math.ceil(duration / max_step))
         h = duration / steps
         for _ in range(steps):
             self.step(h)
+            if self.a[2] > highest:
+                highest = self.a[2]
+        return highest
 
     def taylor(self, dt):
         """Return (p, v) a short dt on: third order, the jerk from the last step's ends."""
@@ -252,12 +260,20 @@ def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
 
     :func:`arc_start`'s flight in floats through the bounces (eq. 12-14 at each), then the
     arc that holds t flown again from its start up to t; a ball without air falls in exact
-    parabolas (the scheme is exact for a constant force). None once the ball rolls before t
-    (the batch path, :func:`~turtle_kick.model.ball.path.ball_path`, answers that).
+    parabolas (the scheme is exact for a constant force). An arc that t may lie on (t within
+    its vacuum time to the floor) is flown to t first: where its vertical acceleration is
+    negative at every step's end and the ball is above the floor at t, the height is concave
+    and the ball has not landed, so the flight to the floor is not needed (the same steps,
+    the same answer). None once the ball rolls before t (the batch path,
+    :func:`~turtle_kick.model.ball.path.ball_path`, answers that).
     """
     arc, bounces = _kicked(q0, ball), 0
     while arc is not None:
         start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
+        if t <= arc.t + _time_to_floor(arc):                # likely on this arc: fly it to t
+            there = _Arc(*start)
+            if there.run(t - there.t, max_step) < 0 and there.p[2] >= ball.radius:
+                return there.p, there.v, bounces            # concave, above: not landed
         if t <= _landed(arc, max_step).t:                   # t on this arc: fly it to t
             arc = _Arc(*start)
             arc.run(t - arc.t, max_step)
