@@ -287,6 +287,38 @@ def test_targets_in_air_from_a_moving_robot_within_3_cm(in_air, motion):
         assert miss < 0.03
 
 
+@pytest.mark.parametrize('shipped', ['airless', 'in_air'])
+def test_step_2_of_a_straight_shot_flies_through_the_target_at_the_measured_lever(
+        shipped, request):
+    """
+    Step 2 from a moving robot is Newton through T at the lever angle measured at the fire.
+
+    Its launch state, flown by the batch path (:func:`ball_path`, not the planner's floats),
+    is on arc 0 at its time of arrival and within 1 mm of the target (the model's own
+    consistency); the fire 50 ms late, the lever 1 degree off step 1's command.
+    """
+    shipped = request.getfixturevalue(shipped)
+    twist = np.array(MOTIONS['diagonal 3 m/s, 2 rad/s'])
+    for target in PAPER_TARGETS[::2]:
+        moving = moving_planner(shipped)
+        moving.set_odometry(np.zeros(3), twist, 0.0)
+        plan = moving.plan(target, 0, 0.0)
+        assert plan.reachable, plan.reason
+        fire = FIRE_DELAY + LATE
+        measured = plan.shot.lever_angle + np.radians(1.0)
+        set_sensors(moving.planner, fire, measured)
+        pose = predict_pose(np.zeros(3), twist, fire)
+        moving.set_odometry(pose, twist, fire)
+        fired = moving.refine(plan, fire)
+        assert fired.reachable, fired.reason
+        assert fired.shot.lever_angle == pytest.approx(measured, abs=1e-12)
+        local = to_robot_frame(target, pose)          # the target in the frame of the fire
+        path = ball_path(np.asarray(fired.launch_state), shipped[1].ball)
+        t = np.array([fired.time_of_arrival])
+        assert path.arc_index(t)[0] == 0
+        assert np.linalg.norm(path.state_at(t)[0, 0:3] - local) < 1e-3
+
+
 def best_over_the_map(shipped, target, bounces, twist):
     """
     Return how close any input of the map's box comes to ``target`` (F) on arc ``bounces`` [m].

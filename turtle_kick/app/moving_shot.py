@@ -29,8 +29,12 @@ predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the targ
    fallback: t'(T') is discontinuous and the fixed point may lie in the jump), step 1 holds
    the lever angle of its best T' and solves for the duty cycle and heading alone
    (:meth:`Planner.plan_at_lever <turtle_kick.app.planner.Planner.plan_at_lever>`);
-3. step 2 solves the same fixed point with the standing planner's second step for T' (the
-   duty cycle and heading for the measured lever angle), for the pose and twist measured now.
+3. step 2, for the pose and twist measured now: Newton on the duty cycle, the turn and the
+   time through T at the measured lever angle
+   (:func:`~turtle_kick.model.map.moving_inverse.moving_pass`, from step 1's answer); where
+   that has no answer, the same fixed point with the standing planner's second step for T'
+   (the duty cycle and heading for the measured lever angle). A robot at rest (a zero twist)
+   takes the standing second step itself.
 
 Equivalently, the kick relative to the robot is the ground-frame state that reaches T minus
 the robot's contribution, turned into the robot frame: the fixed point finds it through the
@@ -209,9 +213,9 @@ class MovingPlanner:
         Step 2, at the fire: the duty cycle and heading for the measured pose and twist.
 
         The kick comes ``latency`` [s] after ``now`` (the command's way to the kicker): the pose
-        is predicted for then; the readings are checked at ``now``. After a bounce, Newton
-        through T at the measured lever angle (:meth:`_pass_shot`: the nearest pass where none
-        hits), the fixed point where that has no answer.
+        is predicted for then; the readings are checked at ``now``. From a moving robot,
+        Newton through T at the measured lever angle (:meth:`_pass_shot`: the nearest pass
+        where none hits), the fixed point where that has no answer.
         """
         if not plan.reachable:
             return plan
@@ -226,7 +230,7 @@ class MovingPlanner:
         if problem is not None:
             return self._refused(plan.target, plan.shot.bounces, *problem)
         passed = (self._pass_shot(plan, now, latency)
-                  if plan.shot.bounces > 0 and any(self._odometry.twist.tolist()) else None)
+                  if any(self._odometry.twist.tolist()) else None)
         if passed is not None:
             return passed
         return self._fixed_point_refine(plan, now, latency)
@@ -253,7 +257,7 @@ class MovingPlanner:
 
     def _pass_shot(self, plan: MovingPlan, now: float, latency: float) -> MovingPlan | None:
         """
-        Return step 2 after a bounce by Newton through T, None where the fixed point must.
+        Return step 2 from a moving robot by Newton through T, None where the fixed point must.
 
         :meth:`Planner.refine_from_motion <turtle_kick.app.planner.Planner.refine_from_motion>`
         from step 1's answer and time, to ``tolerance``: a rejection of its checks is the

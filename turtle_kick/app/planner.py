@@ -214,7 +214,7 @@ solve>`).
     def refine_from_motion(self, plan: ShotPlan, now: float, target, launch, time: float,
                            tolerance: float) -> ShotPlan:
         """
-        Step 2 of a shot after a bounce from a moving robot: through ``target`` at the fire.
+        Step 2 of a shot from a moving robot: through ``target`` at the fire.
 
         Every check of :meth:`refine`, then the duty cycle, turn and time at which the path
         launched by ``launch`` (:meth:`plan_from_motion`) passes through ``target`` (the

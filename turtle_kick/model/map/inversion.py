@@ -699,7 +699,7 @@ class Inverter:
     def pass_from_motion(self, lever_angle: float, target, bounces: int, launch, duty: float,
                          yaw: float, time: float, tolerance: float) -> Solution | None:
         """
-        Return step 2 of a shot from a moving robot after a bounce: through ``target``, or None.
+        Return step 2 of a shot from a moving robot: through ``target`` on arc k, or None.
 
         :func:`~turtle_kick.model.map.moving_inverse.moving_pass` at the lever angle held,
         over the whole box, from step 1's duty cycle, turn and time. The ball state is the

@@ -1,13 +1,13 @@
 """
-The map's inverse for a shot from a moving robot after a bounce, in floats (doc/moving.md).
+The map's inverse for a shot from a moving robot, in floats (doc/moving.md).
 
 A robot that drives and turns adds its own velocity and yaw rate to the kick (``launch``, e.g.
 :func:`~turtle_kick.model.robot.motion.launch_state_from_origin`): its kick turns with the
 robot, its velocity does not. That breaks the symmetry that lets the standing planner solve
 for the inputs alone and turn the whole path onto the target afterwards, so the turn psi is an
 unknown beside the inputs. With q0(d, theta) the reduced static map (eq. 25), R(psi) the turn,
-G the launched path and T the target in the frame of the fire, step 1 keeps the standing
-rule's choice of arc (the aim, eq. 15-18):
+G the launched path and T the target in the frame of the fire, step 1 after a bounce keeps the
+standing rule's choice of arc (the aim, eq. 15-18):
 
 * :func:`moving_apex`, where the rule is the apex shot: the apex of arc k on the target (the
   real apex, as :meth:`AirLayer.apex <turtle_kick.model.map.inversion.AirLayer.apex>` for a
@@ -18,8 +18,8 @@ rule's choice of arc (the aim, eq. 15-18):
   target with the aim's vertical launch velocity v_z0*, as the standing direct route's
   condition, r(d, theta, psi, t) = (G(t) - T, W (v_z0(d, theta) - v_z0*));
 
-step 2, :func:`moving_pass`: at the fire the lever angle theta is measured, and the path passes
-through the target at some time t, r(d, psi, t) = G(t) - T, G(t) on arc k
+step 2 of every shot, :func:`moving_pass`: at the fire the lever angle theta is measured, and
+the path passes through the target at some time t, r(d, psi, t) = G(t) - T, G(t) on arc k
 (:func:`~turtle_kick.model.air.path_point.path_state`).
 
 All by Newton's method (:func:`_newton`): the slopes by one-sided differences (along the map's
