@@ -7,6 +7,8 @@ from turtle_kick.model.robot.motion import (
     launch_state,
     launch_state_from_origin,
     predict_pose,
+    predict_pose_one,
+    relative_point,
     relative_pose,
     to_robot_frame,
     to_world_frame,
@@ -118,3 +120,33 @@ def test_frames_round_trip():
     # A point in the base_link of one pose, seen from another, through the relative pose.
     np.testing.assert_allclose(to_robot_frame(to_world_frame(points, other), pose),
                                to_world_frame(points, relative_pose(pose, other)), atol=1e-14)
+
+
+_NUMBER = st.floats(-10, 10)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(_NUMBER, _NUMBER, st.floats(-7, 7)), st.tuples(_NUMBER, _NUMBER, _NUMBER),
+       st.sampled_from([0.0, 1e-9, 0.05, 0.25, 1.0]))
+def test_the_float_pose_prediction_is_predict_pose(pose, twist, dt):
+    """predict_pose_one (the moving planner's, in floats) equals predict_pose to 1e-15 (scaled)."""
+    found = predict_pose_one(pose, twist, dt)
+    expected = predict_pose(np.array(pose), np.array(twist), dt)
+    scale = 1.0 + np.abs(pose).max() + dt * np.abs(twist).max()
+    np.testing.assert_allclose(found, expected, rtol=0, atol=1e-15 * scale)
+    assert all(type(v) is float for v in found)
+
+
+def test_the_float_pose_prediction_of_a_robot_at_rest_is_its_pose_exactly():
+    pose = (1.3, -0.7, 2.9)
+    assert predict_pose_one(pose, (0.0, 0.0, 0.0), 0.4) == pose
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(_NUMBER, _NUMBER, _NUMBER), st.tuples(_NUMBER, _NUMBER, st.floats(-7, 7)),
+       st.tuples(_NUMBER, _NUMBER, st.floats(-7, 7)))
+def test_the_float_relative_point_is_to_robot_frame_of_relative_pose(point, reference, pose):
+    found = relative_point(point, reference, pose)
+    expected = to_robot_frame(np.array(point), relative_pose(np.array(reference), np.array(pose)))
+    np.testing.assert_allclose(found, expected, rtol=0, atol=1e-13)
+    assert relative_point(point, reference, reference) == point      # exactly, at rest

@@ -68,8 +68,8 @@ from turtle_kick.app.planner import (
 )
 from turtle_kick.model.air.path_point import flight_point, path_state
 from turtle_kick.model.ball.path import ball_path
-from turtle_kick.model.robot.motion import launch_state_from_origin, predict_pose, \
-    relative_pose, to_robot_frame
+from turtle_kick.model.robot.motion import launch_state_from_origin, predict_pose_one, \
+    relative_point
 
 ODOM = 'odom'
 BASE_LINK = 'base_link'
@@ -470,12 +470,13 @@ class MovingPlanner:
     # -- helpers -------------------------------------------------------------------------------
     def _pose_at(self, time: float) -> np.ndarray:
         odometry = self._odometry
-        return predict_pose(odometry.pose, odometry.twist, time - odometry.stamp)
+        return np.array(predict_pose_one(odometry.pose.tolist(), odometry.twist.tolist(),
+                                         time - odometry.stamp))
 
     @staticmethod
     def _local(target, reference, pose) -> tuple[float, float, float]:
         """Return the target (in the base_link of ``reference``) in the base_link of ``pose``."""
-        return tuple(to_robot_frame(target, relative_pose(reference, pose)).tolist())
+        return relative_point(target, reference.tolist(), pose.tolist())
 
     def standing_problem(self, now: float):
         """
@@ -502,20 +503,21 @@ class MovingPlanner:
         odometry, s = self._odometry, self.settings
         if odometry is None:
             return STALE_SENSORS, 'no odometry reading received yet'
-        for name, values in (('pose', odometry.pose), ('twist', odometry.twist)):
-            if not np.all(np.isfinite(values)):
+        twist = odometry.twist.tolist()
+        for name, values in (('pose', odometry.pose.tolist()), ('twist', twist)):
+            if not all(map(math.isfinite, values)):
                 return STALE_SENSORS, f'odometry {name} is not finite'
         age = now - odometry.stamp
         if abs(age) > s.max_odometry_age:
             return STALE_SENSORS, (f'odometry reading {age:.2f} s old (older than '
                                    f'{s.max_odometry_age:g} s)' if age > 0 else
                                    f'odometry stamped {-age:.2f} s in the future')
-        speed = math.hypot(*odometry.twist[:2].tolist())
+        speed = math.hypot(twist[0], twist[1])
         if speed > s.max_speed:
             return OUT_OF_REACH, (f'odometry twist {speed:.2f} m/s is faster than '
                                   f'{s.max_speed:g} m/s')
-        if abs(odometry.twist[2]) > s.max_yaw_rate:
-            return OUT_OF_REACH, (f'odometry twist yaw rate {odometry.twist[2]:.2f} rad/s is '
+        if abs(twist[2]) > s.max_yaw_rate:
+            return OUT_OF_REACH, (f'odometry twist yaw rate {twist[2]:.2f} rad/s is '
                                   f'beyond {s.max_yaw_rate:g} rad/s')
         return None
 

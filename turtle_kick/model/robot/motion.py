@@ -8,14 +8,16 @@ robot's centre on the floor; ``odom`` is world-fixed with z up, its floor the fi
 broadcast together; heights are the same in both frames (the robot drives on the floor).
 
 * :func:`predict_pose` - the pose after dt under a constant twist, integrated exactly: the arc
-  of radius |v|/omega, continuous into the straight line as omega -> 0.
+  of radius |v|/omega, continuous into the straight line as omega -> 0;
+  :func:`predict_pose_one` the same for one pose, in floats.
 * :func:`launch_state` - the ball's initial state in the world frame from the kick's in the
   robot frame: the robot carries the ball with its own velocity and turns it with its yaw
   rate (rigid-body kinematics of the ball at the moment it leaves the handler);
   :func:`launch_state_from_origin` the same for one kick from a robot at the origin, in floats.
 * :func:`to_robot_frame` / :func:`to_world_frame` - points between the two frames, and
   :func:`relative_pose` - one pose in the base_link of another (exactly zero when they agree,
-  so that a robot at rest sees its target exactly where it was given).
+  so that a robot at rest sees its target exactly where it was given); :func:`relative_point`
+  a point of one base_link in another's, for one point in floats.
 
 The planner (:mod:`turtle_kick.app.moving_shot`) flies the ball in the fire frame (base_link at
 the fire, pose zero); a simulated world launches it in odom: the kicker's q0 at the pose turned
@@ -23,6 +25,8 @@ by the aim yaw, with ``world_velocity`` of the twist before the turn (the robot'
 world does not turn with its heading).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from turtle_kick.model.map.inversion import rotate
@@ -51,6 +55,24 @@ def predict_pose(pose, twist, dt) -> np.ndarray:
     dx, dy = _rotated_xy(dt * (s * vx - c * vy), dt * (c * vx + s * vy), pose[..., 2])
     return np.stack(np.broadcast_arrays(pose[..., 0] + dx, pose[..., 1] + dy,
                                         pose[..., 2] + theta), -1)
+
+
+def predict_pose_one(pose, twist, dt: float) -> tuple[float, float, float]:
+    """
+    Return :func:`predict_pose` of one pose and twist (3 floats each), in floats.
+
+    The same S and C (their limits 1 and 0 at theta = 0, exactly), without numpy's ~35 us a
+    call: the moving planner's, twice a step (equal to :func:`predict_pose` to 1e-15, tested).
+    """
+    x, y, yaw = map(float, pose)
+    vx, vy, omega = map(float, twist)
+    theta = omega * dt
+    half = 0.5 * theta
+    s = math.sin(theta) / theta if theta else 1.0
+    c = half * (math.sin(half) / half) ** 2 if half else 0.0
+    ax, ay = dt * (s * vx - c * vy), dt * (c * vx + s * vy)
+    cos, sin = math.cos(yaw), math.sin(yaw)
+    return x + cos * ax - sin * ay, y + sin * ax + cos * ay, yaw + theta
 
 
 def world_velocity(pose, twist) -> np.ndarray:
@@ -120,6 +142,24 @@ def relative_pose(reference, pose) -> np.ndarray:
     x, y = _rotated_xy(pose[..., 0] - reference[..., 0], pose[..., 1] - reference[..., 1],
                        -reference[..., 2])
     return np.stack(np.broadcast_arrays(x, y, pose[..., 2] - reference[..., 2]), -1)
+
+
+def relative_point(point, reference, pose) -> tuple[float, float, float]:
+    """
+    Return ``point`` of the base_link of ``reference`` in the base_link of ``pose`` (3 floats).
+
+    ``to_robot_frame(point, relative_pose(reference, pose))`` for one of each, in floats
+    (equal to 1e-15, tested): the point itself, exactly, where the two poses agree.
+    """
+    x, y, z = map(float, point)
+    rx, ry, ryaw = map(float, reference)
+    px, py, pyaw = map(float, pose)
+    cos, sin = math.cos(-ryaw), math.sin(-ryaw)
+    ex, ey = px - rx, py - ry
+    dx, dy, yaw = cos * ex - sin * ey, sin * ex + cos * ey, pyaw - ryaw
+    cos, sin = math.cos(-yaw), math.sin(-yaw)
+    qx, qy = x - dx, y - dy
+    return cos * qx - sin * qy, sin * qx + cos * qy, z
 
 
 def to_world_frame(points, pose) -> np.ndarray:
