@@ -172,35 +172,53 @@ def test_the_scalar_path_state_through_bounces_is_the_batch_paths(turf):
         assert flying > 20
 
 
+def _walked(q0, t, ball):
+    """Fly every arc to the floor (eq. 12-14 at each bounce) until t falls on one: its state."""
+    arc, bounces = _kicked(q0, ball), 0
+    while arc is not None:
+        start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
+        if t <= _landed(arc, 0.2).t:
+            flown = _Arc(*start)
+            flown.run(t - flown.t, 0.2)
+            return flown.p, flown.v, bounces
+        arc, bounces = _bounced(arc), bounces + 1
+    return None
+
+
+def _landings(q0, ball, count=2):
+    """Return the times of the first ``count`` landings of q0 (fewer where it rolls first)."""
+    arc, times = _kicked(q0, ball), []
+    while arc is not None and len(times) < count:
+        times.append(_landed(arc, 0.2).t)
+        arc = _bounced(arc)
+    return times
+
+
 @pytest.mark.parametrize('turf', [False, True])
 def test_path_state_is_the_flight_to_each_landing_bit_for_bit(turf):
     """
     path_state is the walk that flies every arc to the floor first (its definition).
 
-    Arc by arc: fly to the floor (eq. 12-14 at each bounce) until t falls on an arc, then fly
-    that arc from its start to t. The shortcut (the arc flown to t at once where its height is
-    concave and above the floor there) must give the same arc and the same floats, for kicks
-    of up to 14 m/s and 80 rad/s and times on every arc.
+    Arc by arc: fly to the floor until t falls on an arc, then fly that arc from its start to
+    t. The shortcut (the arc flown to t at once where its height is concave and above the
+    floor there) must give the same arc and the same floats, for kicks of up to 14 m/s and 80
+    rad/s, at random times and within 1e-9 to 1e-4 s of each landing (where the two flights
+    may place the landing a little apart).
     """
     in_air = TURF if turf else CONCRETE
     rng = np.random.default_rng(5)
     for ball in (in_air, in_air.airless()):
         arcs = set()
-        for _ in range(300):
+        for _ in range(150):
             q0 = [0.1, 0.0, ball.radius, *rng.uniform([3, -1, 0.5], [14, 1, 6]),
                   *rng.uniform(-80, 80, 3)]
-            t = float(rng.uniform(0.02, 2.5))
-            arc, bounces, walked = _kicked(q0, ball), 0, None
-            while arc is not None:
-                start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
-                if t <= _landed(arc, 0.2).t:
-                    flown = _Arc(*start)
-                    flown.run(t - flown.t, 0.2)
-                    walked = (flown.p, flown.v, bounces)
-                    break
-                arc, bounces = _bounced(arc), bounces + 1
-            assert path_state(q0, t, ball) == walked
-            arcs.add(None if walked is None else walked[2])
+            times = [float(rng.uniform(0.02, 2.5))]
+            times += [landing + side * gap for landing in _landings(q0, ball)
+                      for gap in (0.0, 1e-9, 1e-7, 1e-6, 1e-5, 1e-4) for side in (-1, 1)]
+            for t in times:
+                walked = _walked(q0, t, ball)
+                assert path_state(q0, t, ball) == walked, (q0, t)
+                arcs.add(None if walked is None else walked[2])
         assert {None, 0, 1, 2} <= arcs
 
 

@@ -221,6 +221,7 @@ def test_a_base_link_target_is_where_the_robot_was_at_the_targets_stamp(airless)
     ((0.0, 0.0, 0.0), (1.0, np.inf, 0.0), 0.0, STALE_SENSORS, 'odometry twist is not finite'),
     ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), -0.5, STALE_SENSORS, 'odometry reading 0.50 s old'),
     ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.5, STALE_SENSORS, 'in the future'),
+    ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), np.nan, STALE_SENSORS, 'odometry stamp is not finite'),
     ((0.0, 0.0, 0.0), (6.0, 0.0, 0.0), 0.0, OUT_OF_REACH, 'faster than'),
     ((0.0, 0.0, 0.0), (0.0, 0.0, -7.0), 0.0, OUT_OF_REACH, 'yaw rate'),
 ])

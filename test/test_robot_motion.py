@@ -127,12 +127,12 @@ _NUMBER = st.floats(-10, 10)
 
 @settings(max_examples=200, deadline=None)
 @given(st.tuples(_NUMBER, _NUMBER, st.floats(-7, 7)), st.tuples(_NUMBER, _NUMBER, _NUMBER),
-       st.sampled_from([0.0, 1e-9, 0.05, 0.25, 1.0]))
+       st.sampled_from([0.0, 1e-9, 0.05, 0.25, 1.0, -1e-9, -0.05, -0.5]))
 def test_the_float_pose_prediction_is_predict_pose(pose, twist, dt):
     """predict_pose_one (the moving planner's, in floats) equals predict_pose to 1e-15 (scaled)."""
     found = predict_pose_one(pose, twist, dt)
     expected = predict_pose(np.array(pose), np.array(twist), dt)
-    scale = 1.0 + np.abs(pose).max() + dt * np.abs(twist).max()
+    scale = 1.0 + np.abs(pose).max() + abs(dt) * np.abs(twist).max()
     np.testing.assert_allclose(found, expected, rtol=0, atol=1e-15 * scale)
     assert all(type(v) is float for v in found)
 

@@ -15,7 +15,7 @@ launches the ball with :func:`~turtle_kick.model.robot.motion.launch_state`).
 The plan, in the frame F = base_link at the fire (before the aim turn; a fixed frame):
 
 1. the pose at the fire under the constant twist (:func:`~turtle_kick.model.robot.motion.\
-predict_pose`; step 1 at ``now + fire_delay``, step 2 at the fire), and the target T in F;
+predict_pose_one`; step 1 at ``now + fire_delay``, step 2 at the fire), and the target T in F;
 2. the ball leaves the moving robot with the kick plus the robot's velocity plus omega z x r
    (:func:`~turtle_kick.model.robot.motion.launch_state`), so its ground path G is the
    standing path S of the same kick moved by the drift D(t) = G(t) - S(t) (D = (v + omega z x
@@ -507,6 +507,8 @@ class MovingPlanner:
         for name, values in (('pose', odometry.pose.tolist()), ('twist', twist)):
             if not all(map(math.isfinite, values)):
                 return STALE_SENSORS, f'odometry {name} is not finite'
+        if not math.isfinite(odometry.stamp):
+            return STALE_SENSORS, 'odometry stamp is not finite'
         age = now - odometry.stamp
         if abs(age) > s.max_odometry_age:
             return STALE_SENSORS, (f'odometry reading {age:.2f} s old (older than '

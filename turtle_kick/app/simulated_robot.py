@@ -170,7 +170,8 @@ class RobotMotion:
     The twist moves towards its command with the linear acceleration (the norm of the change
     of (v_x, v_y)) at most ``linear_acceleration`` [m/s^2] and the yaw acceleration at most
     ``angular_acceleration`` [rad/s^2]. A constant twist moves the pose exactly
-    (:func:`~turtle_kick.model.robot.motion.predict_pose`, the planner's own prediction); while
+    (:func:`~turtle_kick.model.robot.motion.predict_pose`, the planner's prediction; the planner
+    runs its float twin, equal to rounding); while
     it ramps, in steps of at most ``step`` [s] with the mean twist of each step (exact for a
     straight ramp: the velocity is linear in time).
     """

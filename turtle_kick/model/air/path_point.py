@@ -35,6 +35,10 @@ from turtle_kick.model.ball.geometry import wrap_angle
 MAX_STEP = 0.2
 #: A Newton correction of the event time longer than this [s] takes a step of the scheme.
 _TAYLOR_REACH = 0.02
+#: Height [m] above the floor at t from which :func:`path_state` trusts the flight straight to t:
+#: within 1e-6 s of a landing it and the flight to the floor (other steps, then Newton on the
+#: floor) may disagree on which arc holds t; this keeps their answers the same to the bit.
+_LANDING_MARGIN = 1e-4
 
 
 class RangePoint(NamedTuple):
@@ -262,9 +266,9 @@ def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
     arc that holds t flown again from its start up to t; a ball without air falls in exact
     parabolas (the scheme is exact for a constant force). An arc that t may lie on (t within
     its vacuum time to the floor) is flown to t first: where its vertical acceleration is
-    negative at every step's end and the ball is above the floor at t, the height is concave
-    and the ball has not landed, so the flight to the floor is not needed (the same steps,
-    the same answer). None once the ball rolls before t (the batch path,
+    negative at every step's end and the ball is above the floor at t (by ``_LANDING_MARGIN``),
+    the height is concave and the ball has not landed, so the flight to the floor is not
+    needed (the same steps, the same answer). None once the ball rolls before t (the batch path,
     :func:`~turtle_kick.model.ball.path.ball_path`, answers that).
     """
     arc, bounces = _kicked(q0, ball), 0
@@ -272,7 +276,8 @@ def path_state(q0, t: float, ball: Ball, max_step: float = MAX_STEP):
         start = (arc.t, arc.p, arc.v, arc.w, ball, arc.law, arc.a)
         if t <= arc.t + _time_to_floor(arc):                # likely on this arc: fly it to t
             there = _Arc(*start)
-            if there.run(t - there.t, max_step) < 0 and there.p[2] >= ball.radius:
+            concave = there.run(t - there.t, max_step) < 0
+            if concave and there.p[2] >= ball.radius + _LANDING_MARGIN:
                 return there.p, there.v, bounces            # concave, above: not landed
         if t <= _landed(arc, max_step).t:                   # t on this arc: fly it to t
             arc = _Arc(*start)

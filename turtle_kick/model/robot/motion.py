@@ -149,7 +149,8 @@ def relative_point(point, reference, pose) -> tuple[float, float, float]:
     Return ``point`` of the base_link of ``reference`` in the base_link of ``pose`` (3 floats).
 
     ``to_robot_frame(point, relative_pose(reference, pose))`` for one of each, in floats
-    (equal to 1e-15, tested): the point itself, exactly, where the two poses agree.
+    (equal to 1e-13 m for points and poses within 10 m, tested): the point itself, exactly,
+    where the two poses agree.
     """
     x, y, z = map(float, point)
     rx, ry, ryaw = map(float, reference)
