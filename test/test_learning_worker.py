@@ -14,9 +14,10 @@ import time
 
 import numpy as np
 import pytest
-from turtle_kick.app import learning_worker
+from turtle_kick.app import worker_process
 from turtle_kick.app.learning import FiredShot, LearnSettings, Measurement, ShotLearner
-from turtle_kick.app.learning_worker import MeasureWorker, PARENT_CHECK
+from turtle_kick.app.learning_worker import MeasureWorker
+from turtle_kick.app.worker_process import PARENT_CHECK
 from turtle_kick.files.static_map_file import load_checked_map
 from turtle_kick.model.ball.path import ball_path
 from turtle_kick.model.estimation.observations import ObservationModel, observe
@@ -60,7 +61,7 @@ def test_an_error_in_the_worker_is_a_refusal_with_its_traceback(learner, worker)
 
 
 def test_the_worker_ignores_ctrl_c_and_measures_on(learner, worker):
-    pid = worker._pool.submit(os.getpid).result(timeout=60)
+    pid = worker._worker.submit(os.getpid).result(timeout=60)
     assert pid != os.getpid()
     os.kill(pid, signal.SIGINT)
     shot, times, positions = observed(learner, seed=1)
@@ -71,7 +72,7 @@ def test_the_worker_ignores_ctrl_c_and_measures_on(learner, worker):
 def test_a_worker_process_that_died_is_replaced_at_the_next_shot(learner):
     worker = MeasureWorker(learner)
     try:
-        pid = worker._pool.submit(os.getpid).result(timeout=60)
+        pid = worker._worker.submit(os.getpid).result(timeout=60)
         os.kill(pid, signal.SIGKILL)
         shot, times, positions = observed(learner)
         try:   # given to the dead process if the pool has not noticed yet, else to a new one
@@ -80,7 +81,7 @@ def test_a_worker_process_that_died_is_replaced_at_the_next_shot(learner):
             pass
         measurement, failure = worker.submit(shot, times, positions, {}).result(timeout=60)
         assert failure is None and isinstance(measurement, Measurement)
-        assert worker._pool.submit(os.getpid).result(timeout=60) != pid
+        assert worker._worker.submit(os.getpid).result(timeout=60) != pid
     finally:
         worker.shutdown()
 
@@ -94,7 +95,7 @@ def test_the_worker_ends_when_its_node_is_killed_outright():
         if __name__ == '__main__':
             static_map, robot = load_checked_map()
             worker = MeasureWorker(ShotLearner(static_map, robot.ball, None, LearnSettings()))
-            print(worker._pool.submit(os.getpid).result(timeout=60), flush=True)
+            print(worker._worker.submit(os.getpid).result(timeout=60), flush=True)
             time.sleep(600)
         """)], stdout=subprocess.PIPE, text=True)
     try:
@@ -118,7 +119,7 @@ def test_the_worker_ends_when_its_node_is_killed_outright():
 def test_without_a_worker_process_it_measures_on_a_thread_and_says_why(learner, monkeypatch):
     def no_semaphores(*args, **kwargs):
         raise ImportError('This platform lacks a functioning sem_open implementation')
-    monkeypatch.setattr(learning_worker, 'ProcessPoolExecutor', no_semaphores)
+    monkeypatch.setattr(worker_process, 'ProcessPoolExecutor', no_semaphores)
     worker = MeasureWorker(learner)
     try:
         assert 'no worker process (ImportError: This platform lacks' in worker.fallback

@@ -73,3 +73,30 @@ def test_what_is_not_a_shot_log_is_named(tmp_path, make, message):
     path = make(tmp_path)
     with pytest.raises(ShotLogError, match=message):
         [read_shot(bag) for bag in find_shots([path])]
+
+
+def test_the_shot_loggers_worker_process_writes_the_bag_with_the_planned_path(tmp_path):
+    """write_logged_shot in a Worker process (kick_planner's) writes what it writes here."""
+    import os
+    from turtle_kick.app.planner import predicted_path, ShotPlan
+    from turtle_kick.app.shot_writer import write_logged_shot
+    from turtle_kick.app.worker_process import Worker
+    from turtle_kick.files.config import load_section
+    from turtle_kick.model.ball import Ball
+
+    ball = load_section(Ball, 'ball', 'ball.yaml')
+    plan = ShotPlan('ok', '', (4.5, 0.0, 1.008), 0, ball_state=np.array(
+        [0.1, 0.0, ball.radius, 8.0, 0.0, 3.5, 0.0, -20.0, 0.0]), time_of_arrival=0.6)
+    worker = Worker('test_shot_log')
+    try:
+        assert not worker.fallback
+        assert worker.submit(os.getpid).result(timeout=60) != os.getpid()
+        there = worker.submit(write_logged_shot, tmp_path / 'worker', record(), plan, ball,
+                              '/robot2').result(timeout=60)
+    finally:
+        worker.shutdown()
+    here = write_logged_shot(tmp_path / 'here', record(), plan, ball, '/robot2')
+    times, states, _ = predicted_path(plan, ball)
+    for bag in (read_shot(there), read_shot(here)):
+        assert np.allclose(bag.path_times, times, atol=1e-9)
+        assert np.array_equal(bag.path_positions, states[:, :3])

@@ -4,16 +4,18 @@ kick_planner's shot log: one rosbag2 (MCAP) bag per fired shot (:mod:`turtle_kic
 At the fire the node hands over what it knows (:meth:`ShotLogger.fired`: a copy of a few
 numbers, nothing computed); the logger then collects ``kick/ball_observations`` and
 ``kick/impact`` for ``shot_log_window`` seconds. When the window closes (or the next shot
-fires), the bag is built and written on a worker thread, so neither the executor nor the path
-from a target to the lever command ever waits for the disk.
+fires), the bag is built and written in a worker process
+(:func:`~turtle_kick.app.shot_writer.write_logged_shot`), so neither the executor nor the path
+from a target to the lever command waits for the disk or for the ~35 ms of Python a bag takes
+(on a thread where no process can be made, with a warning at the start).
 """
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING
 
 import numpy as np
-from turtle_kick.app.planner import predicted_path, ShotPlan
+from turtle_kick.app.planner import ShotPlan
+from turtle_kick.app.worker_process import Worker
 from turtle_kick.nodes import messages, topics
 
 if TYPE_CHECKING:
@@ -30,13 +32,18 @@ class ShotLogger:
     def __init__(self, node, directory: str, window: float):
         # The bag format (rosbags, ~0.3 s to import) is loaded here, at the start of a planner
         # that logs: one that does not log never pays for it, and no shot waits for the import.
+        from turtle_kick.app import shot_writer
         from turtle_kick.files import shot_log
-        self.shot_log = shot_log
+        self.shot_log, self.write = shot_log, shot_writer.write_logged_shot
         self.node, self.directory, self.window = node, directory, window
         self.pending: ShotRecord | None = None
         self.observations: list = []
         self.impact = None
-        self.writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='shot_log')
+        self.writer = Worker('shot_log')
+        if self.writer.fallback:
+            node.get_logger().warn(f'shot log: {self.writer.fallback}: bags are written on a '
+                                   'thread and slow the planner meanwhile')
+        self.writer.submit(int).result()            # started now (its imports), not at a shot
         self.written = 0
         topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
         topics.subscription(node, topics.IMPACT, self.on_impact)
@@ -89,18 +96,20 @@ class ShotLogger:
             record.observation_stamps = np.array(stamps, dtype=np.int64)
             record.observation_positions = np.array(points, dtype=float)
         record.impact = None if self.impact is None else np.array(self.impact, dtype=float)
-        self.writer.submit(self._write, record, self.plan)
+        observed = len(record.observation_stamps)
+        written = self.writer.submit(self.write, self.directory, record, self.plan,
+                                     self.node.robot.ball, self.node.get_namespace())
+        written.add_done_callback(lambda done: self._written(done, observed))
 
-    def _write(self, record: ShotRecord, plan: ShotPlan) -> None:
+    def _written(self, done, observed: int) -> None:
+        """Log the bag the worker wrote, or why not (on the worker's result thread)."""
         try:
-            times, states, _ = predicted_path(plan, self.node.robot.ball)
-            record.path_times, record.path_positions = times, states[:, :3]
-            path = self.shot_log.write_shot(self.directory, record, self.node.get_namespace())
-            self.written += 1
-            self.node.get_logger().info(f'shot log {path}: {len(record.observation_stamps)} '
-                                        'observations')
+            path = done.result()
         except Exception as error:  # noqa: BLE001 - a full disk must not stop the kicker
             self.node.get_logger().error(f'shot log not written: {error}')
+            return
+        self.written += 1
+        self.node.get_logger().info(f'shot log {path}: {observed} observations')
 
     def close(self) -> None:
         """Write the pending shot and wait for the writer."""
