@@ -5,7 +5,9 @@ Python work on a thread of the planner's process shares the interpreter's lock w
 planner: a plan that starts meanwhile waits for the lock and then gets it only every few
 milliseconds (``sys.getswitchinterval()``, 5 ms). :func:`process_pool` gives the work a process
 of its own, on the other core: started with ``spawn`` (forking a process that runs DDS threads
-is unsafe), deaf to SIGINT (a Ctrl-C in a terminal reaches the whole process group: the node,
+is unsafe), at a lower priority than the nodes (``nice`` +:data:`NICENESS`: its work is in the
+background, and the sensors' and the planner's processes come first on a busy machine), deaf
+to SIGINT (a Ctrl-C in a terminal reaches the whole process group: the node,
 not its worker, decides when to stop), and ending when the node is killed outright (SIGKILL: a
 worker waits on a queue it holds both ends of, so a watch ends it once it is no longer the
 node's child). :class:`Worker` holds one such process, starts a new one where it died, and
@@ -24,6 +26,8 @@ import time
 
 #: Seconds between two checks of the worker process that the node still runs.
 PARENT_CHECK = 0.5
+#: How much lower the worker's scheduling priority is than its node's (``os.nice``).
+NICENESS = 10
 #: What :func:`process_pool` raises where this machine can make no worker process.
 _NO_PROCESS = (OSError, ImportError, NotImplementedError)
 
@@ -68,7 +72,8 @@ def process_pool(initializer=None, initargs=()) -> ProcessPoolExecutor:
 
 
 def _started(initializer, initargs) -> None:
-    """In the worker: ignore SIGINT, watch the node, then the caller's own initializer."""
+    """In the worker: lower its priority, ignore SIGINT, watch the node, then the caller's own."""
+    os.nice(NICENESS)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_end_with, args=(os.getppid(),), daemon=True).start()
     if initializer is not None:

@@ -100,18 +100,24 @@ class DemoClient:
             topics.subscription(self.node, topics.ODOM, self._on_odometry)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._closing = threading.Event()
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
     def _spin(self) -> None:
+        # Until close() asks: an executor shut down from another thread while it waits can
+        # touch its guard conditions after they are gone (ros2/rclpy#968), so close() stops
+        # this loop first and shuts the executor down once the loop has ended.
         try:
-            self.executor.spin()
+            while not self._closing.is_set():
+                self.executor.spin_once(timeout_sec=0.05)
         except ExternalShutdownException:
             pass
 
     def close(self) -> None:
-        self.executor.shutdown()
+        self._closing.set()
         self.thread.join(timeout=10.0)
+        self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
 
