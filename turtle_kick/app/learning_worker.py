@@ -60,7 +60,7 @@ class MeasureWorker:
         self._in_thread = learner if self.fallback else None   # the thread's learner
 
     def warm_up(self) -> Future:
-        """Start the process now (its imports take ~1 s), not at the first shot."""
+        """Return a future that is True once the worker can measure (its learner made)."""
         return self._worker.submit(_ready, self._in_thread)
 
     def submit(self, shot: FiredShot, times, positions, dropped) -> Future:

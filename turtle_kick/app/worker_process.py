@@ -36,9 +36,10 @@ class Worker:
     """
     One worker process (:func:`process_pool`), or a thread of this process where none can be made.
 
-    ``initializer(*initargs)`` runs in each process it starts (not on the thread: the caller
-    gives its calls there what the initializer would have made). :attr:`fallback` says why the
-    work runs on a thread ('' in a process).
+    The process starts when the worker is made (its imports, ~1 s, not at the first piece of
+    work); ``initializer(*initargs)`` runs in each process it starts (not on the thread: the
+    caller gives its calls there what the initializer would have made). :attr:`fallback` says
+    why the work runs on a thread ('' in a process).
     """
 
     def __init__(self, name: str, initializer=None, initargs=()):
@@ -49,6 +50,7 @@ class Worker:
         except _NO_PROCESS as error:
             self.fallback = f'no worker process ({type(error).__name__}: {error})'
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix=name)
+        self._pool.submit(int)                      # starts the process now
 
     def submit(self, function, *arguments) -> Future:
         """Run ``function(*arguments)`` there; a process that died before is replaced first."""

@@ -127,7 +127,6 @@ class ShotLearning:
             self.worker = MeasureWorker(self.learner)
             if self.worker.fallback:
                 node.get_logger().warn(f'learning: {self.worker.fallback}')
-            self.worker.warm_up()
             self.planner.set_correction(self.correction.coefficients())
             topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
 

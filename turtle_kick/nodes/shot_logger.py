@@ -43,7 +43,6 @@ class ShotLogger:
         if self.writer.fallback:
             node.get_logger().warn(f'shot log: {self.writer.fallback}: bags are written on a '
                                    'thread and slow the planner meanwhile')
-        self.writer.submit(int)                     # the process starts now, not at a shot
         self.written = 0
         topics.subscription(node, topics.BALL_OBSERVATIONS, self.on_observation)
         topics.subscription(node, topics.IMPACT, self.on_impact)
