@@ -15,6 +15,14 @@ Newton's tolerance, 5 mm of the apex's range; it was 0.001 cm/s), and it misses 
 The refinement for the lever 0.01 rad off, which no duty cycle can put through the target (at
 the target's range the height peaks 1.2508 mm below it), now stops at that closest approach
 (1.2508 mm, by the parabola of its Newton's rejected step) instead of 1.85 mm.
+
+Pinned again, on purpose: the straight plan in air, when the grid start in air came to correct
+every grid path's error by the air's defect table (:meth:`AirLayer.start_defects
+<turtle_kick.model.map.inversion.AirLayer.start_defects>`) instead of the chosen start's alone.
+In air the direct route stops at the first hit near its start (the airless v_z0* is one the
+air shot cannot meet), so from the new start it took another hit of the same target: 0.013 of
+duty and 0.011 rad of lever lower, its v_z0 0.227 m/s off the aim's (0.217 before), 0.44 mm
+from the target (3 um before; the loop's tolerance is 0.5 mm); its refinement 0.25 um.
 """
 import pytest
 from turtle_kick.app.planner import OK, Planner
@@ -35,10 +43,10 @@ PINNED = {
         (0.7456378463926087, 0.5220002283488038, -0.03331093871734492, 0.6939014580957612,
          9.548355200672543e-06)),
     ('ball.yaml', (5.5, 0.1, 1.2), 0): (
-        (0.9057689590627634, 0.09314900231850264, 0.018167164500197508, 0.5413282801201887,
-         3.0298589692723255e-06),
-        (0.9346145266994161, 0.10314900231850263, 0.01816679259184184, 0.5346146021831117,
-         3.37928289351197e-07)),
+        (0.8923542102165736, 0.0818537335751198, 0.018169614757546526, 0.5488963123484065,
+         0.0004405954930668532),
+        (0.9203921545591741, 0.09185373357511979, 0.018170157484143967, 0.54219521832269,
+         2.478367493452538e-07)),
     ('ball.yaml', (4.8, -0.3, 0.3), 1): (
         (0.4726661646808849, -0.03397304532560862, -0.062410084021347956, 0.8624330186177153,
          5.277598338948586e-05),

@@ -6,8 +6,11 @@ form plus a correction c of the height error, and sets c from the air evaluation
 A good first c saves air evaluations: :class:`AirDefects` tabulates, for the paths of a coarse
 grid over the reduced map's inputs (duty cycle, lever angle), the defect
 D = e_air - e_airless at ranges 0.5 m apart (both at the same range, so the target's height
-cancels), built once per reduced map and arc count, and interpolates it bilinearly in the
-inputs and with a cubic in the range.
+cancels), built once per reduced map and arc count. It is interpolated bilinearly in the
+inputs, for a fixed set of them at once (:meth:`AirDefects.at_inputs`: the planner's grid
+start, once per grid), then with a cubic in the range (:func:`at_range`, per target): the grid
+start in air is the grid path whose corrected error is smallest, and its defect the loop's
+first c.
 """
 from __future__ import annotations
 
@@ -49,39 +52,53 @@ class AirDefects:
         return air.height_error - airless.height_error if air.valid and airless.valid \
             else math.nan
 
-    def defect(self, u, target_range: float, bounces: int) -> float:
+    def at_inputs(self, inputs, bounces: int) -> np.ndarray:
         """
-        Return D at input u and range r, interpolated; nan if no corner of u's cell has it.
+        Return D at each of the table's ranges for fixed inputs (N, 2): (N, ranges).
 
-        A corner whose path ends before the range (or its cubic's nodes) drops out, and the
-        others share its weight: near the edge of the reachable the table extrapolates.
+        Bilinear in the inputs; a corner whose path ends before a range drops out there and
+        the others share its weight (near the edge of the reachable the table extrapolates);
+        nan where no corner has a value.
         """
-        table = self._table(bounces)
-        i, s = _cell(self._duty, u[0])
-        j, t = _cell(self._lever, u[1])
-        position = (target_range - _FIRST_RANGE) / _RANGE_STEP
-        m = min(max(int(position) - 1, 0), _RANGE_COUNT - 4)
-        x = position - m                                     # in [0, 3]: nodes m .. m + 3
-        c0, c1 = -(x - 1) * (x - 2) * (x - 3) / 6, x * (x - 2) * (x - 3) / 2
-        c2, c3 = -x * (x - 1) * (x - 3) / 2, x * (x - 1) * (x - 2) / 6
-        low = min(max(int(position), 0), _RANGE_COUNT - 2)
-        share = min(max(position - low, 0.0), 1.0)
-        total = weight = 0.0
-        for row, a in ((table[i], 1 - s), (table[i + 1], s)):
-            for values, b in ((row[j], 1 - t), (row[j + 1], t)):
-                if a * b <= 0:
-                    continue
-                value = (c0 * values[m] + c1 * values[m + 1] + c2 * values[m + 2]
-                         + c3 * values[m + 3])
-                if not math.isfinite(value):                 # linear between two nodes
-                    value = (1 - share) * values[low] + share * values[low + 1]
-                if math.isfinite(value):
-                    total, weight = total + a * b * value, weight + a * b
-        return total / weight if weight > 0 else math.nan
+        table = np.array(self._table(bounces))                   # (duty, lever, range)
+        inputs = np.asarray(inputs, dtype=float).reshape(-1, 2)
+        i, s = _cells(self._duty, inputs[:, 0])
+        j, t = _cells(self._lever, inputs[:, 1])
+        total = np.zeros((len(inputs), _RANGE_COUNT))
+        weight = np.zeros_like(total)
+        for di, a in ((0, 1 - s), (1, s)):
+            for dj, b in ((0, 1 - t), (1, t)):
+                values = table[i + di, j + dj]
+                known = np.isfinite(values)
+                share = (a * b)[:, None] * known
+                total += share * np.where(known, values, 0.0)
+                weight += share
+        with np.errstate(invalid='ignore', divide='ignore'):
+            return np.where(weight > 0, total / weight, np.nan)
 
 
-def _cell(nodes, value):
-    """Return the cell index i and the share in [0, 1] of ``value`` between nodes i, i + 1."""
+def at_range(defects, target_range: float) -> np.ndarray:
+    """
+    Return the defects (N, ranges) of :meth:`AirDefects.at_inputs` at one range: (N,).
+
+    A cubic through the four ranges around it; linear between the two nearest where one of
+    those four has no value.
+    """
+    position = (target_range - _FIRST_RANGE) / _RANGE_STEP
+    m = min(max(int(position) - 1, 0), _RANGE_COUNT - 4)
+    x = position - m                                     # in [0, 3]: nodes m .. m + 3
+    weights = (-(x - 1) * (x - 2) * (x - 3) / 6, x * (x - 2) * (x - 3) / 2,
+               -x * (x - 1) * (x - 3) / 2, x * (x - 1) * (x - 2) / 6)
+    cubic = defects[:, m:m + 4] @ np.array(weights)
+    low = min(max(int(position), 0), _RANGE_COUNT - 2)
+    share = min(max(position - low, 0.0), 1.0)
+    nearest = defects[:, low] if share == 0.0 else defects[:, low + 1] if share == 1.0 \
+        else (1.0 - share) * defects[:, low] + share * defects[:, low + 1]
+    return np.where(np.isfinite(cubic), cubic, nearest)
+
+
+def _cells(nodes, values):
+    """Return the cell indices i and the shares in [0, 1] of ``values`` between i and i + 1."""
     step = nodes[1] - nodes[0]
-    i = min(max(int((value - nodes[0]) / step), 0), len(nodes) - 2)
-    return i, min(max((value - nodes[i]) / step, 0.0), 1.0)
+    i = np.clip(((values - nodes[0]) / step).astype(int), 0, len(nodes) - 2)
+    return i, np.clip((values - np.asarray(nodes)[i]) / step, 0.0, 1.0)

@@ -49,7 +49,7 @@ from turtle_kick.model.ball.bounce import tangential_bounce
 from turtle_kick.model.ball.flight import bounce_spacing, time_to_floor
 from turtle_kick.model.ball.geometry import first_root_after, wrap_angle
 from turtle_kick.model.ball.state import turned
-from turtle_kick.model.map.air_defects import AirDefects
+from turtle_kick.model.map.air_defects import AirDefects, at_range
 from turtle_kick.model.map.air_range import air_path_at_range
 from turtle_kick.model.map.grid_paths import GridPaths
 from turtle_kick.model.map.moving_inverse import (
@@ -256,6 +256,11 @@ def _newton_along(points, u, index: int, target, bounces: int, box) -> tuple:
         found = (trial_found if abs(trial_found.error) < _HIT else
                  points(moved(value), target, bounces))
     return moved(value)
+
+
+def _miss_alone(error, *_) -> float:
+    """|e| of a residual (e, ...): the size of a step that zeroes e alone."""
+    return abs(error)
 
 
 def _parabola_step(error, slope, x, error_at_x) -> float:
@@ -484,8 +489,10 @@ class Inverter:
         Nearest by the direct route's equations on arc k; None if no grid path meets the
         target's range on arc k.
 
-        In air before the first bounce the airless errors are corrected by the defect table
-        (:meth:`AirLayer.start_correction`); its correction goes to ``correction``, if given.
+        In air before the first bounce each grid path's airless error is corrected by the
+        defect table (:meth:`AirLayer.start_defects`; a path it has no defect for, one that
+        ends short of the range in air, is skipped), and the defect at the start goes to
+        ``correction``, if given.
         """
         paths = self._grid_paths
         if paths is not None:
@@ -498,17 +505,16 @@ class Inverter:
         vz = self._start_states[:, 5] if paths is None else paths.vz
         vz_cost = (_VZ_WEIGHT * (vz - desired[5])) ** 2
         rows = self._start_list
-
-        def best(value):
-            return rows[((error + value) ** 2 + vz_cost).argmin()]
-
-        value = 0.0 if correction is None else correction.value
-        u = best(value)
         if self._air is not None and bounces == 0:
-            u, value = self._air.start_correction(u, value, best, target, bounces)
-            if correction is not None:                       # the airless loop's correction
-                correction.value = value
-        return u
+            defects = self._air.start_defects(math.hypot(target[0], target[1]))
+            in_air = error + defects
+            if np.isfinite(in_air).any():
+                best = int(np.nanargmin(in_air ** 2 + vz_cost))
+                if correction is not None:                   # the airless loop's correction
+                    correction.value = float(defects[best])
+                return rows[best]
+        value = 0.0 if correction is None else correction.value
+        return rows[((error + value) ** 2 + vz_cost).argmin()]
 
     def _direct_solve(self, points, u, target, bounces: int, want_z: float, box, apex=False):
         """
@@ -554,6 +560,7 @@ class Inverter:
             if found.gradient is None:                       # the slopes where u stays
                 found = points(u, target, bounces)
             rows = rows_of(found)
+            judged = math.hypot                             # how a trial's residual is judged
             if free is not None:
                 slope = rows[0][0]
                 step = [0.0, 0.0]
@@ -569,16 +576,20 @@ class Inverter:
                         # it hits already, and the backtracking would only fail.
                         return np.array(u)
                     step = _shortest_step(rows[0], r[0])
+                    if in_air:
+                        # The step zeroes e alone: judged by e alone, or the v_z0 condition
+                        # the air shot cannot meet turns down a step that hits.
+                        judged = _miss_alone
             wanted = (u[0] + step[0], u[1] + step[1])
             clipped = clip(wanted)
             if free is None and clipped != wanted:
                 free = 0 if clipped[0] == wanted[0] else 1   # the first input still inside
                 continue
-            size = math.hypot(*r)
+            size = judged(*r)
             for _ in range(8):                               # backtracking
                 trial = clip((u[0] + step[0], u[1] + step[1]))
                 trial_found = points(trial, target, bounces, False)
-                if trial_found is not None and math.hypot(*residual(trial_found)) < size:
+                if trial_found is not None and judged(*residual(trial_found)) < size:
                     u, found = trial, trial_found
                     break
                 step = (step[0] / 2, step[1] / 2)
@@ -872,16 +883,20 @@ class AirLayer:
     model's paths themselves from the airless solution (:meth:`fallback`).
     """
 
-    def __init__(self, inverter: Inverter, defects: AirDefects, last_correction=None):
+    def __init__(self, inverter: Inverter, defects: AirDefects, last_correction=None,
+                 start_rows=None):
         self.inverter, self.ball, self.defects = inverter, inverter.ball, defects
         self._last_correction = {} if last_correction is None else last_correction
         self._last_point = (None, None)                      # (key, point's answer)
         self._last_arrival = (None, None)                    # (key, arrival's answer)
         self._arc_starts = {}                # (box, bounces) -> the grid start's flights
+        # The grid start rows' defects by arc count, made when needed, shared with the layers
+        # of nearby maps (one grid).
+        self._start_rows = {} if start_rows is None else start_rows
 
     def shared(self, inverter: Inverter) -> 'AirLayer':
         """Return the air layer of a nearby map's inverter: this table and last corrections."""
-        return AirLayer(inverter, self.defects, self._last_correction)
+        return AirLayer(inverter, self.defects, self._last_correction, self._start_rows)
 
     def arrival(self, u, q, target, bounces) -> RangePoint:
         """Return the air model's path of input u (state q) at the target's range, cached."""
@@ -922,22 +937,17 @@ class AirLayer:
         self._last_point = (key, found)
         return found
 
-    def start_correction(self, u, value, best, target, bounces):
+    def start_defects(self, target_range: float) -> np.ndarray:
         """
-        Return the grid start u and the air's first correction: the defect table's at u.
+        Return the defect table's D at the range for each grid start row (before a bounce).
 
-        ``best(c)`` is the grid start for the correction c; the table's defect there moves it
-        (twice at most).
+        Nan where the table has none (the path ends short in air): the start then skips it.
+        The rows' table (:meth:`AirDefects.at_inputs`) is made once per grid.
         """
-        for _ in range(2):
-            defect = self.defects.defect(u, math.hypot(*target[:2]), bounces)
-            if not math.isfinite(defect):
-                break
-            value, previous = defect, u
-            u = best(defect)
-            if u == previous:
-                break
-        return u, value
+        rows = self._start_rows.get(0)
+        if rows is None:
+            rows = self._start_rows[0] = self.defects.at_inputs(self.inverter._start_list, 0)
+        return at_range(rows, target_range)
 
     def corrected(self, solve, u, target, bounces: int, box, free=None):
         """
