@@ -51,7 +51,7 @@ def test_the_table_at_fixed_inputs_is_bilinear_in_its_corners_flown_paths(in_air
     _, robot, reduced, defects = in_air
     rng = np.random.default_rng(7)
     inputs = rng.uniform(reduced.lower, reduced.upper, (25, 2))
-    found = defects.at_inputs(inputs, 0)
+    found = defects.at_inputs(inputs, 0).T
     duty = np.linspace(reduced.lower[0], reduced.upper[0], GRID[0])
     lever = np.linspace(reduced.lower[1], reduced.upper[1], GRID[1])
     checked = dropped = 0
@@ -79,14 +79,14 @@ def test_the_range_interpolation_reproduces_a_cubic_and_falls_back_to_linear():
     """A cubic in the range is interpolated exactly; with a node missing, linearly."""
     rng = np.random.default_rng(3)
     coefficients = rng.normal(0.0, 1.0, (5, 4))
-    values = np.polynomial.polynomial.polyval(RANGES, coefficients.T)     # (5, ranges)
+    values = np.polynomial.polynomial.polyval(RANGES, coefficients.T).T   # (ranges, 5)
     for target_range in np.linspace(RANGES[0], RANGES[-1], 37):
         expected = np.polynomial.polynomial.polyval(target_range, coefficients.T)
         np.testing.assert_allclose(at_range(values, target_range), expected, rtol=1e-9,
                                    atol=1e-9)
     holed = values.copy()
-    holed[:, 10] = np.nan                                  # 6.5 m
-    between = 0.7 * values[:, 11] + 0.3 * values[:, 12]    # 7.15 m: between 7 and 7.5 m
+    holed[10] = np.nan                                     # 6.5 m
+    between = 0.7 * values[11] + 0.3 * values[12]          # 7.15 m: between 7 and 7.5 m
     np.testing.assert_allclose(at_range(holed, 7.15), between, rtol=1e-12)
     assert np.all(np.isnan(at_range(holed, RANGES[10])))
 

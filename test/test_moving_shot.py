@@ -320,6 +320,58 @@ def test_step_2_of_a_straight_shot_flies_through_the_target_at_the_measured_leve
         assert np.linalg.norm(path.state_at(t)[0, 0:3] - local) < 1e-3
 
 
+@pytest.mark.parametrize('shipped', ['airless', 'in_air'])
+def test_step_1_of_a_straight_shot_is_one_standing_plan_and_a_pass_at_its_lever(
+        shipped, request):
+    """
+    Step 1 of a straight shot: one standing plan for T' = T - D(t*), then T at its lever angle.
+
+    The paper's targets from every motion and from a robot backing away at 2.5 m/s. The lever
+    angle is that standing plan's, exactly, unless the pass needs more duty than the first
+    step's box holds (in air, from the robot backing away: the drift over the longer flight
+    carries T' beyond the standing plan's): then the duty cycle sits on that bound and the
+    lever is freed. The launched path, flown by the batch path (not the planner's floats), is
+    on arc 0 within ``first_step_tolerance`` of T at the answer's time (consistency). Where
+    the pass misses, the fixed point takes over: 5 of the 96 shots without air, 2 in air
+    (near high targets driving at them at 3 m/s, the farthest highest backing away).
+    """
+    shipped = request.getfixturevalue(shipped)
+    moving = moving_planner(shipped)
+    planner, bound = moving.planner, None
+    standing_plans = []
+    plan_standing = planner.plan
+
+    def counted(*args, **kwargs):
+        standing_plans.append(plan_standing(*args, **kwargs))
+        return standing_plans[-1]
+
+    planner.plan = counted
+    by_the_pass = freed = 0
+    for twist in [*MOTIONS.values(), (-2.5, 0.0, 0.0)]:
+        for target in PAPER_TARGETS:
+            standing_plans.clear()
+            moving.set_odometry(np.zeros(3), twist, 0.0)
+            plan = moving.plan(target, 0, 0.0)
+            assert plan.reachable, plan.reason
+            if len(standing_plans) > 1:                  # the fixed point's
+                continue
+            by_the_pass += 1
+            bound = moving.planner._inverter(*planner.measured_state()[:2])._first_step_bounds
+            if plan.shot.duty_cycle < bound[1][0]:
+                assert plan.shot.lever_angle == standing_plans[0].lever_angle
+            else:
+                freed += 1
+            local = to_robot_frame(target, predict_pose(np.zeros(3), np.array(twist),
+                                                        FIRE_DELAY))
+            path = ball_path(np.asarray(plan.launch_state), shipped[1].ball)
+            t = np.array([plan.time_of_arrival])
+            assert path.arc_index(t)[0] == 0
+            assert (np.linalg.norm(path.state_at(t)[0, 0:3] - local)
+                    < moving.settings.first_step_tolerance)
+    assert by_the_pass >= 8 * len(PAPER_TARGETS) - 5
+    assert (freed > 0) == shipped[1].ball.in_air
+
+
 def best_over_the_map(shipped, target, bounces, twist):
     """
     Return how close any input of the map's box comes to ``target`` (F) on arc ``bounces`` [m].
@@ -416,10 +468,10 @@ def test_the_first_guess_is_the_aims_drift_by_hand_and_near_the_fixed_point(airl
 
     By hand before the first bounce without air (eq. 15): D = (v + omega z x r_b) t* with r_b
     the aim's ball position (translation and rotation). For the paper's targets from a robot
-    driving at 2 m/s and turning at 2 rad/s that T' lies nearer to the fixed point step 1
-    converges to than T does: a median of 0.11 of T's distance (0.9-1.6 m), 0.48 at worst (the
-    aim's ball starts lower than the map's, and its apex comes earlier than the crossing the
-    planner picks).
+    driving at 2 m/s and turning at 2 rad/s that T' lies nearer to the T' of step 1's answer
+    (where the standing path of its kick is at its time) than T does: a median under 0.2 of
+    T's distance (0.9-1.6 m), under 0.6 at worst (the aim's ball starts lower than the map's,
+    and its apex comes earlier than the crossing the planner picks).
     """
     moving = moving_planner(airless)
     twist = (2.0, 0.5, 2.0)

@@ -28,7 +28,11 @@ predict_pose_one`; step 1 at ``now + fire_delay``, step 2 at the fire), and the 
    Where the standing rule's free variable jumps (the rising or the falling crossing, apex or
    fallback: t'(T') is discontinuous and the fixed point may lie in the jump), step 1 holds
    the lever angle of its best T' and solves for the duty cycle and heading alone
-   (:meth:`Planner.plan_at_lever <turtle_kick.app.planner.Planner.plan_at_lever>`);
+   (:meth:`Planner.plan_at_lever <turtle_kick.app.planner.Planner.plan_at_lever>`). A
+   straight shot tries a shorter way first (:meth:`MovingPlanner._at_standing_lever`): one
+   standing plan for the first T', then Newton on the duty cycle, the turn and the time
+   through T at that plan's lever angle, as step 2 does at the measured one; the fixed point
+   where that misses;
 3. step 2, for the pose and twist measured now: Newton on the duty cycle, the turn and the
    time through T at the measured lever angle
    (:func:`~turtle_kick.model.map.moving_inverse.moving_pass`, from step 1's answer); where
@@ -181,10 +185,25 @@ class MovingPlanner:
             local = self._local(values, reference, self._pose_at(now))
             return self._wrap(self.planner.plan(local, bounces, now), values, reference)
         fire_time = now + self.settings.fire_delay
+        # Step 1 sets the lever angle only, if step 2 re-solves the rest for T at the fire;
+        # after a bounce step 2 has little room (the duty cycle barely moves the height at
+        # the apex of arc k), so there step 1 solves as closely as step 2. A straight shot
+        # first tries the lever of one standing plan; the fixed point where that misses.
+        s = self.settings
+        loose = self.planner.settings.compensate and bounces == 0
+        tolerance = s.first_step_tolerance if loose else s.tolerance
+        tried = (None, None)                     # (T', its standing answer) from the lever's
+        if loose and any(self._odometry.twist.tolist()):
+            held, *tried = self._at_standing_lever(values, reference, fire_time, now,
+                                                   tolerance)
+            if held is not None:
+                return held
 
         def first_step(virtual, last):
             # Newton from the last T''s answer (the fixed point moves T' by less each time),
             # from the grid where that does not reach T'.
+            if last is None and tuple(virtual) == tried[0]:
+                return tried[1]
             if last is not None:
                 answer = self.planner.plan(virtual, bounces, now,
                                            (last.duty_cycle, last.lever_angle))
@@ -198,15 +217,42 @@ class MovingPlanner:
         def direct(local, launch, drift, time, tolerance):
             return self.planner.plan_from_motion(local, bounces, now, launch, drift, time,
                                                  tolerance)
-        # Step 1 sets the lever angle only, if step 2 re-solves the rest for T at the fire;
-        # after a bounce step 2 has little room (the duty cycle barely moves the height at
-        # the apex of arc k), so there step 1 solves as closely as step 2.
-        s = self.settings
-        loose = self.planner.settings.compensate and bounces == 0
-        tolerance = s.first_step_tolerance if loose else s.tolerance
         return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
                            hold_lever=held_lever, estimate=True,
                            direct=direct if bounces > 0 else None)
+
+    def _at_standing_lever(self, target, reference, fire_time, now,
+                           tolerance: float) -> tuple['MovingPlan | None', tuple, ShotPlan]:
+        """
+        Step 1 of a straight shot: the standing plan's lever for T' = T - D(t*), then T.
+
+        One standing plan for the first T' of the fixed point (:meth:`_aim_drift`), then the
+        duty cycle, turn and time through T from the moving robot at its lever angle
+        (:meth:`Planner.first_step_at_lever <turtle_kick.app.planner.Planner.\
+first_step_at_lever>`, within ``tolerance``). Returns (the plan or None, that T', its
+        standing answer): where the pass does not hit, the fixed point starts from them.
+        """
+        odometry = self._odometry
+        pose = self._pose_at(fire_time)
+        local = self._local(target, reference, pose)
+        twist = odometry.twist.tolist()
+        allowance = self._aim_drift(local, 0, twist)
+        virtual = local if allowance is None else _combine(1.0, local, -1.0, allowance)
+        standing = self.planner.plan(virtual, 0, now)
+        if not standing.reachable:
+            return None, virtual, standing
+        launch = functools.partial(launch_state_from_origin, twist=twist)
+        answer = self.planner.first_step_at_lever(standing, now, local, launch,
+                                                  standing.time_of_arrival, tolerance)
+        if answer is None or not answer.reachable:
+            return None, virtual, standing
+        kick, t = answer.ball_state.tolist(), answer.time_of_arrival
+        state = path_state(kick, t, self.planner.robot.ball)
+        if state is None:                      # the standing path rolls by t: no T' = S(t)
+            return None, virtual, standing
+        return (MovingPlan(replace(answer, target=state[0]), tuple(target), reference,
+                           fire_time, pose, odometry.twist.copy(), np.array(launch(kick)), t,
+                           answer.predicted_miss, 1), virtual, standing)
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
         """

@@ -235,6 +235,33 @@ pass_from_motion>`). The answer's time of arrival is the pass's.
             solution, reason = None, f'the map gives no valid ball state: {error}'
         return self._answer(target, plan.bounces, solution, reason, offset, voltage)
 
+    def first_step_at_lever(self, plan: ShotPlan, now: float, target, launch, time: float,
+                            tolerance: float) -> ShotPlan | None:
+        """
+        Step 1 of a straight shot from a moving robot, at the lever angle of ``plan``.
+
+        ``plan`` is the standing plan for a nearby target (where the robot's drift would carry
+        ``target``); ``launch`` and ``time`` as for :meth:`plan_from_motion`. The path through
+        ``target`` (the frame of the fire) from ``plan``'s inputs and turn, within
+        ``tolerance`` [m] (:meth:`Inverter.first_step_at_lever <turtle_kick.model.map.\
+inversion.Inverter.first_step_at_lever>`); the answer's time of arrival is the pass's. A
+        rejection where the sensors forbid the shot, None where no such pass hits.
+        """
+        checked = self._target_and_sensors(target, plan.bounces, now)
+        if isinstance(checked, ShotPlan):
+            return checked
+        target, offset, voltage = checked
+        try:
+            solution = self._inverter(offset, voltage).first_step_at_lever(
+                plan.lever_angle, target, launch, plan.duty_cycle, plan.aim_yaw, time,
+                tolerance)
+        except ValueError as error:
+            return self._answer(target, plan.bounces, None,
+                                f'the map gives no valid ball state: {error}', offset, voltage)
+        if solution is None:
+            return None
+        return self._answer(target, plan.bounces, solution, '', offset, voltage)
+
     def _fire_state(self, plan: ShotPlan, now: float):
         """
         Return (ball offset, voltage, lever angle) for a fire now, or the ShotPlan instead.

@@ -54,11 +54,11 @@ class AirDefects:
 
     def at_inputs(self, inputs, bounces: int) -> np.ndarray:
         """
-        Return D at each of the table's ranges for fixed inputs (N, 2): (N, ranges).
+        Return D at each of the table's ranges for fixed inputs (N, 2): (ranges, N).
 
         Bilinear in the inputs; a corner whose path ends before a range drops out there and
         the others share its weight (near the edge of the reachable the table extrapolates);
-        nan where no corner has a value.
+        nan where no corner has a value. A row per range: a target reads four rows.
         """
         table = np.array(self._table(bounces))                   # (duty, lever, range)
         inputs = np.asarray(inputs, dtype=float).reshape(-1, 2)
@@ -74,12 +74,12 @@ class AirDefects:
                 total += share * np.where(known, values, 0.0)
                 weight += share
         with np.errstate(invalid='ignore', divide='ignore'):
-            return np.where(weight > 0, total / weight, np.nan)
+            return np.ascontiguousarray(np.where(weight > 0, total / weight, np.nan).T)
 
 
 def at_range(defects, target_range: float) -> np.ndarray:
     """
-    Return the defects (N, ranges) of :meth:`AirDefects.at_inputs` at one range: (N,).
+    Return the defects (ranges, N) of :meth:`AirDefects.at_inputs` at one range: (N,).
 
     A cubic through the four ranges around it; linear between the two nearest where one of
     those four has no value.
@@ -89,11 +89,11 @@ def at_range(defects, target_range: float) -> np.ndarray:
     x = position - m                                     # in [0, 3]: nodes m .. m + 3
     weights = (-(x - 1) * (x - 2) * (x - 3) / 6, x * (x - 2) * (x - 3) / 2,
                -x * (x - 1) * (x - 3) / 2, x * (x - 1) * (x - 2) / 6)
-    cubic = defects[:, m:m + 4] @ np.array(weights)
+    cubic = np.array(weights) @ defects[m:m + 4]
     low = min(max(int(position), 0), _RANGE_COUNT - 2)
     share = min(max(position - low, 0.0), 1.0)
-    nearest = defects[:, low] if share == 0.0 else defects[:, low + 1] if share == 1.0 \
-        else (1.0 - share) * defects[:, low] + share * defects[:, low + 1]
+    nearest = defects[low] if share == 0.0 else defects[low + 1] if share == 1.0 \
+        else (1.0 - share) * defects[low] + share * defects[low + 1]
     return np.where(np.isfinite(cubic), cubic, nearest)
 
 

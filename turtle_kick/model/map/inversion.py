@@ -723,6 +723,34 @@ class Inverter:
             self._map_point, self._full_bounds, (duty, lever), yaw, time, target, bounces,
             launch, self.ball, tolerance), self._full_bounds)
 
+    def first_step_at_lever(self, lever_angle: float, target, launch, duty: float, yaw: float,
+                            time: float, tolerance: float) -> Solution | None:
+        """
+        Return step 1 of a straight shot from a moving robot at a lever angle, or None.
+
+        The path through ``target`` before the first bounce at the lever angle held (a
+        standing plan's for a nearby target), from that plan's duty cycle, turn and time
+        (:func:`~turtle_kick.model.map.moving_inverse.moving_pass`), in the first step's box.
+        Where the duty cycle runs into its bound there (a robot driving away needs a harder
+        kick than the standing plan gave), the same with the duty cycle held at that bound and
+        the lever angle free. None where neither reaches the target within ``tolerance``:
+        it gives up instead of searching for the nearest pass.
+        """
+        bounds = self._first_step_bounds
+        lower, upper = bounds
+        u = (duty, min(max(float(lever_angle), lower[1]), upper[1]))
+        found = moving_pass(self._map_point, bounds, u, yaw, time, target, 0, launch,
+                            self.ball, tolerance, nearest=False)
+        if (found is not None and found.miss >= tolerance
+                and self._on_bound((found.duty_cycle, found.lever_angle), bounds)
+                == ('duty_cycle',)):
+            found = moving_pass(self._map_point, bounds, (found.duty_cycle, found.lever_angle),
+                                found.yaw, found.time, target, 0, launch, self.ball, tolerance,
+                                free=1, nearest=False)
+        if found is None or found.miss >= tolerance:
+            return None
+        return self._moving_solution(found, bounds)
+
     def _moving_solution(self, found: MovingShot | None, bounds) -> Solution | None:
         if found is None:
             return None

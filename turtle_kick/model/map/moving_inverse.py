@@ -150,7 +150,7 @@ def moving_lowest_speed(map_point: Callable, bounds, u, yaw: float, time: float,
 
 def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target, bounces: int,
                 launch: Callable, ball: Ball, tolerance: float,
-                free: int = 0) -> MovingShot | None:
+                free: int = 0, nearest: bool = True) -> MovingShot | None:
     """
     Return the input, turn and time at which the launched path passes through ``target``.
 
@@ -158,10 +158,11 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
     the duty cycle by default) inside ``bounds`` (as :func:`moving_apex`): Newton on (u_free,
     psi, t) from u, ``yaw`` and ``time``, until |G(t) - T| < ``tolerance`` [m] with t on arc
     ``bounces``. Step 2 holds the measured lever angle; step 1 holds the input that its
-    Newton ran into the bound of. Where no pass hits, the nearest (Newton, then Marquardt's
-    damped steps where it stalls at the fold: at a held lever the target may be above every
-    path's arc k, as the standing second step's closest approach); its miss says how near.
-    None where arc k is lost.
+    Newton ran into the bound of, or a standing plan's lever angle. Where no pass hits, with
+    ``nearest`` the nearest (Newton, then Marquardt's damped steps where it stalls at the
+    fold: at a held lever the target may be above every path's arc k, as the standing second
+    step's closest approach), without it where Newton stalls; its miss says how near. None
+    where arc k is lost.
     """
     low, high = bounds[0][free], bounds[1][free]
     held = [float(u[0]), float(u[1])]
@@ -189,7 +190,7 @@ def moving_pass(map_point: Callable, bounds, u, yaw: float, time: float, target,
 
     longest = (_SPAN_SHARE * (high - low), _MAX_TURN, _MAX_TIME)
     found, _ = _newton(at, slopes, (held[free], float(yaw), float(time)), longest, tolerance,
-                       closest=True)
+                       closest=nearest)
     if found is None:
         return None
     duty, lever = inputs(found.x[0])
