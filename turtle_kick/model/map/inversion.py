@@ -648,13 +648,19 @@ class Inverter:
             # (the aim's time of a lowest-speed launch is its crossing's, which the direct
             # route may not take: 0.9 s in place of 1.6), before the lowest-speed Newton (its
             # t starts there) and after an apex Newton that does not hit.
+            # An apex Newton again from the same grid inputs would end where the first did
+            # (the turn is one of its unknowns): it is not run.
             crossing = self._crossing_time(start, bounces)
             off = crossing is not None and abs(crossing - time) > _DRIFT_TIME
             if off:
+                first = start
                 start = self._moving_start(target, bounces, drift, crossing)
                 if start is not None and start.desired.strategy == LOWEST_SPEED:
                     again = self._crossing_time(start, bounces)
                     crossing = crossing if again is None else again
+                elif (start is not None and found is not None and start.u == first.u
+                      and first.desired.strategy == APEX):
+                    start = None
             if start is not None and (off or start.desired.strategy == LOWEST_SPEED):
                 again = solve(start, time if crossing is None else crossing)
                 if again is not None and (found is None or again.miss < found.miss):
