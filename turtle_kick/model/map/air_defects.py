@@ -35,6 +35,7 @@ class AirDefects:
         self._duty = np.linspace(reduced.lower[0], reduced.upper[0], GRID[0]).tolist()
         self._lever = np.linspace(reduced.lower[1], reduced.upper[1], GRID[1]).tolist()
         self._tables = {}
+        self._at_inputs = {}             # bounces -> (the inputs, their defects) asked last
 
     def _table(self, bounces: int):
         """Return the defects (duty, lever, range) as nested lists, nan where invalid."""
@@ -58,10 +59,15 @@ class AirDefects:
 
         Bilinear in the inputs; a corner whose path ends before a range drops out there and
         the others share its weight (near the edge of the reachable the table extrapolates);
-        nan where no corner has a value. A row per range: a target reads four rows.
+        nan where no corner has a value. A row per range: a target reads four rows. The
+        answer for the inputs asked last is kept (a grid start made again after a learned
+        correction asks for the same).
         """
-        table = np.array(self._table(bounces))                   # (duty, lever, range)
         inputs = np.asarray(inputs, dtype=float).reshape(-1, 2)
+        kept = self._at_inputs.get(bounces)
+        if kept is not None and np.array_equal(kept[0], inputs):
+            return kept[1]
+        table = np.array(self._table(bounces))                   # (duty, lever, range)
         i, s = _cells(self._duty, inputs[:, 0])
         j, t = _cells(self._lever, inputs[:, 1])
         total = np.zeros((len(inputs), _RANGE_COUNT))
@@ -74,7 +80,10 @@ class AirDefects:
                 total += share * np.where(known, values, 0.0)
                 weight += share
         with np.errstate(invalid='ignore', divide='ignore'):
-            return np.ascontiguousarray(np.where(weight > 0, total / weight, np.nan).T)
+            defects = np.ascontiguousarray(np.where(weight > 0, total / weight, np.nan).T)
+        defects.flags.writeable = False                          # shared by the grid starts
+        self._at_inputs[bounces] = (inputs.copy(), defects)
+        return defects
 
 
 def at_range(defects, target_range: float) -> np.ndarray:

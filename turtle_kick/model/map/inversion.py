@@ -389,6 +389,7 @@ class Inverter:
             inside = np.all((self.grid_inputs >= low) & (self.grid_inputs <= high), 1)
             # The grid start's rows: the grid points in the first step's box.
             self._start_list = [u for u, keep in zip(self._grid_list, inside.tolist()) if keep]
+            self._start_inputs = self.grid_inputs[inside]            # the same, an array
             self._start_states = self.grid_states[inside]
             self._grid_paths = GridPaths(self._start_states, ball)
             self._airless_ball = ball.airless()
@@ -398,7 +399,8 @@ class Inverter:
                                                             self._first_step_box)):
                 raise ValueError('start_from must be an inverter of the same map and reserve')
             for name in ('grid_inputs', '_grid_list', 'grid_states', '_grid_speed_h',
-                         '_start_list', '_start_states', '_grid_paths', '_airless_ball'):
+                         '_start_list', '_start_inputs', '_start_states', '_grid_paths',
+                         '_airless_ball'):
                 setattr(self, name, getattr(start_from, name))
             air = None if start_from._air is None else start_from._air.shared(self)
         # The inner loop: closed-form paths with analytic gradients for the paper's ball; in
@@ -507,9 +509,9 @@ class Inverter:
         rows = self._start_list
         if self._air is not None and bounces == 0:
             defects = self._air.start_defects(math.hypot(target[0], target[1]))
-            in_air = error + defects
-            if np.isfinite(in_air).any():
-                best = int(np.nanargmin(in_air ** 2 + vz_cost))
+            cost = np.fmin((error + defects) ** 2 + vz_cost, np.inf)     # nan: inf
+            best = int(cost.argmin())
+            if cost[best] < np.inf:
                 if correction is not None:                   # the airless loop's correction
                     correction.value = float(defects[best])
                 return rows[best]
@@ -976,11 +978,12 @@ class AirLayer:
         Return the defect table's D at the range for each grid start row (before a bounce).
 
         Nan where the table has none (the path ends short in air): the start then skips it.
-        The rows' table (:meth:`AirDefects.at_inputs`) is made once per grid.
+        The rows' table (:meth:`AirDefects.at_inputs`) is made once per grid (and kept by
+        the table when a learned correction makes a new grid start of the same inputs).
         """
         rows = self._start_rows.get(0)
         if rows is None:
-            rows = self._start_rows[0] = self.defects.at_inputs(self.inverter._start_list, 0)
+            rows = self._start_rows[0] = self.defects.at_inputs(self.inverter._start_inputs, 0)
         return at_range(rows, target_range)
 
     def corrected(self, solve, u, target, bounces: int, box, free=None):
