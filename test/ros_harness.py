@@ -31,6 +31,7 @@ from turtle_kick.files.config import config_dir
 from turtle_kick.files.robot_config import load_robot
 from turtle_kick.model.robot.handling import potentiometers_from_offset, volts_from_angles
 from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes.background_spin import BackgroundSpin
 from turtle_kick.nodes.processes import start_node
 
 TIMEOUT = 20.0
@@ -143,18 +144,16 @@ class RosTestNode:
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self.node)
         self.condition = threading.Condition()
         self.records: dict[str, list] = {}
         self.recorders: dict[str, object] = {}      # topic -> its recording subscription
         self.publishers: dict[str, object] = {}
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spin = BackgroundSpin(executor)
 
     def close(self) -> None:
-        self.executor.shutdown()
-        self.thread.join(timeout=10)
+        self.spin.close()
         self.node.destroy_node()
         self.context.try_shutdown()
 

@@ -31,13 +31,14 @@ from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from std_msgs.msg import Header
 from turtle_kick.model.robot.motion import predict_pose, to_robot_frame
 from turtle_kick.nodes import messages, topics
+from turtle_kick.nodes.background_spin import BackgroundSpin
 
 TIMEOUT = 30.0          # s: longest wait for any one answer (discovery can take seconds)
 GRACE = 2.0             # s: wait for a message that may legitimately never come
@@ -98,26 +99,12 @@ class DemoClient:
         self._wants_odometry = odometry
         if odometry:
             topics.subscription(self.node, topics.ODOM, self._on_odometry)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._closing = threading.Event()
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        # Until close() asks: an executor shut down from another thread while it waits can
-        # touch its guard conditions after they are gone (ros2/rclpy#968), so close() stops
-        # this loop first and shuts the executor down once the loop has ended.
-        try:
-            while not self._closing.is_set():
-                self.executor.spin_once(timeout_sec=0.05)
-        except ExternalShutdownException:
-            pass
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self.node)
+        self.spin = BackgroundSpin(executor)
 
     def close(self) -> None:
-        self._closing.set()
-        self.thread.join(timeout=10.0)
-        self.executor.shutdown()
+        self.spin.close()
         self.node.destroy_node()
         self.context.try_shutdown()
 
