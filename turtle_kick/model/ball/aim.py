@@ -177,11 +177,15 @@ def _lowest_speed(offset, h, k, spin, ball: Ball, limits: AimLimits):
         i = np.argmin(speed(vz, rising), axis=-1)[..., None]
         a = np.maximum(np.take_along_axis(vz, i, -1) - step, lo)
         b = np.minimum(np.take_along_axis(vz, i, -1) + step, hi)
-        for _ in range(_GOLDEN_STEPS):                    # golden section on [a, b]
-            c = b - _GOLDEN * (b - a)
-            d = a + _GOLDEN * (b - a)
-            left = speed(c, rising) < speed(d, rising)
+        c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)   # golden section on [a, b]
+        at_c, at_d = speed(c, rising), speed(d, rising)
+        for _ in range(_GOLDEN_STEPS):      # one new point a step: the other one is kept
+            left = at_c < at_d
             a, b = np.where(left, a, c), np.where(left, d, b)
+            new = np.where(left, b - _GOLDEN * (b - a), a + _GOLDEN * (b - a))
+            at_new = speed(new, rising)
+            c, d = np.where(left, new, d), np.where(left, c, new)
+            at_c, at_d = np.where(left, at_new, at_d), np.where(left, at_c, at_new)
         vz0 = 0.5 * (a + b)[..., 0]
         s = speed(vz0[..., None], rising)[..., 0]
         if best_speed is None:
@@ -214,10 +218,17 @@ def _lowest_speed_one(ox, oy, h, k, spin, ball: Ball, limits: AimLimits):
         speeds = [speed(v, rising) for v in vz]
         middle = vz[speeds.index(min(speeds))]
         a, b = max(middle - step, lo), min(middle + step, hi)
+        c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+        at_c, at_d = speed(c, rising), speed(d, rising)
         for _ in range(_GOLDEN_STEPS):
-            c = b - _GOLDEN * (b - a)
-            d = a + _GOLDEN * (b - a)
-            a, b = (a, d) if speed(c, rising) < speed(d, rising) else (c, b)
+            if at_c < at_d:
+                b, d, at_d = d, c, at_c
+                c = b - _GOLDEN * (b - a)
+                at_c = speed(c, rising)
+            else:
+                a, c, at_c = c, d, at_d
+                d = a + _GOLDEN * (b - a)
+                at_d = speed(d, rising)
         vz0 = 0.5 * (a + b)
         found = (speed(vz0, rising), vz0, rising)
         if best is None or found[0] < best[0]:
