@@ -192,10 +192,12 @@ class MovingPlanner:
         s = self.settings
         loose = self.planner.settings.compensate and bounces == 0
         tolerance = s.first_step_tolerance if loose else s.tolerance
-        tried = (None, None)                     # (T', its standing answer) from the lever's
+        # From the lever's try: the allowance T - T' of the fixed point's first T', and that T'
+        # with its standing answer (the fixed point starts from them, without a second plan).
+        allowance, tried = None, (None, None)
         if loose and any(self._odometry.twist.tolist()):
-            held, *tried = self._at_standing_lever(values, reference, fire_time, now,
-                                                   tolerance)
+            held, allowance, tried = self._at_standing_lever(values, reference, fire_time, now,
+                                                             tolerance)
             if held is not None:
                 return held
 
@@ -218,19 +220,20 @@ class MovingPlanner:
             return self.planner.plan_from_motion(local, bounces, now, launch, drift, time,
                                                  tolerance)
         return self._solve(first_step, values, bounces, reference, fire_time, None, tolerance,
-                           hold_lever=held_lever, estimate=True,
+                           allowance, hold_lever=held_lever, estimate=True,
                            direct=direct if bounces > 0 else None)
 
     def _at_standing_lever(self, target, reference, fire_time, now,
-                           tolerance: float) -> tuple['MovingPlan | None', tuple, ShotPlan]:
+                           tolerance: float) -> tuple['MovingPlan | None', tuple | None, tuple]:
         """
         Step 1 of a straight shot: the standing plan's lever for T' = T - D(t*), then T.
 
         One standing plan for the first T' of the fixed point (:meth:`_aim_drift`), then the
         duty cycle, turn and time through T from the moving robot at its lever angle
         (:meth:`Planner.first_step_at_lever <turtle_kick.app.planner.Planner.\
-first_step_at_lever>`, within ``tolerance``). Returns (the plan or None, that T', its
-        standing answer): where the pass does not hit, the fixed point starts from them.
+first_step_at_lever>`, within ``tolerance``). Returns (the plan or None, the allowance
+        D(t*) or None where the aim has none, (that T', its standing answer)): where the pass
+        does not hit, the fixed point starts from them.
         """
         odometry = self._odometry
         pose = self._pose_at(fire_time)
@@ -240,19 +243,19 @@ first_step_at_lever>`, within ``tolerance``). Returns (the plan or None, that T'
         virtual = local if allowance is None else _combine(1.0, local, -1.0, allowance)
         standing = self.planner.plan(virtual, 0, now)
         if not standing.reachable:
-            return None, virtual, standing
+            return None, allowance, (virtual, standing)
         launch = functools.partial(launch_state_from_origin, twist=twist)
         answer = self.planner.first_step_at_lever(standing, now, local, launch,
                                                   standing.time_of_arrival, tolerance)
         if answer is None or not answer.reachable:
-            return None, virtual, standing
+            return None, allowance, (virtual, standing)
         kick, t = answer.ball_state.tolist(), answer.time_of_arrival
         state = path_state(kick, t, self.planner.robot.ball)
         if state is None:                      # the standing path rolls by t: no T' = S(t)
-            return None, virtual, standing
+            return None, allowance, (virtual, standing)
         return (MovingPlan(replace(answer, target=state[0]), tuple(target), reference,
                            fire_time, pose, odometry.twist.copy(), np.array(launch(kick)), t,
-                           answer.predicted_miss, 1), virtual, standing)
+                           answer.predicted_miss, 1), allowance, (virtual, standing))
 
     def refine(self, plan: MovingPlan, now: float, latency: float = 0.0) -> MovingPlan:
         """

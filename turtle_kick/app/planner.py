@@ -247,20 +247,9 @@ pass_from_motion>`). The answer's time of arrival is the pass's.
 inversion.Inverter.first_step_at_lever>`); the answer's time of arrival is the pass's. A
         rejection where the sensors forbid the shot, None where no such pass hits.
         """
-        checked = self._target_and_sensors(target, plan.bounces, now)
-        if isinstance(checked, ShotPlan):
-            return checked
-        target, offset, voltage = checked
-        try:
-            solution = self._inverter(offset, voltage).first_step_at_lever(
-                plan.lever_angle, target, launch, plan.duty_cycle, plan.aim_yaw, time,
-                tolerance)
-        except ValueError as error:
-            return self._answer(target, plan.bounces, None,
-                                f'the map gives no valid ball state: {error}', offset, voltage)
-        if solution is None:
-            return None
-        return self._answer(target, plan.bounces, solution, '', offset, voltage)
+        return self._step_from_motion(target, plan.bounces, now, lambda inverter, checked: (
+            inverter.first_step_at_lever(plan.lever_angle, checked, launch, plan.duty_cycle,
+                                         plan.aim_yaw, time, tolerance)))
 
     def _fire_state(self, plan: ShotPlan, now: float):
         """
@@ -328,13 +317,22 @@ inversion.Inverter.first_step_from_motion>`): the apex of arc k on the target, o
         is the apex's (the pass's). None where it gives no answer (the caller's own solver
         decides).
         """
+        return self._step_from_motion(target, bounces, now, lambda inverter, checked: (
+            inverter.first_step_from_motion(checked, bounces, launch, tolerance, drift, time)))
+
+    def _step_from_motion(self, target, bounces: int, now: float, solve) -> ShotPlan | None:
+        """
+        Return step 1 from a moving robot by ``solve(inverter, target) -> Solution | None``.
+
+        The checks of :meth:`plan` first (their rejection is the answer); None where ``solve``
+        has no answer.
+        """
         checked = self._target_and_sensors(target, bounces, now)
         if isinstance(checked, ShotPlan):
             return checked
         target, offset, voltage = checked
         try:
-            solution = self._inverter(offset, voltage).first_step_from_motion(
-                target, bounces, launch, tolerance, drift, time)
+            solution = solve(self._inverter(offset, voltage), target)
         except ValueError as error:
             return self._answer(target, bounces, None,
                                 f'the map gives no valid ball state: {error}', offset, voltage)

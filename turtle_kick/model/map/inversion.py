@@ -919,20 +919,17 @@ class AirLayer:
     model's paths themselves from the airless solution (:meth:`fallback`).
     """
 
-    def __init__(self, inverter: Inverter, defects: AirDefects, last_correction=None,
-                 start_rows=None):
+    def __init__(self, inverter: Inverter, defects: AirDefects, last_correction=None):
         self.inverter, self.ball, self.defects = inverter, inverter.ball, defects
         self._last_correction = {} if last_correction is None else last_correction
         self._last_point = (None, None)                      # (key, point's answer)
         self._last_arrival = (None, None)                    # (key, arrival's answer)
         self._arc_starts = {}                # (box, bounces) -> the grid start's flights
-        # The grid start rows' defects by arc count, made when needed, shared with the layers
-        # of nearby maps (one grid).
-        self._start_rows = {} if start_rows is None else start_rows
+        self._start_rows = None              # the grid start rows' defects, when first needed
 
     def shared(self, inverter: Inverter) -> 'AirLayer':
         """Return the air layer of a nearby map's inverter: this table and last corrections."""
-        return AirLayer(inverter, self.defects, self._last_correction, self._start_rows)
+        return AirLayer(inverter, self.defects, self._last_correction)
 
     def arrival(self, u, q, target, bounces) -> RangePoint:
         """Return the air model's path of input u (state q) at the target's range, cached."""
@@ -978,13 +975,13 @@ class AirLayer:
         Return the defect table's D at the range for each grid start row (before a bounce).
 
         Nan where the table has none (the path ends short in air): the start then skips it.
-        The rows' table (:meth:`AirDefects.at_inputs`) is made once per grid (and kept by
-        the table when a learned correction makes a new grid start of the same inputs).
+        The rows' table (:meth:`AirDefects.at_inputs`) is made once per grid and kept by the
+        table (for the layers of nearby maps, and a grid start made again after a learned
+        correction: the same inputs).
         """
-        rows = self._start_rows.get(0)
-        if rows is None:
-            rows = self._start_rows[0] = self.defects.at_inputs(self.inverter._start_inputs, 0)
-        return at_range(rows, target_range)
+        if self._start_rows is None:
+            self._start_rows = self.defects.at_inputs(self.inverter._start_inputs, 0)
+        return at_range(self._start_rows, target_range)
 
     def corrected(self, solve, u, target, bounces: int, box, free=None):
         """
