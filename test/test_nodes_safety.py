@@ -316,6 +316,18 @@ def test_no_target_is_taken_until_a_kicker_listens_to_the_fire(ros):
         ros.handshake(DEAF, sensors=True)                # its subscription has matched
         fires_once(ros, DEAF)
         assert len(lever_commands) == 1
+        # The kicker driver goes: its going (a matched event) ends the planner's knowledge that
+        # a kicker listens. A target the planner takes before that event arrives is aborted at
+        # its fire, whose check asks the graph afresh; one after it is rejected at once.
+        ros.node.destroy_subscription(ros.recorders.pop(f'{DEAF}/{topics.DUTY_CYCLE_CMD}'))
+        for _ in range(20):
+            statuses = ros.count(DEAF, topics.STATUS)
+            ros.publish(DEAF, topics.TARGET, target(VALID_TARGET))
+            decision = decision_after(ros, DEAF, statuses)
+            assert status_of(decision)['status'] == 'no_kicker', decision.message
+            if status_of(decision)['phase'] == 'rejected':
+                break
+        assert status_of(decision)['phase'] == 'rejected', decision.message
     finally:
         if hardware is not None:
             hardware.close()

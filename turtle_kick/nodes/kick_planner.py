@@ -66,6 +66,7 @@ from turtle_kick.nodes.diagnostics import Diagnostics, planner_parts, SensorMoni
 from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
 from turtle_kick.nodes.goal_requests import GoalRequests, PARAMETERS as GOAL_PARAMETERS
+from turtle_kick.nodes.listeners import heard_now, Listeners
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
@@ -157,9 +158,11 @@ class KickPlanner(Node):
         self.storage = Storage(self.get_logger())
         self.potentiometers = [None, None]    # (volts, stamp) of the left and right one
         self.lever_angle = None               # the latest measured lever angle [rad]
-        self.pub = {topic: topics.publisher(self, topic) for topic in (
-            topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD, topics.FIRE_TIME, topics.AIM_YAW,
-            topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH, topics.MARKERS, topics.STATUS)}
+        self.listeners = Listeners(self, (topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD))
+        self.pub = dict(self.listeners.publishers)
+        self.pub.update((topic, topics.publisher(self, topic)) for topic in (
+            topics.FIRE_TIME, topics.AIM_YAW, topics.PLANNED_BALL_VELOCITY, topics.PREDICTED_PATH,
+            topics.MARKERS, topics.STATUS))
         self._sensor_subscriptions = [(topics.subscription(self, topic, handler), handler)
                                       for topic, handler in (
             (topics.LEFT_POTENTIOMETER, lambda m, stamp=None: self.on_potentiometer(0, m, stamp)),
@@ -324,22 +327,17 @@ class KickPlanner(Node):
                 f' (max_target_age {self.p["max_target_age"]:g} s)')
         if self.duplicates.current:     # as of the last check; checked afresh before the fire
             return self._duplicate_code(), self._duplicate_reason()
-        return self._no_kicker(topics.LEVER_ANGLE_CMD, topics.DUTY_CYCLE_CMD)
+        return self._no_kicker(self.listeners.deaf(topics.LEVER_ANGLE_CMD,
+                                                   topics.DUTY_CYCLE_CMD))
 
-    def _no_kicker(self, *commands: str) -> tuple[str, str] | None:
+    @staticmethod
+    def _no_kicker(deaf: list[str]) -> tuple[str, str] | None:
         """
-        Return (no_kicker, reason) unless a kicker listens on each command topic, else None.
+        Return (no_kicker, reason) for the command topics ``deaf`` no kicker listens on, or None.
 
-        The commands are reliable but volatile: one published before the kicker's subscription
-        has matched this publisher never reaches it, and a fire would be lost without a word.
-        So each topic needs a matched subscription, and every subscription this node has
-        discovered must have matched (one that is known but not yet matched is still joining).
+        The commands are reliable but volatile (:mod:`turtle_kick.nodes.listeners`): a fire
+        sent before the kicker's subscription has matched would be lost without a word.
         """
-        deaf = []
-        for name in commands:
-            matched = self.pub[name].get_subscription_count()
-            if matched == 0 or matched < self.count_subscribers(self.pub[name].topic_name):
-                deaf.append(name)
         if not deaf:
             return None
         return NO_KICKER, (f'no kicker subscribed to {" and ".join(deaf)} yet (the kicker driver '
@@ -349,7 +347,8 @@ class KickPlanner(Node):
         """Return why the fire is forbidden now (code, reason): a second publisher, no kicker."""
         if self.duplicates.check():
             return self._duplicate_code(), self._duplicate_reason()
-        return (self._no_kicker(topics.DUTY_CYCLE_CMD)
+        heard = heard_now(self, self.pub[topics.DUTY_CYCLE_CMD])   # afresh, at every fire
+        return (self._no_kicker([] if heard else [topics.DUTY_CYCLE_CMD])
                 or self.goals.blocked(self.sequence.pending.target))
 
     def on_tick(self) -> None:

@@ -120,14 +120,15 @@ def _full(name: str, namespace: str) -> str:
     return f'{namespace}/{name}' if namespace else name
 
 
-def publisher(node, name: str, namespace: str = ''):
+def publisher(node, name: str, namespace: str = '', matched=None):
     """
     Create a publisher on ``name`` with the contract's type and QoS.
 
-    The topic is below ``namespace``, if given.
+    The topic is below ``namespace``, if given. ``matched(status)``, if given, is called
+    whenever a subscription matches or leaves.
     """
     message_type, qos = TOPICS[name]
-    events = PublisherEventCallbacks(use_default_callbacks=False)
+    events = PublisherEventCallbacks(matched=matched, use_default_callbacks=False)
     return node.create_publisher(message_type, _full(name, namespace), qos, event_callbacks=events)
 
 
