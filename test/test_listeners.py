@@ -1,4 +1,4 @@
-"""Listeners (turtle_kick/nodes/listeners.py): a heard command topic is not asked again per target."""
+"""Listeners (turtle_kick/nodes/listeners.py): a heard topic is not asked again per target."""
 from turtle_kick.nodes import topics
 from turtle_kick.nodes.listeners import Listeners
 
@@ -34,7 +34,7 @@ class FakeNode:
         self.timers.append((period, callback))
 
     def join(self, name, matched=True):
-        """A subscription is discovered on ``name`` and, if ``matched``, matches (its event)."""
+        """Let a subscription on ``name`` be discovered and, if ``matched``, match (its event)."""
         self.discovered[name] += 1
         if matched:
             self.matched[name] += 1
