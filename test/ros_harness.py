@@ -45,10 +45,12 @@ FAST_PLANNER = {'cooldown': 0.5, 'settle_timeout': 1.0, 'ball_file': 'ball_paper
                 'learn': False}
 FAST_SIM = {'recharge_time_constant': 0.1, 'ball_file': 'ball_paper.yaml'}
 #: For the tests that measure a closed loop against kicker_sim, not the sensor guards (those
-#: run at their defaults in test_nodes_rejections and test_nodes_safety): ages a loaded machine
-#: does not reach. Under the host's CPU steal kicker_sim's 100 Hz readings came 0.2-0.33 s late,
-#: even in one process (the planner then rightly aborts the shot, and the test fails).
-LOAD_TOLERANT = {'max_sensor_age': 1.0}
+#: run at their defaults in test_nodes_rejections and test_nodes_safety): ages and waits a
+#: loaded machine does not reach. Under the host's CPU steal kicker_sim's 100 Hz readings came
+#: 0.2-0.33 s late, even in one process (the planner then rightly aborts the shot, and the test
+#: fails); in two workers, with six robots of test_nodes_learning_model beside the other
+#: worker's tests, an instant lever's reading did not settle within the default 1 s.
+LOAD_TOLERANT = {'max_sensor_age': 1.0, 'settle_timeout': 3.0}
 WARN, ERROR = DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 #: Seconds the handshake waits for an answer to one probe before it sends another.
 HANDSHAKE_RESEND = 3.0
