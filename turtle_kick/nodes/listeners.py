@@ -4,11 +4,12 @@ Whether a kicker listens to the planner's commands, without a graph query on eac
 The commands are reliable but volatile: one published before the kicker's subscription has
 matched the publisher never reaches it. A topic counts as heard when it has a matched
 subscription and every subscription the node has discovered on it has matched (one that is
-known but not yet matched is still joining). Asking the graph costs ~15 us, and ~0.2 ms on a
-core that ran something else meanwhile (a target after a pause): more than the rest of the
-target's checks. So a topic found heard stays heard until a subscription matches or leaves its
-publisher (the publisher's matched event) or the once-a-second re-check finds otherwise; a
-topic found deaf is asked again each time, so a kicker that has just come up is heard at once.
+known but not yet matched is still joining). Asking the graph costs ~15 us a topic, and
+~0.2 ms on a core that ran something else meanwhile (a target after a pause): more than the
+rest of the target's checks. So a topic found heard stays heard until a subscription matches
+or leaves its publisher (the publisher's matched event) or the once-a-second re-check finds
+otherwise; a topic found deaf is asked again each time, so a kicker that has just come up is
+heard at once.
 """
 from __future__ import annotations
 
