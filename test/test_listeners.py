@@ -63,6 +63,12 @@ def test_a_deaf_topic_is_asked_each_time_and_a_heard_one_only_after_a_match_chan
     assert node.queries == asked                         # no graph query while nothing changed
     node.leave(DUTY)                                     # the kicker's fire subscription goes
     assert listeners.deaf(LEVER, DUTY) == [DUTY] and node.queries > asked
+    node.join(DUTY)
+    assert listeners.deaf(DUTY) == []
+    node.leave(DUTY, event=False)                        # its event not delivered yet
+    assert listeners.deaf(DUTY) == []                    # known as heard, as a target finds it
+    assert listeners.deaf(DUTY, fresh=True) == [DUTY]    # the fire asks afresh
+    assert listeners.deaf(DUTY) == [DUTY]                # and the next target knows it
 
 
 def test_a_subscription_still_joining_leaves_the_topic_deaf_and_the_recheck_finds_a_silent_loss():

@@ -66,7 +66,7 @@ from turtle_kick.nodes.diagnostics import Diagnostics, planner_parts, SensorMoni
 from turtle_kick.nodes.duplicates import DuplicateGuard
 from turtle_kick.nodes.executors import PARAMETER as EXECUTOR
 from turtle_kick.nodes.goal_requests import GoalRequests, PARAMETERS as GOAL_PARAMETERS
-from turtle_kick.nodes.listeners import heard_now, Listeners
+from turtle_kick.nodes.listeners import Listeners
 from turtle_kick.nodes.parameters import declare, NodeConfigError, Param
 from turtle_kick.nodes.runner import run_node
 from turtle_kick.nodes.runtime_parameters import check_planner, PLANNER_TUNABLE, RuntimeParameters
@@ -347,8 +347,7 @@ class KickPlanner(Node):
         """Return why the fire is forbidden now (code, reason): a second publisher, no kicker."""
         if self.duplicates.check():
             return self._duplicate_code(), self._duplicate_reason()
-        heard = heard_now(self, self.pub[topics.DUTY_CYCLE_CMD])   # afresh, at every fire
-        return (self._no_kicker([] if heard else [topics.DUTY_CYCLE_CMD])
+        return (self._no_kicker(self.listeners.deaf(topics.DUTY_CYCLE_CMD, fresh=True))
                 or self.goals.blocked(self.sequence.pending.target))
 
     def on_tick(self) -> None:

@@ -18,7 +18,7 @@ import functools
 from turtle_kick.nodes import topics
 
 
-def heard_now(node, publisher) -> bool:
+def _heard_now(node, publisher) -> bool:
     """Return True if ``publisher`` has a matched subscription and every one discovered matched."""
     matched = publisher.get_subscription_count()
     return matched > 0 and matched >= node.count_subscribers(publisher.topic_name)
@@ -36,23 +36,22 @@ class Listeners:
         self._heard: set[str] = set()
         self.timer = node.create_timer(self.PERIOD, self.recheck)
 
-    def deaf(self, *names: str) -> list[str]:
-        """Return those of ``names`` on which no kicker listens now."""
+    def deaf(self, *names: str, fresh: bool = False) -> list[str]:
+        """Return those of ``names`` on which no kicker listens now (``fresh``: ask each)."""
         deaf = []
         for name in names:
-            if name in self._heard:
+            if name in self._heard and not fresh:
                 continue
-            if heard_now(self.node, self.publishers[name]):
+            if _heard_now(self.node, self.publishers[name]):
                 self._heard.add(name)
             else:
+                self._heard.discard(name)
                 deaf.append(name)
         return deaf
 
     def recheck(self) -> None:
         """Ask the graph again for each topic found heard."""
-        for name in list(self._heard):
-            if not heard_now(self.node, self.publishers[name]):
-                self._heard.discard(name)
+        self.deaf(*self._heard, fresh=True)
 
     def _changed(self, name: str, _status) -> None:
         """Forget that ``name`` is heard: a subscription matched or left its publisher."""
